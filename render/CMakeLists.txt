@@ -1,0 +1,49 @@
+# shadepipe::render — the core library. EGL, OSMesa, libdeflate and libpng are PRIVATE: the
+# public headers speak in scene types only, so nothing that links the library sees GL.
+
+file(GLOB SHADEPIPE_SHADER_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
+set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp)
+add_custom_command(OUTPUT ${embedded}
+  COMMAND ${CMAKE_COMMAND} -DOUT=${embedded} "-DSOURCES=${SHADEPIPE_SHADER_FILES}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
+  DEPENDS ${SHADEPIPE_SHADER_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
+  COMMENT "Embedding shaders/*.glsl")
+
+file(GLOB render_sources CONFIGURE_DEPENDS src/*.cpp src/gl/*.cpp src/context/*.cpp)
+list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")
+
+# One object library: compiled once, linked into the installed library and into the tests
+# (which may also reach internal headers under src/).
+add_library(shadepipe_render_obj OBJECT ${render_sources} ${embedded})
+target_include_directories(shadepipe_render_obj
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(shadepipe_render_obj
+  PUBLIC glm::glm
+  PRIVATE shadepipe_warnings shadepipe_sanitizers PkgConfig::EGL PkgConfig::DEFLATE PNG::PNG
+          ${CMAKE_DL_LIBS})
+if(OSMESA_FOUND)
+  target_sources(shadepipe_render_obj PRIVATE src/context/osmesa_context.cpp)
+  target_compile_definitions(shadepipe_render_obj PRIVATE SHADEPIPE_HAVE_OSMESA=1)
+  target_link_libraries(shadepipe_render_obj PRIVATE PkgConfig::OSMESA)
+  message(STATUS "shadepipe: OSMesa backend enabled")
+else()
+  message(STATUS "shadepipe: libOSMesa not found, the osmesa backend is left out")
+endif()
+
+add_library(shadepipe_render SHARED)
+add_library(shadepipe::render ALIAS shadepipe_render)
+target_link_libraries(shadepipe_render
+  PUBLIC glm::glm
+  PRIVATE shadepipe_render_obj shadepipe_sanitizers)
+target_include_directories(shadepipe_render PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(shadepipe_render PROPERTIES
+  OUTPUT_NAME shadepipe_render VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME render)
+
+install(TARGETS shadepipe_render EXPORT shadepipeTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/shadepipe DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,42 @@
+// Triangle meshes built from a MeshSource: the one place where primitives are tessellated
+// and missing or zero-length normals are computed, shared by the GL renderer, the float64
+// reference renderer and the tests.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <vector>
+
+#include <shadepipe/error.hpp>
+#include <shadepipe/scene.hpp>
+
+namespace shadepipe {
+
+/// An indexed triangle mesh in object space, double precision.
+struct MeshData {
+  std::vector<glm::dvec3> positions;
+  std::vector<glm::dvec3> normals;  ///< one per position, unit length or zero (degenerate)
+  std::vector<std::uint32_t> indices;  ///< 3 per triangle
+
+  std::size_t triangle_count() const { return indices.size() / 3; }
+};
+
+/// Tessellates a primitive or validates and completes an inline mesh. Fails (with a path
+/// relative to the mesh, e.g. "/indices/7") on out-of-range indices, ragged arrays or
+/// tessellation parameters out of range.
+Result<MeshData> build_mesh(const MeshSource& source);
+
+/// Number of triangles build_mesh would produce, without building (for limits).
+std::size_t triangle_count(const MeshSource& source);
+
+/// Replaces every zero-length or non-finite normal by the area-weighted average of the
+/// normals of the faces around the vertex; vertices whose faces are all degenerate keep a
+/// zero normal (the shaders then face them towards the viewer). Non-unit normals are
+/// normalised.
+void repair_normals(MeshData& mesh);
+
+/// A 64-bit content hash of the source (for caches): equal sources hash equal.
+std::uint64_t content_hash(const MeshSource& source);
+
+}  // namespace shadepipe

@@ -1,0 +1,65 @@
+// The GL renderer: turns a Scene into an Image on a Context, with the built-in shading
+// models (SPEC section 2). It keeps warm caches between calls: compiled shader variants by
+// feature key, uploaded meshes by content hash, the last framebuffer.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+
+#include <shadepipe/context.hpp>
+#include <shadepipe/error.hpp>
+#include <shadepipe/image.hpp>
+#include <shadepipe/scene.hpp>
+
+namespace shadepipe {
+
+/// Where one render spent its time, and what the caches did.
+struct RenderStats {
+  double scene_ms = 0;     ///< validation, matrices, light transforms, mesh building
+  double compile_ms = 0;   ///< shader compile + link (0 on cache hits)
+  double upload_ms = 0;    ///< vertex/index uploads (0 on cache hits)
+  double draw_ms = 0;      ///< clear, draw calls, MSAA resolve, up to glFinish
+  double readback_ms = 0;  ///< glReadPixels and row flip
+  int shader_hits = 0, shader_misses = 0;
+  int mesh_hits = 0, mesh_misses = 0;
+  std::uint64_t triangles = 0;
+};
+
+struct RenderOptions {
+  /// Also read the image back as floats before quantising (RGBA32F target), for the
+  /// stability checks: lets a test see NaN or Inf that 8 bits would hide.
+  bool float_output = false;
+};
+
+struct RenderOutput {
+  Image image;
+  FloatImage float_image;  ///< filled when RenderOptions::float_output
+  RenderStats stats;
+};
+
+class Renderer {
+ public:
+  /// The renderer uses (and must outlive neither) the given current context.
+  explicit Renderer(Context& context);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+  Renderer(Renderer&&) noexcept;
+  Renderer& operator=(Renderer&&) noexcept;
+
+  /// Renders the scene. Fails on an invalid scene (invalid_request with a path), on limits
+  /// the context cannot meet (msaa, size), and on any GL error or incomplete framebuffer:
+  /// a wrong image is never returned silently.
+  Result<RenderOutput> render(const Scene& scene, const RenderOptions& options = {});
+
+  /// Number of cached shader programs and meshes (for tests and `info`).
+  std::size_t cached_programs() const;
+  std::size_t cached_meshes() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace shadepipe

@@ -1,0 +1,155 @@
+// The scene model: everything a render needs, as plain C++ values in double precision.
+// Requests (JSON, glTF) are mapped onto these types outside the library's GL code; the GL
+// renderer and the float64 reference renderer both read them. Defaults here are the
+// documented defaults of the request fields (api/REQUEST.md).
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <shadepipe/error.hpp>
+
+namespace shadepipe {
+
+enum class Projection { perspective, orthographic };
+
+struct Camera {
+  Projection projection = Projection::perspective;
+  glm::dvec3 eye{0.0, 0.0, 3.0};
+  glm::dvec3 target{0.0, 0.0, 0.0};
+  glm::dvec3 up{0.0, 1.0, 0.0};
+  double fov_y_deg = 45.0;     ///< perspective: full vertical field of view
+  double ortho_height = 2.0;   ///< orthographic: full height of the view volume
+  double near = 0.1;
+  double far = 100.0;
+};
+
+/// The frame a light's position (and spot direction) is given in.
+enum class LightSpace {
+  world,   ///< fixed in the scene
+  view,    ///< fixed to the camera (eye space): moves with it
+  object,  ///< fixed to a named object: moves with its transform
+};
+
+struct Spot {
+  glm::dvec3 direction{0.0, 0.0, -1.0};  ///< axis A, in the light's space
+  double cutoff_deg = 30.0;              ///< theta, in [0, 90]
+  double exponent = 0.0;                 ///< alpha
+};
+
+struct Light {
+  /// Homogeneous: w = 1 point light at xyz, w = 0 parallel light arriving from xyz.
+  glm::dvec4 position{2.0, 2.0, 2.0, 1.0};
+  LightSpace space = LightSpace::world;
+  std::string space_object;  ///< object name when space == object
+  glm::dvec3 ambient{0.2, 0.2, 0.2};
+  glm::dvec3 diffuse{1.0, 1.0, 1.0};
+  glm::dvec3 specular{1.0, 1.0, 1.0};
+  glm::dvec3 attenuation{1.0, 0.0, 0.0};  ///< c0, c1, c2 (ignored for w = 0)
+  std::optional<Spot> spot;               ///< only for w = 1
+};
+
+struct Material {
+  glm::dvec3 ambient{0.2, 0.2, 0.2};
+  glm::dvec4 diffuse{0.8, 0.3, 0.3, 1.0};  ///< alpha < 1 makes the material blended
+  glm::dvec3 specular{1.0, 1.0, 1.0};
+  double shininess = 32.0;
+  glm::dvec3 emission{0.0, 0.0, 0.0};
+};
+
+enum class Shading { phong, gouraud, flat };
+enum class Reflection { blinn_phong, phong };
+enum class PolygonMode { fill, line, point };
+
+/// UV sphere centred at the origin, poles on the y axis.
+struct SphereMesh {
+  double radius = 1.0;
+  int slices = 64;  ///< around the y axis, >= 3
+  int stacks = 32;  ///< pole to pole, >= 2
+};
+
+/// Axis-aligned cube centred at the origin; `size` is the edge length.
+struct CubeMesh {
+  double size = 1.0;
+};
+
+/// Square in the xz plane centred at the origin, normal +y, split into
+/// subdivisions x subdivisions quads.
+struct PlaneMesh {
+  double size = 2.0;
+  int subdivisions = 1;
+};
+
+/// Torus around the z axis (it lies in the xy plane, facing the default camera).
+struct TorusMesh {
+  double major_radius = 1.0;  ///< centre of the tube to the centre of the torus
+  double minor_radius = 0.25; ///< radius of the tube
+  int slices = 48;            ///< around the z axis, >= 3
+  int stacks = 24;            ///< around the tube, >= 3
+};
+
+/// A mesh given as arrays. Triangles; indices optional (then every 3 positions form one).
+struct InlineMesh {
+  std::vector<double> positions;  ///< x, y, z per vertex
+  std::vector<double> normals;    ///< empty, or x, y, z per vertex
+  std::vector<std::uint32_t> indices;
+};
+
+using MeshSource = std::variant<SphereMesh, CubeMesh, PlaneMesh, TorusMesh, InlineMesh>;
+
+struct Object {
+  std::string name;
+  MeshSource mesh = SphereMesh{};
+  std::string material = "default";  ///< key into Scene::materials
+  glm::dmat4 model{1.0};              ///< object to world, composed in double
+  std::optional<PolygonMode> polygon_mode;  ///< overrides Scene::polygon_mode
+  std::optional<Shading> shading;           ///< overrides Scene::shading
+};
+
+struct Scene {
+  int width = 512;
+  int height = 512;
+  glm::dvec4 background{0.0, 0.0, 0.0, 1.0};
+  Camera camera;
+  Shading shading = Shading::phong;
+  Reflection reflection = Reflection::blinn_phong;
+  PolygonMode polygon_mode = PolygonMode::fill;
+  double line_width = 1.0;
+  double point_size = 1.0;
+  int msaa = 1;
+  glm::dvec3 global_ambient{0.0, 0.0, 0.0};
+  std::vector<Light> lights;
+  std::map<std::string, Material> materials;
+  std::vector<Object> objects;
+
+  /// The material an object names; "default" resolves to Material{} unless the scene
+  /// defines it. nullptr when the name is unknown.
+  const Material* material(const std::string& name) const;
+};
+
+/// The built-in default scene (what an empty request `{}` renders): SPEC section 3's example,
+/// a red 64 x 32 sphere lit by one white point light at (2, 2, 2), seen from (0, 0, 3).
+Scene default_scene();
+
+/// translate * rotate(axis, deg) * scale, in double.
+glm::dmat4 compose_transform(const glm::dvec3& translate, const glm::dvec3& axis, double deg,
+                             const glm::dvec3& scale);
+
+/// World to eye (camera at the origin looking down -z). Fails when eye == target or up is
+/// parallel to the view direction.
+Result<glm::dmat4> view_matrix(const Camera& camera);
+
+/// Eye to clip space, OpenGL conventions (depth -1..1).
+glm::dmat4 projection_matrix(const Camera& camera, double aspect);
+
+/// Checks the invariants the renderers rely on (sizes, finite numbers, references between
+/// objects, materials and lights). Errors carry a JSON-pointer-like path into the scene.
+Status validate(const Scene& scene);
+
+}  // namespace shadepipe
