@@ -1,5 +1,7 @@
-# Run as `cmake -DOUT=file.cpp -DSOURCES="a.glsl;b.glsl" -P EmbedShaders.cmake`: writes a C++
-# file holding each shader as a raw string literal, keyed by its file name.
+# Run as `cmake -DOUT=file.cpp -DSOURCES="a.glsl|b.glsl" -P EmbedShaders.cmake`: writes a C++
+# file holding each shader as a raw string literal, keyed by its file name. SOURCES is
+# separated by "|" because a ";" would split the custom command's argument.
+string(REPLACE "|" ";" SOURCES "${SOURCES}")
 set(body "// Generated from shaders/ at build time. Do not edit.\n")
 string(APPEND body "#include \"shader_sources.hpp\"\n\nnamespace shadepipe::detail {\n")
 string(APPEND body "const std::vector<EmbeddedShader>& embedded_shaders() {\n")

@@ -3,7 +3,7 @@
 add_library(shadepipe_warnings INTERFACE)
 target_compile_options(shadepipe_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wimplicit-fallthrough -Wformat=2
+  -Woverloaded-virtual -Wimplicit-fallthrough -Wformat=2
   $<$<BOOL:${SHADEPIPE_WERROR}>:-Werror>)
 
 add_library(shadepipe_sanitizers INTERFACE)

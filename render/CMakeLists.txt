@@ -3,11 +3,12 @@
 
 file(GLOB SHADEPIPE_SHADER_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/shaders/*.glsl)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp)
+string(REPLACE ";" "|" shader_list "${SHADEPIPE_SHADER_FILES}")
 add_custom_command(OUTPUT ${embedded}
-  COMMAND ${CMAKE_COMMAND} -DOUT=${embedded} "-DSOURCES=${SHADEPIPE_SHADER_FILES}"
+  COMMAND ${CMAKE_COMMAND} -DOUT=${embedded} "-DSOURCES=${shader_list}"
           -P ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
   DEPENDS ${SHADEPIPE_SHADER_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
-  COMMENT "Embedding shaders/*.glsl")
+  COMMENT "Embedding shaders/*.glsl" VERBATIM)
 
 file(GLOB render_sources CONFIGURE_DEPENDS src/*.cpp src/gl/*.cpp src/context/*.cpp)
 list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")

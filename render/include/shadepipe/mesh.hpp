@@ -16,18 +16,24 @@ namespace shadepipe {
 /// An indexed triangle mesh in object space, double precision.
 struct MeshData {
   std::vector<glm::dvec3> positions;
-  std::vector<glm::dvec3> normals;  ///< one per position, unit length or zero (degenerate)
+  std::vector<glm::dvec3> normals;     ///< one per position, unit length or zero (degenerate)
   std::vector<std::uint32_t> indices;  ///< 3 per triangle
 
   std::size_t triangle_count() const { return indices.size() / 3; }
 };
+
+/// Upper bound on slices, stacks and subdivisions, so that counts cannot overflow. A
+/// primitive must also stay within 2^32 - 1 vertices (32-bit indices).
+inline constexpr int kMaxTessellation = 1 << 20;
 
 /// Tessellates a primitive or validates and completes an inline mesh. Fails (with a path
 /// relative to the mesh, e.g. "/indices/7") on out-of-range indices, ragged arrays or
 /// tessellation parameters out of range.
 Result<MeshData> build_mesh(const MeshSource& source);
 
-/// Number of triangles build_mesh would produce, without building (for limits).
+/// Number of triangles build_mesh would produce, without building (for limits). 0 for a
+/// primitive whose tessellation counts are out of range; for an inline mesh, the count its
+/// arrays imply (build_mesh may still reject it).
 std::size_t triangle_count(const MeshSource& source);
 
 /// Replaces every zero-length or non-finite normal by the area-weighted average of the

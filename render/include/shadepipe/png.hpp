@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -25,10 +26,38 @@ struct PngOptions {
   bool allow_rgb = true;  ///< write colour type RGB when every alpha is 255
 };
 
-/// Encodes an image; fails only on a malformed Image (size mismatch) or a level out of range.
+/// Encodes an image as an 8-bit RGBA PNG (RGB when options.allow_rgb and every alpha is 255),
+/// bytes exactly as in the Image. Fails with ErrorCode::image_encode only on a malformed
+/// Image (a size below 1, or rgba.size() != width * height * 4) or a level out of range.
 Result<std::vector<std::uint8_t>> encode_png(const Image& image, const PngOptions& options = {});
 
-/// Decodes any PNG libpng reads into 8-bit straight RGBA.
+/// An encoder that keeps its compressor and buffers from one call to the next, so that a
+/// worker encoding an image per render allocates (and page-faults fresh memory) once rather
+/// than per image. Same output and errors as encode_png. Not thread-safe: one per thread.
+class PngEncoder {
+ public:
+  PngEncoder();
+  ~PngEncoder();
+  PngEncoder(PngEncoder&&) noexcept;
+  PngEncoder& operator=(PngEncoder&&) noexcept;
+  PngEncoder(const PngEncoder&) = delete;
+  PngEncoder& operator=(const PngEncoder&) = delete;
+
+  /// Encodes like encode_png.
+  Result<std::vector<std::uint8_t>> encode(const Image& image, const PngOptions& options = {});
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+/// Largest image decode_png accepts, in pixels (2^28: 1 GiB of RGBA), so that a small file
+/// declaring a huge size cannot exhaust memory.
+inline constexpr std::uint64_t kMaxDecodePixels = std::uint64_t{1} << 28;
+
+/// Decodes any PNG libpng reads into 8-bit straight RGBA (palette, grey, 16-bit and
+/// interlaced files included). Fails with ErrorCode::image_decode and libpng's message on
+/// data that is not a PNG, is truncated or corrupt, or is larger than kMaxDecodePixels.
 Result<Image> decode_png(std::span<const std::uint8_t> bytes);
 
 }  // namespace shadepipe

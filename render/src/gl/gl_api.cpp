@@ -1,0 +1,38 @@
+#include "gl/gl_api.hpp"
+
+namespace shadepipe::gl {
+
+std::string Api::load(ProcLoader loader) {
+#define SHADEPIPE_GL_LOAD(type, name)                                \
+  name = reinterpret_cast<type>(loader("gl" #name));                 \
+  if (name == nullptr) return "gl" #name;
+  SHADEPIPE_GL_FUNCTIONS(SHADEPIPE_GL_LOAD)
+#undef SHADEPIPE_GL_LOAD
+  return {};
+}
+
+namespace {
+const char* error_name(GLenum e) {
+  switch (e) {
+    case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
+    case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
+    case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
+    case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
+    case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
+    default: return "GL error";
+  }
+}
+}  // namespace
+
+std::string drain_errors(const Api& gl) {
+  std::string out;
+  for (int i = 0; i < 16; ++i) {
+    const GLenum e = gl.GetError();
+    if (e == GL_NO_ERROR) break;
+    if (!out.empty()) out += ", ";
+    out += error_name(e);
+  }
+  return out;
+}
+
+}  // namespace shadepipe::gl

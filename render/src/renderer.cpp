@@ -1,0 +1,504 @@
+// The GL renderer. One render: prepare the frame in double on the CPU (frame.hpp), make sure
+// the framebuffer, the shader variants and the meshes exist (each cached), reset GL state in
+// one place, draw opaque objects and then blended ones back to front, resolve, read back and
+// check for GL errors. Caches live in Renderer::Impl, never in globals.
+#include <shadepipe/renderer.hpp>
+
+#include <shadepipe/mesh.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <unordered_map>
+#include <utility>
+
+#include "context_impl.hpp"
+#include "frame.hpp"
+#include "gl/gl_api.hpp"
+#include "gl/handles.hpp"
+#include "shader_sources.hpp"
+#include "shader_variant.hpp"
+
+namespace shadepipe {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+struct ProgramEntry {
+  gl::Program program;
+  std::unordered_map<std::string, GLint> locations;
+};
+
+struct GpuMesh {
+  gl::VertexArray vao;
+  gl::Buffer vertices;
+  gl::Buffer indices;
+  GLsizei count = 0;
+  std::uint64_t triangles = 0;
+};
+
+struct Target {
+  int width = 0, height = 0, samples = 0;
+  bool is_float = false;
+  gl::Framebuffer draw_fbo;  // multisampled when samples > 1
+  gl::Renderbuffer draw_color, draw_depth;
+  gl::Framebuffer resolve_fbo;  // only when samples > 1
+  gl::Renderbuffer resolve_color;
+};
+
+constexpr std::size_t kMaxCachedMeshes = 256;
+
+}  // namespace
+
+struct Renderer::Impl {
+  Context* context;
+  const gl::Api& gl;
+  std::string shader_dir;
+  std::map<detail::FeatureKey, ProgramEntry> programs;
+  std::map<std::pair<std::uint64_t, bool>, GpuMesh> meshes;
+  Target target;
+  GLuint current_program = 0;
+
+  explicit Impl(Context& c) : context(&c), gl(c.impl().gl) {
+    if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir = dir;
+  }
+
+  Error gl_failure(const std::string& what) {
+    return make_error(ErrorCode::gl_error, what);
+  }
+
+  Status ensure_target(int w, int h, int samples, bool is_float) {
+    if (target.draw_fbo && target.width == w && target.height == h &&
+        target.samples == samples && target.is_float == is_float)
+      return Ok{};
+    target = Target{};
+    const GLenum color_format = is_float ? GL_RGBA32F : GL_RGBA8;
+    const GLsizei s = samples > 1 ? samples : 0;
+    auto storage = [&](gl::Renderbuffer& rb, GLenum format, GLsizei n) {
+      rb = gl::Renderbuffer::create(gl);
+      gl.BindRenderbuffer(GL_RENDERBUFFER, rb.get());
+      gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, n, format, w, h);
+    };
+    target.draw_fbo = gl::Framebuffer::create(gl);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, target.draw_fbo.get());
+    storage(target.draw_color, color_format, s);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                               target.draw_color.get());
+    storage(target.draw_depth, GL_DEPTH_COMPONENT24, s);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                               target.draw_depth.get());
+    if (GLenum st = gl.CheckFramebufferStatus(GL_FRAMEBUFFER); st != GL_FRAMEBUFFER_COMPLETE) {
+      target = Target{};
+      return gl_failure("the " + std::to_string(w) + "x" + std::to_string(h) + " framebuffer" +
+                        (samples > 1 ? " with " + std::to_string(samples) + " samples" : "") +
+                        " is incomplete (status 0x" + std::to_string(st) + ")");
+    }
+    if (samples > 1) {
+      target.resolve_fbo = gl::Framebuffer::create(gl);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, target.resolve_fbo.get());
+      storage(target.resolve_color, color_format, 0);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                 target.resolve_color.get());
+      if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        target = Target{};
+        return gl_failure("the MSAA resolve framebuffer is incomplete");
+      }
+    }
+    if (std::string e = gl::drain_errors(gl); !e.empty()) {
+      target = Target{};
+      return gl_failure("creating the framebuffer failed: " + e);
+    }
+    target.width = w;
+    target.height = h;
+    target.samples = samples;
+    target.is_float = is_float;
+    return Ok{};
+  }
+
+  Result<gl::Shader> compile(GLenum stage, const std::string& source) {
+    gl::Shader shader(gl, gl.CreateShader(stage));
+    const char* text = source.c_str();
+    gl.ShaderSource(shader.get(), 1, &text, nullptr);
+    gl.CompileShader(shader.get());
+    GLint ok = GL_FALSE;
+    gl.GetShaderiv(shader.get(), GL_COMPILE_STATUS, &ok);
+    if (ok != GL_TRUE) {
+      GLint len = 0;
+      gl.GetShaderiv(shader.get(), GL_INFO_LOG_LENGTH, &len);
+      std::string log(static_cast<std::size_t>(std::max(len, 1)), '\0');
+      gl.GetShaderInfoLog(shader.get(), len, nullptr, log.data());
+      return make_error(ErrorCode::shader_compile,
+                        std::string("built-in ") +
+                            (stage == GL_VERTEX_SHADER ? "vertex" : "fragment") +
+                            " shader failed to compile: " + log.c_str());
+    }
+    return shader;
+  }
+
+  Result<ProgramEntry*> program_for(const detail::FeatureKey& key, RenderStats& stats) {
+    if (auto it = programs.find(key); it != programs.end()) {
+      ++stats.shader_hits;
+      return &it->second;
+    }
+    ++stats.shader_misses;
+    const auto t0 = Clock::now();
+    auto lighting = detail::shader_source("lighting.glsl", shader_dir);
+    auto vert = detail::shader_source("builtin_vertex.glsl", shader_dir);
+    auto frag = detail::shader_source("builtin_fragment.glsl", shader_dir);
+    for (auto* r : {&lighting, &vert, &frag})
+      if (!*r) return r->error();
+    const std::string head = "#version 330 core\n" + key.preamble() + "#line 1 1\n" +
+                             lighting.value() + "\n#line 1 2\n";
+    auto vs = compile(GL_VERTEX_SHADER, head + vert.value());
+    if (!vs) return vs.error();
+    auto fs = compile(GL_FRAGMENT_SHADER, head + frag.value());
+    if (!fs) return fs.error();
+    ProgramEntry entry;
+    entry.program = gl::Program::create(gl);
+    gl.AttachShader(entry.program.get(), vs->get());
+    gl.AttachShader(entry.program.get(), fs->get());
+    gl.LinkProgram(entry.program.get());
+    GLint ok = GL_FALSE;
+    gl.GetProgramiv(entry.program.get(), GL_LINK_STATUS, &ok);
+    if (ok != GL_TRUE) {
+      char log[2048] = {};
+      gl.GetProgramInfoLog(entry.program.get(), sizeof log, nullptr, log);
+      return make_error(ErrorCode::shader_compile,
+                        "built-in program " + key.name() + " failed to link: " + log);
+    }
+    gl.DetachShader(entry.program.get(), vs->get());
+    gl.DetachShader(entry.program.get(), fs->get());
+    stats.compile_ms += ms_since(t0);
+    return &programs.emplace(key, std::move(entry)).first->second;
+  }
+
+  Result<GpuMesh*> mesh_for(const MeshSource& source, bool flat, RenderStats& stats) {
+    const auto cache_key = std::make_pair(content_hash(source), flat);
+    if (auto it = meshes.find(cache_key); it != meshes.end()) {
+      ++stats.mesh_hits;
+      return &it->second;
+    }
+    ++stats.mesh_misses;
+    const auto t_build = Clock::now();
+    auto built = build_mesh(source);
+    if (!built) return built.error();
+    const MeshData& m = built.value();
+    stats.scene_ms += ms_since(t_build);
+
+    const auto t0 = Clock::now();
+    std::vector<float> vertices;
+    std::vector<std::uint32_t> indices;
+    if (!flat) {
+      vertices.reserve(m.positions.size() * 6);
+      for (std::size_t i = 0; i < m.positions.size(); ++i) {
+        for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.positions[i][k]));
+        for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.normals[i][k]));
+      }
+      indices = m.indices;
+    } else {
+      // De-indexed: every vertex of a triangle carries the triangle's face normal and
+      // centroid, so the vertex stage computes one intensity per triangle.
+      vertices.reserve(m.indices.size() * 9);
+      for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+        const glm::dvec3& a = m.positions[m.indices[t]];
+        const glm::dvec3& b = m.positions[m.indices[t + 1]];
+        const glm::dvec3& c = m.positions[m.indices[t + 2]];
+        glm::dvec3 n = glm::cross(b - a, c - a);
+        const glm::dvec3 vn =
+            m.normals[m.indices[t]] + m.normals[m.indices[t + 1]] + m.normals[m.indices[t + 2]];
+        if (glm::dot(n, vn) < 0.0) n = -n;
+        const double len = glm::length(n);
+        n = len > 0.0 ? n / len : glm::dvec3(0.0);
+        const glm::dvec3 centroid = (a + b + c) / 3.0;
+        for (const glm::dvec3* p : {&a, &b, &c}) {
+          for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>((*p)[k]));
+          for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(n[k]));
+          for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(centroid[k]));
+        }
+      }
+    }
+    if (meshes.size() >= kMaxCachedMeshes) meshes.clear();
+    GpuMesh g;
+    g.triangles = m.triangle_count();
+    g.vao = gl::VertexArray::create(gl);
+    gl.BindVertexArray(g.vao.get());
+    g.vertices = gl::Buffer::create(gl);
+    gl.BindBuffer(GL_ARRAY_BUFFER, g.vertices.get());
+    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(float)),
+                  vertices.data(), GL_STATIC_DRAW);
+    const GLsizei stride = static_cast<GLsizei>((flat ? 9 : 6) * sizeof(float));
+    for (GLuint attr = 0; attr < (flat ? 3u : 2u); ++attr) {
+      gl.EnableVertexAttribArray(attr);
+      gl.VertexAttribPointer(attr, 3, GL_FLOAT, GL_FALSE, stride,
+                             reinterpret_cast<const void*>(attr * 3 * sizeof(float)));
+    }
+    if (!flat) {
+      g.indices = gl::Buffer::create(gl);
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.get());
+      gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
+                    static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)),
+                    indices.data(), GL_STATIC_DRAW);
+      g.count = static_cast<GLsizei>(indices.size());
+    } else {
+      g.count = static_cast<GLsizei>(vertices.size() / 9);
+    }
+    gl.BindVertexArray(0);
+    if (std::string e = gl::drain_errors(gl); !e.empty())
+      return gl_failure("uploading a mesh failed: " + e);
+    stats.upload_ms += ms_since(t0);
+    return &meshes.emplace(cache_key, std::move(g)).first->second;
+  }
+
+  /// The single place that puts GL into the known state a render starts from.
+  void reset_state(const Scene& scene) {
+    gl.BindFramebuffer(GL_FRAMEBUFFER, target.draw_fbo.get());
+    gl.Viewport(0, 0, scene.width, scene.height);
+    gl.Enable(GL_DEPTH_TEST);
+    gl.DepthFunc(GL_LESS);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+    gl.Disable(GL_CULL_FACE);
+    gl.FrontFace(GL_CCW);
+    gl.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    gl.LineWidth(static_cast<GLfloat>(scene.line_width));
+    gl.PointSize(static_cast<GLfloat>(scene.point_size));
+    if (target.samples > 1) gl.Enable(GL_MULTISAMPLE);
+    gl.UseProgram(0);
+    current_program = 0;
+  }
+
+  static GLint location(ProgramEntry& p, const gl::Api& api, const std::string& name) {
+    if (auto it = p.locations.find(name); it != p.locations.end()) return it->second;
+    const GLint loc = api.GetUniformLocation(p.program.get(), name.c_str());
+    p.locations.emplace(name, loc);
+    return loc;
+  }
+
+  void set_vec3(ProgramEntry& p, const std::string& name, const glm::dvec3& v) {
+    const GLfloat f[3] = {static_cast<GLfloat>(v.x), static_cast<GLfloat>(v.y),
+                          static_cast<GLfloat>(v.z)};
+    gl.Uniform3fv(location(p, gl, name), 1, f);
+  }
+  void set_float(ProgramEntry& p, const std::string& name, double v) {
+    gl.Uniform1f(location(p, gl, name), static_cast<GLfloat>(v));
+  }
+
+  void set_lights(ProgramEntry& p, const detail::Frame& frame, const Scene& scene) {
+    set_vec3(p, "uGlobalAmbient", scene.global_ambient);
+    int np = 0, nd = 0, ns = 0;
+    for (const detail::EyeLight& l : frame.lights) {
+      std::string base;
+      switch (l.kind) {
+        case detail::LightKind::point:
+          base = "uPoint[" + std::to_string(np++) + "].";
+          set_vec3(p, base + "position", l.position);
+          set_vec3(p, base + "attenuation", l.attenuation);
+          break;
+        case detail::LightKind::parallel:
+          base = "uParallel[" + std::to_string(nd++) + "].";
+          set_vec3(p, base + "direction", l.direction);
+          break;
+        case detail::LightKind::spot:
+          base = "uSpot[" + std::to_string(ns++) + "].";
+          set_vec3(p, base + "position", l.position);
+          set_vec3(p, base + "axis", l.direction);
+          set_float(p, base + "cos_cutoff", l.cos_cutoff);
+          set_float(p, base + "exponent", l.exponent);
+          set_vec3(p, base + "attenuation", l.attenuation);
+          break;
+      }
+      set_vec3(p, base + "ambient", l.ambient);
+      set_vec3(p, base + "diffuse", l.diffuse);
+      set_vec3(p, base + "specular", l.specular);
+    }
+  }
+
+  detail::FeatureKey key_for(const detail::EyeObject& o, const detail::Frame& frame,
+                             const Scene& scene) const {
+    detail::FeatureKey key;
+    key.shading = o.shading;
+    key.reflection = scene.reflection;
+    bool light_specular = false;
+    for (const detail::EyeLight& l : frame.lights) {
+      if (l.kind == detail::LightKind::point) ++key.point_lights;
+      if (l.kind == detail::LightKind::parallel) ++key.parallel_lights;
+      if (l.kind == detail::LightKind::spot) ++key.spot_lights;
+      light_specular = light_specular || l.specular != glm::dvec3(0.0);
+    }
+    key.specular = light_specular && o.material->specular != glm::dvec3(0.0);
+    key.blended = o.blended;
+    return key;
+  }
+
+  Status draw_object(const detail::EyeObject& o, const detail::Frame& frame, const Scene& scene,
+                     RenderStats& stats) {
+    const detail::FeatureKey key = key_for(o, frame, scene);
+    auto program = program_for(key, stats);
+    if (!program) return program.error();
+    auto mesh = mesh_for(o.object->mesh, o.shading == Shading::flat, stats);
+    if (!mesh) return mesh.error();
+    ProgramEntry& p = *program.value();
+    if (current_program != p.program.get()) {
+      gl.UseProgram(p.program.get());
+      current_program = p.program.get();
+    }
+    GLfloat m4[16];
+    for (int i = 0; i < 16; ++i) m4[i] = static_cast<GLfloat>(o.model_view[i / 4][i % 4]);
+    gl.UniformMatrix4fv(location(p, gl, "uModelView"), 1, GL_FALSE, m4);
+    for (int i = 0; i < 16; ++i) m4[i] = static_cast<GLfloat>(frame.projection[i / 4][i % 4]);
+    gl.UniformMatrix4fv(location(p, gl, "uProjection"), 1, GL_FALSE, m4);
+    GLfloat m3[9];
+    for (int i = 0; i < 9; ++i) m3[i] = static_cast<GLfloat>(o.normal_matrix[i / 3][i % 3]);
+    gl.UniformMatrix3fv(location(p, gl, "uNormalMatrix"), 1, GL_FALSE, m3);
+    const Material& mat = *o.material;
+    set_vec3(p, "uMaterial.ambient", mat.ambient);
+    const GLfloat diffuse[4] = {static_cast<GLfloat>(mat.diffuse.r),
+                                static_cast<GLfloat>(mat.diffuse.g),
+                                static_cast<GLfloat>(mat.diffuse.b),
+                                static_cast<GLfloat>(mat.diffuse.a)};
+    gl.Uniform4fv(location(p, gl, "uMaterial.diffuse"), 1, diffuse);
+    set_vec3(p, "uMaterial.specular", mat.specular);
+    set_float(p, "uMaterial.shininess", mat.shininess);
+    set_vec3(p, "uMaterial.emission", mat.emission);
+    set_lights(p, frame, scene);
+
+    const GLenum mode = o.polygon_mode == PolygonMode::line    ? GL_LINE
+                        : o.polygon_mode == PolygonMode::point ? GL_POINT
+                                                               : GL_FILL;
+    gl.PolygonMode(GL_FRONT_AND_BACK, mode);
+    GpuMesh& g = *mesh.value();
+    gl.BindVertexArray(g.vao.get());
+    auto draw = [&] {
+      if (g.indices)
+        gl.DrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
+      else
+        gl.DrawArrays(GL_TRIANGLES, 0, g.count);
+    };
+    if (o.blended) {
+      // Without depth writes, a closed object blends correctly when its far side is drawn
+      // before its near side.
+      gl.Enable(GL_CULL_FACE);
+      gl.CullFace(GL_FRONT);
+      draw();
+      gl.CullFace(GL_BACK);
+      draw();
+      gl.Disable(GL_CULL_FACE);
+    } else {
+      draw();
+    }
+    stats.triangles += g.triangles;
+    return Ok{};
+  }
+
+  Result<RenderOutput> render(const Scene& scene, const RenderOptions& options) {
+    RenderOutput out;
+    RenderStats& stats = out.stats;
+    const auto t_scene = Clock::now();
+    auto frame = detail::prepare_frame(scene);
+    if (!frame) return frame.error();
+    if (scene.msaa > context->max_samples())
+      return make_error(ErrorCode::limit_exceeded,
+                        "msaa " + std::to_string(scene.msaa) + " is more than this context's " +
+                            std::to_string(context->max_samples()) + " samples",
+                        "/msaa");
+    if (scene.width > context->max_image_size() || scene.height > context->max_image_size())
+      return make_error(ErrorCode::limit_exceeded,
+                        "the image is larger than this context's maximum of " +
+                            std::to_string(context->max_image_size()) + " pixels per side",
+                        scene.width > context->max_image_size() ? "/width" : "/height");
+    stats.scene_ms += ms_since(t_scene);
+
+    if (std::string e = gl::drain_errors(gl); !e.empty())
+      return gl_failure("GL errors were pending before the render: " + e);
+    if (auto s = ensure_target(scene.width, scene.height, scene.msaa, options.float_output); !s)
+      return s.error();
+
+    const auto t_draw0 = Clock::now();
+    reset_state(scene);
+    gl.ClearColor(static_cast<GLfloat>(scene.background.r),
+                  static_cast<GLfloat>(scene.background.g),
+                  static_cast<GLfloat>(scene.background.b),
+                  static_cast<GLfloat>(scene.background.a));
+    gl.ClearDepth(1.0);
+    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+    const detail::Frame& f = frame.value();
+    double setup_ms = 0;  // compile + upload inside the draw loop, not draw time
+    for (std::size_t i = 0; i < f.objects.size(); ++i) {
+      if (i == f.first_blended) {
+        gl.Enable(GL_BLEND);
+        gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE,
+                             GL_ONE_MINUS_SRC_ALPHA);
+        gl.DepthMask(GL_FALSE);
+      }
+      const double before = stats.compile_ms + stats.upload_ms + stats.scene_ms;
+      if (auto s = draw_object(f.objects[i], f, scene, stats); !s) return s.error();
+      setup_ms += stats.compile_ms + stats.upload_ms + stats.scene_ms - before;
+    }
+    gl.BindVertexArray(0);
+    gl.DepthMask(GL_TRUE);
+    gl.Disable(GL_BLEND);
+    gl.PolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+
+    GLuint read_fbo = target.draw_fbo.get();
+    if (target.samples > 1) {
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, target.draw_fbo.get());
+      gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, target.resolve_fbo.get());
+      gl.BlitFramebuffer(0, 0, scene.width, scene.height, 0, 0, scene.width, scene.height,
+                         GL_COLOR_BUFFER_BIT, GL_NEAREST);
+      read_fbo = target.resolve_fbo.get();
+    }
+    gl.Finish();
+    stats.draw_ms = std::max(0.0, ms_since(t_draw0) - setup_ms);
+
+    const auto t_read = Clock::now();
+    gl.BindFramebuffer(GL_FRAMEBUFFER, read_fbo);
+    gl.ReadBuffer(GL_COLOR_ATTACHMENT0);
+    gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
+    const std::size_t w = static_cast<std::size_t>(scene.width);
+    const std::size_t h = static_cast<std::size_t>(scene.height);
+    out.image.width = scene.width;
+    out.image.height = scene.height;
+    out.image.rgba.resize(w * h * 4);
+    if (options.float_output) {
+      std::vector<float> raw(w * h * 4);
+      gl.ReadPixels(0, 0, scene.width, scene.height, GL_RGBA, GL_FLOAT, raw.data());
+      out.float_image.width = scene.width;
+      out.float_image.height = scene.height;
+      out.float_image.rgba.resize(raw.size());
+      for (std::size_t y = 0; y < h; ++y)
+        for (std::size_t i = 0; i < w * 4; ++i)
+          out.float_image.rgba[y * w * 4 + i] = raw[(h - 1 - y) * w * 4 + i];
+      out.image = quantize(out.float_image);
+    } else {
+      std::vector<std::uint8_t> raw(w * h * 4);
+      gl.ReadPixels(0, 0, scene.width, scene.height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+      for (std::size_t y = 0; y < h; ++y)
+        std::memcpy(&out.image.rgba[y * w * 4], &raw[(h - 1 - y) * w * 4], w * 4);
+    }
+    gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
+    stats.readback_ms = ms_since(t_read);
+    if (std::string e = gl::drain_errors(gl); !e.empty())
+      return gl_failure("the render raised GL errors: " + e);
+    return out;
+  }
+};
+
+Renderer::Renderer(Context& context) : impl_(std::make_unique<Impl>(context)) {}
+Renderer::~Renderer() = default;
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+
+Result<RenderOutput> Renderer::render(const Scene& scene, const RenderOptions& options) {
+  return impl_->render(scene, options);
+}
+std::size_t Renderer::cached_programs() const { return impl_->programs.size(); }
+std::size_t Renderer::cached_meshes() const { return impl_->meshes.size(); }
+
+}  // namespace shadepipe

@@ -1,0 +1,34 @@
+// Shader variants of the built-in models. A FeatureKey says exactly what a draw needs
+// (shading mode, reflection model, how many lights of each type, whether any specular term
+// can be non-zero); it becomes a #define preamble (documented in shaders/README.md) and is
+// the key of the program cache, so a one-light scene runs a one-light shader.
+#pragma once
+
+#include <compare>
+#include <cstdint>
+#include <string>
+
+#include <shadepipe/scene.hpp>
+
+namespace shadepipe::detail {
+
+struct FeatureKey {
+  Shading shading = Shading::phong;
+  Reflection reflection = Reflection::blinn_phong;
+  std::uint16_t point_lights = 0;
+  std::uint16_t parallel_lights = 0;
+  std::uint16_t spot_lights = 0;
+  bool specular = true;
+  /// Pipeline state rather than GLSL: blended objects draw without depth writes in two
+  /// culled passes. Kept in the key so statistics and caches see the whole variant.
+  bool blended = false;
+
+  auto operator<=>(const FeatureKey&) const = default;
+
+  /// The #define lines for this key (after the #version line).
+  std::string preamble() const;
+  /// A short human-readable name, e.g. "phong/blinn/p1d0s0/spec".
+  std::string name() const;
+};
+
+}  // namespace shadepipe::detail

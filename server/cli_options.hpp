@@ -1,0 +1,31 @@
+// Options shared by the commands that create a context and accept requests: backend choice
+// and request limits. One parser, so `render`, `info` and `serve` spell them the same way.
+#pragma once
+
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include <shadepipe/context.hpp>
+
+#include "json_text.hpp"
+#include "request.hpp"
+
+namespace shadepipe::server {
+
+struct CommonOptions {
+  ContextOptions context;
+  RequestLimits limits;
+  JsonLimits json;
+};
+
+/// Help text for the options CommonOptions understands.
+extern const char* const kCommonOptionsHelp;
+
+/// If args[i] is one of the common options, consumes it (and its value), advancing i, and
+/// returns true. On a malformed value returns true and sets `error`.
+bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& options,
+                         std::string& error);
+
+}  // namespace shadepipe::server

@@ -1,0 +1,128 @@
+// The modified Phong reflection model of SPEC section 2, in eye space. Shared by the
+// vertex stage (gouraud, flat) and the fragment stage (phong). Every extreme has the answer
+// api/NUMERICS.md gives, identical to the float64 reference (render/src/lighting.hpp).
+
+struct SpMaterial {
+  vec3 ambient;
+  vec4 diffuse;
+  vec3 specular;
+  float shininess;
+  vec3 emission;
+};
+uniform SpMaterial uMaterial;
+uniform vec3 uGlobalAmbient;
+
+#if SP_NUM_POINT > 0
+struct SpPointLight {
+  vec3 position;
+  vec3 ambient;
+  vec3 diffuse;
+  vec3 specular;
+  vec3 attenuation;
+};
+uniform SpPointLight uPoint[SP_NUM_POINT];
+#endif
+
+#if SP_NUM_PARALLEL > 0
+struct SpParallelLight {
+  vec3 direction;  // unit, towards the light
+  vec3 ambient;
+  vec3 diffuse;
+  vec3 specular;
+};
+uniform SpParallelLight uParallel[SP_NUM_PARALLEL];
+#endif
+
+#if SP_NUM_SPOT > 0
+struct SpSpotLight {
+  vec3 position;
+  vec3 axis;  // unit
+  float cos_cutoff;
+  float exponent;
+  vec3 ambient;
+  vec3 diffuse;
+  vec3 specular;
+  vec3 attenuation;
+};
+uniform SpSpotLight uSpot[SP_NUM_SPOT];
+#endif
+
+// x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time
+// and 1 when constant-folded), so it is never evaluated.
+float sp_powz(float x, float e) {
+  if (e == 0.0) return 1.0;
+  if (x <= 0.0) return 0.0;
+  return pow(x, e);
+}
+
+// Diffuse + specular of one light, before spot and attenuation.
+vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
+  float ndotl = dot(N, L);
+  vec3 c = uMaterial.diffuse.rgb * Ld * max(ndotl, 0.0);
+#if SP_SPECULAR
+  if (ndotl > 0.0) {
+#if SP_REFLECTION_BLINN
+    vec3 h = L + V;
+    float hlen = length(h);
+    if (hlen > 1e-6)  // L = -V leaves H undefined: the documented limit is no highlight
+      c += uMaterial.specular * Ls * sp_powz(max(dot(N, h / hlen), 0.0), uMaterial.shininess);
+#else
+    vec3 r = 2.0 * ndotl * N - L;
+    c += uMaterial.specular * Ls * sp_powz(max(dot(r, V), 0.0), uMaterial.shininess);
+#endif
+  }
+#endif
+  return c;
+}
+
+// Direction to a positional light and its distance; a light on the surface point itself
+// (relative to the distance from the eye, so the rule is scale-invariant) shines along N.
+vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
+  vec3 lv = P - p;
+  d = length(lv);
+  if (d <= 1e-6 * length(p)) {
+    d = 0.0;
+    return N;
+  }
+  return lv / d;
+}
+
+// 1 / (c0 + c1 d + c2 d^2), saturating at 1e30 where the denominator vanishes.
+float sp_attenuation(vec3 c, float d) { return 1.0 / max(c.x + c.y * d + c.z * d * d, 1e-30); }
+
+vec3 sp_shade(vec3 p, vec3 n) {
+  float plen = length(p);
+  vec3 V = plen > 0.0 ? -p / plen : vec3(0.0, 0.0, 1.0);
+  float nlen = length(n);
+  vec3 N = nlen > 1e-20 ? n / nlen : V;  // a degenerate normal faces the viewer
+  vec3 I = uMaterial.emission + uMaterial.ambient * uGlobalAmbient;
+#if SP_NUM_POINT > 0
+  for (int i = 0; i < SP_NUM_POINT; ++i) {
+    float d;
+    vec3 L = sp_to_light(uPoint[i].position, p, N, d);
+    I += uMaterial.ambient * uPoint[i].ambient;
+    I += sp_attenuation(uPoint[i].attenuation, d) *
+         sp_direct(N, V, L, uPoint[i].diffuse, uPoint[i].specular);
+  }
+#endif
+#if SP_NUM_PARALLEL > 0
+  for (int i = 0; i < SP_NUM_PARALLEL; ++i) {
+    I += uMaterial.ambient * uParallel[i].ambient;
+    I += sp_direct(N, V, uParallel[i].direction, uParallel[i].diffuse, uParallel[i].specular);
+  }
+#endif
+#if SP_NUM_SPOT > 0
+  for (int i = 0; i < SP_NUM_SPOT; ++i) {
+    float d;
+    vec3 L = sp_to_light(uSpot[i].position, p, N, d);
+    I += uMaterial.ambient * uSpot[i].ambient;
+    float cos_phi = dot(-L, uSpot[i].axis);
+    float spot = cos_phi >= uSpot[i].cos_cutoff ? sp_powz(max(cos_phi, 0.0), uSpot[i].exponent)
+                                                : 0.0;
+    // (spot * att) first: both finite, so a zero factor can never meet an infinity.
+    I += (spot * sp_attenuation(uSpot[i].attenuation, d)) *
+         sp_direct(N, V, L, uSpot[i].diffuse, uSpot[i].specular);
+  }
+#endif
+  return I;
+}
