@@ -48,11 +48,12 @@ uniform SpSpotLight uSpot[SP_NUM_SPOT];
 #endif
 
 // x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time
-// and 1 when constant-folded), so it is never evaluated.
+// and 1 when constant-folded), so it is never evaluated. Bases are cosines: a rounding
+// excess over 1 is clamped so that a huge exponent cannot blow it up.
 float sp_powz(float x, float e) {
   if (e == 0.0) return 1.0;
   if (x <= 0.0) return 0.0;
-  return pow(x, e);
+  return pow(min(x, 1.0), e);
 }
 
 // Diffuse + specular of one light, before spot and attenuation.

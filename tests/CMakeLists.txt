@@ -22,6 +22,8 @@ if(gl_sources)
     GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
   target_compile_definitions(shadepipe_gl_tests PRIVATE
     SHADEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    SHADEPIPE_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+    SHADEPIPE_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+    SHADEPIPE_BIN="$<TARGET_FILE:shadepipe>")
+  add_dependencies(shadepipe_gl_tests shadepipe)
   gtest_discover_tests(shadepipe_gl_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS gl)
 endif()
