@@ -1,0 +1,371 @@
+// PNG writer and reader.
+//
+// Why our own writer: every render ends in a PNG encode, and libpng's writer (zlib, one
+// filter choice per row through callbacks) costs several times what the render itself does
+// on small scenes. The format needed here is tiny: signature, IHDR, one IDAT holding the
+// filtered scanlines compressed as one zlib stream by libdeflate, IEND. The scanlines are
+// filtered into one buffer (no per-row allocations), the filters work on eight bytes at a
+// time without data-dependent branches, and the output vector is allocated once at its
+// exact size. Fresh multi-megabyte buffers cost about as much in page faults as the
+// compression itself, so PngEncoder keeps its buffers and compressor between calls;
+// encode_png is a one-shot PngEncoder.
+//
+// Reading is rare (tests, compare baselines, glTF textures) and has to accept every PNG
+// variant, so it goes through libpng's simplified API, which also turns its longjmp-based
+// errors into return codes.
+#include <shadepipe/png.hpp>
+
+#include <libdeflate.h>
+#include <png.h>
+
+#include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <string>
+
+namespace shadepipe {
+namespace {
+
+constexpr std::array<std::uint8_t, 8> kSignature = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+
+/// Largest chunk length the format allows (2^31 - 1).
+constexpr std::size_t kMaxChunk = 0x7fffffff;
+
+/// PNG filter type bytes.
+enum FilterType : std::uint8_t { kNone = 0, kSub = 1, kUp = 2, kAverage = 3, kPaeth = 4 };
+
+void put_u32(std::uint8_t* p, std::uint32_t v) {
+  p[0] = static_cast<std::uint8_t>(v >> 24);
+  p[1] = static_cast<std::uint8_t>(v >> 16);
+  p[2] = static_cast<std::uint8_t>(v >> 8);
+  p[3] = static_cast<std::uint8_t>(v);
+}
+
+/// Writes the 8 bytes of a chunk header (length, type) at p.
+void put_chunk_header(std::uint8_t* p, std::size_t length, const char (&type)[5]) {
+  put_u32(p, static_cast<std::uint32_t>(length));
+  std::memcpy(p + 4, type, 4);
+}
+
+/// Writes the CRC of the chunk whose header starts at p and whose data is `length` bytes.
+void put_chunk_crc(std::uint8_t* p, std::size_t length) {
+  put_u32(p + 8 + length, libdeflate_crc32(0, p + 4, length + 4));
+}
+
+/// Appends a whole chunk (header, data, CRC) to out.
+void append_chunk(std::vector<std::uint8_t>& out, const char (&type)[5], const std::uint8_t* data,
+                  std::size_t length) {
+  const std::size_t at = out.size();
+  out.resize(at + 12 + length);
+  put_chunk_header(out.data() + at, length, type);
+  if (length > 0) std::memcpy(out.data() + at + 8, data, length);
+  put_chunk_crc(out.data() + at, length);
+}
+
+// Eight bytes at a time in a 64-bit word (SWAR): portable, and fast at -O2, where GCC does
+// not vectorise loops whose pointers might alias. Byte lanes never interact, so the results
+// do not depend on endianness.
+using Word = std::uint64_t;
+constexpr Word kHigh = 0x8080808080808080ull;
+constexpr Word kLow7 = 0x7f7f7f7f7f7f7f7full;
+
+Word load(const std::uint8_t* p) {
+  Word w = 0;
+  std::memcpy(&w, p, sizeof w);
+  return w;
+}
+
+void store(std::uint8_t* p, Word w) {
+  std::memcpy(p, &w, sizeof w);
+}
+
+/// Byte-wise a - b modulo 256 (no borrow crosses a byte).
+Word sub_bytes(Word a, Word b) {
+  return ((a | kHigh) - (b & ~kHigh)) ^ ((a ^ ~b) & kHigh);
+}
+
+/// Byte-wise floor((a + b) / 2).
+Word avg_bytes(Word a, Word b) {
+  return (a & b) + (((a ^ b) >> 1) & kLow7);
+}
+
+/// True when every alpha byte is 255: ANDs two pixels at a time, no branch per pixel.
+bool all_opaque(const std::uint8_t* rgba, std::size_t pixels) {
+  static constexpr std::uint8_t kAlphaBytes[8] = {0, 0, 0, 0xff, 0, 0, 0, 0xff};
+  const Word alpha = load(kAlphaBytes);
+  const std::size_t words = pixels / 2;
+  constexpr std::size_t kBlock = 2048;  // words per early-out check
+  for (std::size_t start = 0; start < words; start += kBlock) {
+    const std::size_t end = std::min(words, start + kBlock);
+    Word acc = ~Word{0};
+    for (std::size_t i = start; i < end; ++i) acc &= load(rgba + 8 * i);
+    if ((acc & alpha) != alpha) return false;
+  }
+  return pixels % 2 == 0 || rgba[4 * pixels - 1] == 0xff;
+}
+
+void filter_sub(const std::uint8_t* cur, std::size_t n, std::size_t bpp, std::uint8_t* out) {
+  std::size_t i = 0;
+  for (; i < bpp && i < n; ++i) out[i] = cur[i];
+  for (; i + 8 <= n; i += 8) store(out + i, sub_bytes(load(cur + i), load(cur + i - bpp)));
+  for (; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - cur[i - bpp]);
+}
+
+void filter_up(const std::uint8_t* cur, const std::uint8_t* prev, std::size_t n,
+               std::uint8_t* out) {
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) store(out + i, sub_bytes(load(cur + i), load(prev + i)));
+  for (; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - prev[i]);
+}
+
+void filter_average(const std::uint8_t* cur, const std::uint8_t* prev, std::size_t n,
+                    std::size_t bpp, std::uint8_t* out) {
+  std::size_t i = 0;
+  for (; i < bpp && i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - (prev[i] >> 1));
+  for (; i + 8 <= n; i += 8)
+    store(out + i, sub_bytes(load(cur + i), avg_bytes(load(cur + i - bpp), load(prev + i))));
+  for (; i < n; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - ((cur[i - bpp] + prev[i]) >> 1));
+}
+
+void filter_paeth(const std::uint8_t* cur, const std::uint8_t* prev, std::size_t n, std::size_t bpp,
+                  std::uint8_t* out) {
+  // For the first pixel left and upper-left are 0, so the predictor is the byte above.
+  for (std::size_t i = 0; i < bpp; ++i) out[i] = static_cast<std::uint8_t>(cur[i] - prev[i]);
+  for (std::size_t i = bpp; i < n; ++i) {
+    const int a = cur[i - bpp];
+    const int b = prev[i];
+    const int c = prev[i - bpp];
+    const int pa = std::abs(b - c);
+    const int pb = std::abs(a - c);
+    const int pc = std::abs(a + b - 2 * c);
+    const int pred = (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c);
+    out[i] = static_cast<std::uint8_t>(cur[i] - pred);
+  }
+}
+
+/// libpng's heuristic: the sum of the filtered bytes read as signed magnitudes.
+std::uint64_t signed_abs_sum(const std::uint8_t* p, std::size_t n) {
+  constexpr Word kOnes = 0x0101010101010101ull;
+  constexpr Word kEvenBytes = 0x00ff00ff00ff00ffull;
+  std::uint64_t sum = 0;
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    const Word w = load(p + i);
+    const Word negative = ((w & kHigh) >> 7) * 0xff;             // 0xff in each byte >= 128
+    const Word magnitude = (w ^ negative) + (negative & kOnes);  // 256 - x there; no carry
+    const Word pairs = (magnitude & kEvenBytes) + ((magnitude >> 8) & kEvenBytes);
+    sum += (pairs * 0x0001000100010001ull) >> 48;  // the four 16-bit lanes, at most 1024
+  }
+  for (; i < n; ++i) sum += static_cast<std::uint32_t>(std::abs(static_cast<std::int8_t>(p[i])));
+  return sum;
+}
+
+/// Filters one scanline into out (the filter-type byte first, then n bytes).
+/// `scratch` holds 4 * n bytes for the adaptive candidates.
+void filter_row(PngFilter filter, const std::uint8_t* cur, const std::uint8_t* prev, std::size_t n,
+                std::size_t bpp, std::uint8_t* out, std::uint8_t* scratch) {
+  switch (filter) {
+    case PngFilter::none:
+      out[0] = kNone;
+      std::memcpy(out + 1, cur, n);
+      return;
+    case PngFilter::up:
+      out[0] = kUp;
+      filter_up(cur, prev, n, out + 1);
+      return;
+    case PngFilter::paeth:
+      out[0] = kPaeth;
+      filter_paeth(cur, prev, n, bpp, out + 1);
+      return;
+    case PngFilter::adaptive: {
+      const std::uint8_t* cand[5] = {cur, scratch, scratch + n, scratch + 2 * n, scratch + 3 * n};
+      filter_sub(cur, n, bpp, scratch);
+      filter_up(cur, prev, n, scratch + n);
+      filter_average(cur, prev, n, bpp, scratch + 2 * n);
+      filter_paeth(cur, prev, n, bpp, scratch + 3 * n);
+      int best = kNone;
+      std::uint64_t best_sum = signed_abs_sum(cand[kNone], n);
+      for (int f = kSub; f <= kPaeth; ++f) {
+        const std::uint64_t sum = signed_abs_sum(cand[f], n);
+        if (sum < best_sum) {
+          best_sum = sum;
+          best = f;
+        }
+      }
+      out[0] = static_cast<std::uint8_t>(best);
+      std::memcpy(out + 1, cand[best], n);
+      return;
+    }
+  }
+}
+
+/// Drops the alpha bytes. Each pixel but the last is one 4-byte copy whose fourth byte the
+/// next pixel overwrites, so the loop never writes past the row.
+void rgba_to_rgb(const std::uint8_t* src, std::size_t pixels, std::uint8_t* dst) {
+  for (std::size_t i = 0; i + 1 < pixels; ++i) std::memcpy(dst + 3 * i, src + 4 * i, 4);
+  std::memcpy(dst + 3 * (pixels - 1), src + 4 * (pixels - 1), 3);
+}
+
+struct CompressorDeleter {
+  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
+};
+
+/// A growable byte buffer that is never zero-filled: every byte the encoder reads it has
+/// written first, and untouched pages of a fresh allocation are never faulted in (the zlib
+/// buffer is sized for the worst case but the stream usually fills a small part of it).
+class Scratch {
+ public:
+  std::uint8_t* get(std::size_t n) {
+    if (n > size_) {
+      data_ = std::make_unique_for_overwrite<std::uint8_t[]>(n);
+      size_ = n;
+    }
+    return data_.get();
+  }
+
+ private:
+  std::unique_ptr<std::uint8_t[]> data_;
+  std::size_t size_ = 0;
+};
+
+Error encode_error(std::string message) {
+  return make_error(ErrorCode::image_encode, std::move(message));
+}
+
+Error decode_error(std::string message) {
+  return make_error(ErrorCode::image_decode, std::move(message));
+}
+
+Status check(const Image& image, const PngOptions& options) {
+  if (image.width < 1 || image.height < 1)
+    return encode_error("cannot encode a " + std::to_string(image.width) + " x " +
+                        std::to_string(image.height) + " image: both sizes must be at least 1");
+  const auto w = static_cast<std::uint64_t>(image.width);
+  const auto h = static_cast<std::uint64_t>(image.height);
+  // Both are below 2^31, so w * h * 4 fits in 64 bits.
+  if (image.rgba.size() != w * h * 4)
+    return encode_error("image data has " + std::to_string(image.rgba.size()) + " bytes, but a " +
+                        std::to_string(w) + " x " + std::to_string(h) + " RGBA image needs " +
+                        std::to_string(w * h * 4));
+  if (options.compression < 0 || options.compression > 12)
+    return encode_error("PNG compression level " + std::to_string(options.compression) +
+                        " is out of range: use 0 (stored) to 12 (smallest)");
+  return Ok{};
+}
+
+}  // namespace
+
+struct PngEncoder::State {
+  std::unique_ptr<libdeflate_compressor, CompressorDeleter> compressor;
+  int level = -1;
+  Scratch filtered;  // filtered scanlines, each led by its filter-type byte: the zlib input
+  Scratch zlib;      // the compressed stream
+  std::vector<std::uint8_t> rows;  // zero row, RGB rows, adaptive candidates
+};
+
+PngEncoder::PngEncoder() : state_(std::make_unique<State>()) {}
+PngEncoder::~PngEncoder() = default;
+PngEncoder::PngEncoder(PngEncoder&&) noexcept = default;
+PngEncoder& PngEncoder::operator=(PngEncoder&&) noexcept = default;
+
+Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
+                                                     const PngOptions& options) {
+  if (auto st = check(image, options); !st) return st.error();
+  if (!state_) state_ = std::make_unique<State>();  // moved from: usable again
+  State& s = *state_;
+
+  const auto pixels_per_row = static_cast<std::size_t>(image.width);
+  const auto rows = static_cast<std::size_t>(image.height);
+  const bool rgb = options.allow_rgb && all_opaque(image.rgba.data(), image.rgba.size() / 4);
+  const std::size_t bpp = rgb ? 3 : 4;
+  const std::size_t row_bytes = pixels_per_row * bpp;
+  const std::size_t stride = row_bytes + 1;
+  const std::size_t filtered_size = stride * rows;
+
+  // Row 0's "previous row" is all zeros; RGB rows are converted into a pair of rows;
+  // adaptive filtering tries its four filtered candidates in four more.
+  const std::size_t extra_rows = (rgb ? 2 : 0) + (options.filter == PngFilter::adaptive ? 4 : 0);
+  s.rows.assign(row_bytes, 0);
+  s.rows.resize(row_bytes * (1 + extra_rows));
+  const std::uint8_t* zero_row = s.rows.data();
+  std::uint8_t* rgb_rows = s.rows.data() + row_bytes;
+  std::uint8_t* candidates = rgb_rows + (rgb ? 2 * row_bytes : 0);
+
+  std::uint8_t* filtered = s.filtered.get(filtered_size);
+  const std::uint8_t* prev = zero_row;
+  for (std::size_t y = 0; y < rows; ++y) {
+    const std::uint8_t* src = image.rgba.data() + y * pixels_per_row * 4;
+    const std::uint8_t* cur = src;
+    if (rgb) {
+      std::uint8_t* dst = rgb_rows + (y % 2) * row_bytes;
+      rgba_to_rgb(src, pixels_per_row, dst);
+      cur = dst;
+    }
+    filter_row(options.filter, cur, prev, row_bytes, bpp, filtered + y * stride, candidates);
+    prev = cur;
+  }
+
+  if (!s.compressor || s.level != options.compression) {
+    s.compressor.reset(libdeflate_alloc_compressor(options.compression));
+    s.level = s.compressor ? options.compression : -1;
+    if (!s.compressor) return encode_error("out of memory allocating the PNG compressor");
+  }
+  const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);
+  std::uint8_t* zlib = s.zlib.get(bound);
+  const std::size_t zlen =
+      libdeflate_zlib_compress(s.compressor.get(), filtered, filtered_size, zlib, bound);
+  if (zlen == 0) return encode_error("libdeflate could not compress the image");
+
+  // A chunk holds at most 2^31 - 1 bytes: a larger stream goes over consecutive IDATs.
+  const std::size_t idat_chunks = (zlen + kMaxChunk - 1) / kMaxChunk;
+  constexpr std::size_t kIhdrChunk = 12 + 13;
+  std::vector<std::uint8_t> out;
+  out.reserve(kSignature.size() + kIhdrChunk + 12 * idat_chunks + zlen + 12);
+  out.assign(kSignature.begin(), kSignature.end());
+
+  std::uint8_t ihdr[13];
+  put_u32(ihdr, static_cast<std::uint32_t>(image.width));
+  put_u32(ihdr + 4, static_cast<std::uint32_t>(image.height));
+  ihdr[8] = 8;            // bit depth
+  ihdr[9] = rgb ? 2 : 6;  // colour type: truecolour, or truecolour with alpha
+  ihdr[10] = 0;           // compression method: deflate
+  ihdr[11] = 0;           // filter method: adaptive (per-row filter types)
+  ihdr[12] = 0;           // no interlace
+  append_chunk(out, "IHDR", ihdr, sizeof ihdr);
+  for (std::size_t at = 0; at < zlen; at += kMaxChunk)
+    append_chunk(out, "IDAT", zlib + at, std::min(kMaxChunk, zlen - at));
+  append_chunk(out, "IEND", nullptr, 0);
+  return out;
+}
+
+Result<std::vector<std::uint8_t>> encode_png(const Image& image, const PngOptions& options) {
+  return PngEncoder().encode(image, options);
+}
+
+Result<Image> decode_png(std::span<const std::uint8_t> bytes) {
+  if (bytes.empty()) return decode_error("no PNG data: the input is empty");
+  png_image png{};
+  png.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_memory(&png, bytes.data(), bytes.size()))
+    return decode_error(std::string("not a readable PNG: ") + png.message);
+  if (std::uint64_t{png.width} * png.height > kMaxDecodePixels) {
+    const std::string message = "PNG of " + std::to_string(png.width) + " x " +
+                                std::to_string(png.height) + " pixels is larger than " +
+                                std::to_string(kMaxDecodePixels) + " pixels";
+    png_image_free(&png);
+    return decode_error(message);
+  }
+  png.format = PNG_FORMAT_RGBA;
+  Image image;
+  image.width = static_cast<int>(png.width);
+  image.height = static_cast<int>(png.height);
+  image.rgba.resize(PNG_IMAGE_SIZE(png));
+  // finish_read frees the png_image's internals whether it succeeds or not.
+  if (!png_image_finish_read(&png, nullptr, image.rgba.data(), 0, nullptr))
+    return decode_error(std::string("corrupt PNG: ") + png.message);
+  return image;
+}
+
+}  // namespace shadepipe
