@@ -8,7 +8,8 @@ namespace shadepipe::server {
 const char* const kCommonOptionsHelp =
     R"(Context:
   --backend NAME      auto (default), egl-device, egl-surfaceless or osmesa; auto tries
-                      them in that order and reports which one served
+                      them in that order and reports which one served. `reference`
+                      renders with the float64 CPU reference renderer instead (no GL)
   --device N          EGL device index for egl-device (default 0; see `shadepipe info`)
 Limits (a request past one gets a limit_exceeded error naming the field):
   --max-width N       largest image width (default 8192)
@@ -55,6 +56,10 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
   if (name == "--backend") {
     auto v = value();
     if (!v) return true;
+    if (*v == "reference") {
+      options.reference = true;
+      return true;
+    }
     auto b = parse_backend(*v);
     if (!b)
       error = b.error().message;

@@ -16,6 +16,8 @@ namespace shadepipe::server {
 
 struct CommonOptions {
   ContextOptions context;
+  /// `--backend reference`: render with the float64 CPU reference renderer, no GL context.
+  bool reference = false;
   RequestLimits limits;
   JsonLimits json;
 };

@@ -106,7 +106,9 @@ int run_render(std::span<char*> args) {
                    "`shadepipe render` only renders; use `shadepipe info` for op info", "/op"),
         source);
 
-  auto service = RenderService::create(common.context);
+  if (common.reference) request->backend = "reference";
+  const bool needs_gl = request->backend != "reference";
+  auto service = RenderService::create(common.context, needs_gl);
   if (!service) return fail(service.error(), source);
   auto result = service.value()->render(request.value());
   if (!result) return fail(result.error(), source);
@@ -126,7 +128,8 @@ int run_render(std::span<char*> args) {
     std::fprintf(stderr, "shadepipe: wrote %s (%dx%d, %zu bytes) with backend %s (%s) in %.0f ms\n",
                  output == "-" ? "the PNG to stdout" : output.c_str(), result->width,
                  result->height, result->png.size(), result->backend.c_str(),
-                 service.value()->context().gl_renderer().c_str(), total);
+                 needs_gl ? service.value()->context()->gl_renderer().c_str() : "float64 CPU",
+                 total);
   }
   if (stats) {
     const RenderStats& s = result->stats;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <shadepipe/context.hpp>
+#include <shadepipe/png.hpp>
 #include <shadepipe/renderer.hpp>
 
 #include "request.hpp"
@@ -25,16 +26,20 @@ struct RenderResult {
 
 class RenderService {
  public:
-  /// Creates the GL context now (so start-up failures surface at once).
-  static Result<std::unique_ptr<RenderService>> create(const ContextOptions& options);
+  /// Creates the GL context now (so start-up failures surface at once), unless
+  /// `with_context` is false: then only "backend": "reference" requests can be served.
+  static Result<std::unique_ptr<RenderService>> create(const ContextOptions& options,
+                                                       bool with_context = true);
 
   Result<RenderResult> render(const Request& request);
-  Context& context() { return *context_; }
+  /// The GL context, or nullptr when created without one.
+  Context* context() { return context_.get(); }
 
  private:
-  RenderService(std::unique_ptr<Context> context);
+  explicit RenderService(std::unique_ptr<Context> context);
   std::unique_ptr<Context> context_;
-  Renderer renderer_;
+  std::unique_ptr<Renderer> renderer_;
+  PngEncoder encoder_;  ///< keeps its buffers warm between requests
 };
 
 }  // namespace shadepipe::server

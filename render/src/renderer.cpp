@@ -69,13 +69,11 @@ struct Renderer::Impl {
     if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir = dir;
   }
 
-  Error gl_failure(const std::string& what) {
-    return make_error(ErrorCode::gl_error, what);
-  }
+  Error gl_failure(const std::string& what) { return make_error(ErrorCode::gl_error, what); }
 
   Status ensure_target(int w, int h, int samples, bool is_float) {
-    if (target.draw_fbo && target.width == w && target.height == h &&
-        target.samples == samples && target.is_float == is_float)
+    if (target.draw_fbo && target.width == w && target.height == h && target.samples == samples &&
+        target.is_float == is_float)
       return Ok{};
     target = Target{};
     const GLenum color_format = is_float ? GL_RGBA32F : GL_RGBA8;
@@ -153,8 +151,8 @@ struct Renderer::Impl {
     auto frag = detail::shader_source("builtin_fragment.glsl", shader_dir);
     for (auto* r : {&lighting, &vert, &frag})
       if (!*r) return r->error();
-    const std::string head = "#version 330 core\n" + key.preamble() + "#line 1 1\n" +
-                             lighting.value() + "\n#line 1 2\n";
+    const std::string head =
+        "#version 330 core\n" + key.preamble() + "#line 1 1\n" + lighting.value() + "\n#line 1 2\n";
     auto vs = compile(GL_VERTEX_SHADER, head + vert.value());
     if (!vs) return vs.error();
     auto fs = compile(GL_FRAGMENT_SHADER, head + frag.value());
@@ -242,8 +240,8 @@ struct Renderer::Impl {
       g.indices = gl::Buffer::create(gl);
       gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.get());
       gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
-                    static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)),
-                    indices.data(), GL_STATIC_DRAW);
+                    static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data(),
+                    GL_STATIC_DRAW);
       g.count = static_cast<GLsizei>(indices.size());
     } else {
       g.count = static_cast<GLsizei>(vertices.size() / 9);
@@ -358,10 +356,9 @@ struct Renderer::Impl {
     gl.UniformMatrix3fv(location(p, gl, "uNormalMatrix"), 1, GL_FALSE, m3);
     const Material& mat = *o.material;
     set_vec3(p, "uMaterial.ambient", mat.ambient);
-    const GLfloat diffuse[4] = {static_cast<GLfloat>(mat.diffuse.r),
-                                static_cast<GLfloat>(mat.diffuse.g),
-                                static_cast<GLfloat>(mat.diffuse.b),
-                                static_cast<GLfloat>(mat.diffuse.a)};
+    const GLfloat diffuse[4] = {
+        static_cast<GLfloat>(mat.diffuse.r), static_cast<GLfloat>(mat.diffuse.g),
+        static_cast<GLfloat>(mat.diffuse.b), static_cast<GLfloat>(mat.diffuse.a)};
     gl.Uniform4fv(location(p, gl, "uMaterial.diffuse"), 1, diffuse);
     set_vec3(p, "uMaterial.specular", mat.specular);
     set_float(p, "uMaterial.shininess", mat.shininess);
@@ -382,13 +379,15 @@ struct Renderer::Impl {
     };
     if (o.blended) {
       // Without depth writes, a closed object blends correctly when its far side is drawn
-      // before its near side.
+      // before its near side. A mirroring transform turns its winding around.
+      gl.FrontFace(glm::determinant(glm::dmat3(o.model_view)) < 0.0 ? GL_CW : GL_CCW);
       gl.Enable(GL_CULL_FACE);
       gl.CullFace(GL_FRONT);
       draw();
       gl.CullFace(GL_BACK);
       draw();
       gl.Disable(GL_CULL_FACE);
+      gl.FrontFace(GL_CCW);
     } else {
       draw();
     }
@@ -421,10 +420,10 @@ struct Renderer::Impl {
 
     const auto t_draw0 = Clock::now();
     reset_state(scene);
-    gl.ClearColor(static_cast<GLfloat>(scene.background.r),
-                  static_cast<GLfloat>(scene.background.g),
-                  static_cast<GLfloat>(scene.background.b),
-                  static_cast<GLfloat>(scene.background.a));
+    // Clamped as an 8-bit target would store it, also when the target is float.
+    const glm::dvec4 bg = glm::clamp(scene.background, 0.0, 1.0);
+    gl.ClearColor(static_cast<GLfloat>(bg.r), static_cast<GLfloat>(bg.g),
+                  static_cast<GLfloat>(bg.b), static_cast<GLfloat>(bg.a));
     gl.ClearDepth(1.0);
     gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
@@ -433,8 +432,7 @@ struct Renderer::Impl {
     for (std::size_t i = 0; i < f.objects.size(); ++i) {
       if (i == f.first_blended) {
         gl.Enable(GL_BLEND);
-        gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE,
-                             GL_ONE_MINUS_SRC_ALPHA);
+        gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
         gl.DepthMask(GL_FALSE);
       }
       const double before = stats.compile_ms + stats.upload_ms + stats.scene_ms;
@@ -498,7 +496,11 @@ Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 Result<RenderOutput> Renderer::render(const Scene& scene, const RenderOptions& options) {
   return impl_->render(scene, options);
 }
-std::size_t Renderer::cached_programs() const { return impl_->programs.size(); }
-std::size_t Renderer::cached_meshes() const { return impl_->meshes.size(); }
+std::size_t Renderer::cached_programs() const {
+  return impl_->programs.size();
+}
+std::size_t Renderer::cached_meshes() const {
+  return impl_->meshes.size();
+}
 
 }  // namespace shadepipe
