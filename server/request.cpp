@@ -260,6 +260,11 @@ std::string text(const Field& f) {
   return f->get<std::string>();
 }
 
+bool boolean(const Field& f) {
+  if (!f->is_boolean()) wrong_type(f, "true or false");
+  return f->get<bool>();
+}
+
 template <class E>
 struct Choice {
   std::string_view name;
@@ -366,7 +371,8 @@ constexpr std::array kMaterialFields{"ambient"sv, "diffuse"sv, "specular"sv, "sh
                                      "emission"sv};
 constexpr std::array kObjectFields{"name"sv,      "mesh"sv,         "material"sv,
                                    "transform"sv, "polygon_mode"sv, "shading"sv};
-constexpr std::array kSphereFields{"primitive"sv, "radius"sv, "slices"sv, "stacks"sv};
+constexpr std::array kSphereFields{"primitive"sv, "radius"sv, "slices"sv, "stacks"sv,
+                                   "exact"sv};
 constexpr std::array kCubeFields{"primitive"sv, "size"sv};
 constexpr std::array kPlaneFields{"primitive"sv, "size"sv, "subdivisions"sv};
 constexpr std::array kTorusFields{"primitive"sv, "major_radius"sv, "minor_radius"sv, "slices"sv,
@@ -554,6 +560,7 @@ MeshSource parse_mesh(const Field& f) {
       if (auto v = in["radius"]) m.radius = positive(v);
       if (auto v = in["slices"]) m.slices = integer_in(v, 3, kMaxTessellation);
       if (auto v = in["stacks"]) m.stacks = integer_in(v, 2, kMaxTessellation);
+      if (auto v = in["exact"]) m.exact = boolean(v);
       return m;
     }
     case Primitive::cube: {

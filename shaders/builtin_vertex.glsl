@@ -10,7 +10,9 @@ uniform mat4 uModelView;
 uniform mat4 uProjection;
 uniform mat3 uNormalMatrix;
 
-#if SP_SHADING_PHONG
+#if SP_EXACT_SPHERE
+sample out vec3 vEyePos;  // Mesa wants the qualifier on both sides
+#elif SP_SHADING_PHONG
 out vec3 vEyePos;
 out vec3 vNormal;
 #elif SP_SHADING_GOURAUD
@@ -22,7 +24,9 @@ flat out vec3 vColor;
 void main() {
   vec4 eye = uModelView * vec4(aPos, 1.0);
   gl_Position = uProjection * eye;
-#if SP_SHADING_PHONG
+#if SP_EXACT_SPHERE
+  vEyePos = eye.xyz;
+#elif SP_SHADING_PHONG
   vEyePos = eye.xyz;
   vNormal = uNormalMatrix * aNormal;
 #elif SP_SHADING_GOURAUD

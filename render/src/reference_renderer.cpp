@@ -669,7 +669,9 @@ Status prepare_objects(const Scene& scene, Job& job) {
     // A singular (zero-scale) transform has no inverse to carry rays into object space;
     // such an object is rasterised like everything else.
     const bool invertible = std::abs(det) > 1e-12 * scale && std::isfinite(det);
-    if (e.shading == Shading::phong && invertible) {
+    const auto* exact = std::get_if<SphereMesh>(&e.object->mesh);
+    const bool exact_sphere = exact != nullptr && exact->exact;  // always per fragment in GL
+    if ((e.shading == Shading::phong || exact_sphere) && invertible) {
       if (const auto* s = std::get_if<SphereMesh>(&e.object->mesh)) {
         obj.method = Method::ray_sphere;
         obj.half_size = s->radius;

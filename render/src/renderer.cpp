@@ -152,7 +152,8 @@ struct Renderer::Impl {
     for (auto* r : {&lighting, &vert, &frag})
       if (!*r) return r->error();
     const std::string head =
-        "#version 330 core\n" + key.preamble() + "#line 1 1\n" + lighting.value() + "\n#line 1 2\n";
+        std::string(key.exact_sphere ? "#version 400 core\n" : "#version 330 core\n") +
+        key.preamble() + "#line 1 1\n" + lighting.value() + "\n#line 1 2\n";
     auto vs = compile(GL_VERTEX_SHADER, head + vert.value());
     if (!vs) return vs.error();
     auto fs = compile(GL_FRAGMENT_SHADER, head + frag.value());
@@ -331,6 +332,10 @@ struct Renderer::Impl {
     }
     key.specular = light_specular && o.material->specular != glm::dvec3(0.0);
     key.blended = o.blended;
+    if (const auto* sphere = std::get_if<SphereMesh>(&o.object->mesh); sphere && sphere->exact) {
+      key.exact_sphere = true;
+      key.shading = Shading::phong;
+    }
     return key;
   }
 
@@ -339,7 +344,12 @@ struct Renderer::Impl {
     const detail::FeatureKey key = key_for(o, frame, scene);
     auto program = program_for(key, stats);
     if (!program) return program.error();
-    auto mesh = mesh_for(o.object->mesh, o.shading == Shading::flat, stats);
+    // An exact sphere draws its bounding box as the proxy of the ray cast.
+    const MeshSource proxy =
+        key.exact_sphere ? MeshSource(CubeMesh{2.0 * std::get<SphereMesh>(o.object->mesh).radius})
+                         : MeshSource(CubeMesh{});
+    auto mesh =
+        mesh_for(key.exact_sphere ? proxy : o.object->mesh, key.shading == Shading::flat, stats);
     if (!mesh) return mesh.error();
     ProgramEntry& p = *program.value();
     if (current_program != p.program.get()) {
@@ -364,6 +374,14 @@ struct Renderer::Impl {
     set_float(p, "uMaterial.shininess", mat.shininess);
     set_vec3(p, "uMaterial.emission", mat.emission);
     set_lights(p, frame, scene);
+    if (key.exact_sphere) {
+      const glm::dmat4 inv = glm::inverse(o.model_view);
+      for (int i = 0; i < 16; ++i) m4[i] = static_cast<GLfloat>(inv[i / 4][i % 4]);
+      gl.UniformMatrix4fv(location(p, gl, "uInvModelView"), 1, GL_FALSE, m4);
+      set_float(p, "uSphereRadius", std::get<SphereMesh>(o.object->mesh).radius);
+      gl.Uniform1i(location(p, gl, "uOrthographic"),
+                   scene.camera.projection == Projection::orthographic ? 1 : 0);
+    }
 
     const GLenum mode = o.polygon_mode == PolygonMode::line    ? GL_LINE
                         : o.polygon_mode == PolygonMode::point ? GL_POINT
@@ -377,7 +395,14 @@ struct Renderer::Impl {
       else
         gl.DrawArrays(GL_TRIANGLES, 0, g.count);
     };
-    if (o.blended) {
+    if (key.exact_sphere) {
+      // The far faces of the proxy box cover the sphere even when the eye is inside the box.
+      // One pass also when blended: the ray cast shows the sphere's near surface only.
+      gl.Enable(GL_CULL_FACE);
+      gl.CullFace(GL_FRONT);
+      draw();
+      gl.Disable(GL_CULL_FACE);
+    } else if (o.blended) {
       // Without depth writes, a closed object blends correctly when its far side is drawn
       // before its near side. A mirroring transform turns its winding around.
       gl.FrontFace(glm::determinant(glm::dmat3(o.model_view)) < 0.0 ? GL_CW : GL_CCW);

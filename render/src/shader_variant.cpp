@@ -19,16 +19,18 @@ std::string FeatureKey::preamble() const {
   def("SP_NUM_PARALLEL", parallel_lights);
   def("SP_NUM_SPOT", spot_lights);
   def("SP_SPECULAR", specular);
+  def("SP_EXACT_SPHERE", exact_sphere);
   return p;
 }
 
 std::string FeatureKey::name() const {
-  const char* s = shading == Shading::phong ? "phong" : shading == Shading::gouraud ? "gouraud"
-                                                                                    : "flat";
+  const char* s = shading == Shading::phong     ? "phong"
+                  : shading == Shading::gouraud ? "gouraud"
+                                                : "flat";
   return std::string(s) + (reflection == Reflection::blinn_phong ? "/blinn/" : "/phong/") + "p" +
          std::to_string(point_lights) + "d" + std::to_string(parallel_lights) + "s" +
          std::to_string(spot_lights) + (specular ? "/spec" : "/nospec") +
-         (blended ? "/blend" : "");
+         (exact_sphere ? "/exact" : "") + (blended ? "/blend" : "");
 }
 
 }  // namespace shadepipe::detail

@@ -19,6 +19,9 @@ struct FeatureKey {
   std::uint16_t parallel_lights = 0;
   std::uint16_t spot_lights = 0;
   bool specular = true;
+  /// The object is an exact sphere: its proxy box is drawn and the fragment stage ray-casts
+  /// the sphere (GLSL 4.00 for per-sample evaluation under MSAA).
+  bool exact_sphere = false;
   /// Pipeline state rather than GLSL: blended objects draw without depth writes in two
   /// culled passes. Kept in the key so statistics and caches see the whole variant.
   bool blended = false;

@@ -72,6 +72,10 @@ struct SphereMesh {
   double radius = 1.0;
   int slices = 64;  ///< around the y axis, >= 3
   int stacks = 32;  ///< pole to pole, >= 2
+  /// Ray-cast the exact sphere per fragment (true depth written) instead of drawing the
+  /// tessellation; always shaded per fragment. slices/stacks then only matter to the
+  /// reference renderer's and gouraud/flat's fallbacks.
+  bool exact = false;
 };
 
 /// Axis-aligned cube centred at the origin; `size` is the edge length.
