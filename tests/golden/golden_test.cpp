@@ -81,13 +81,12 @@ TEST_P(Golden, MatchesBaseline) {
   if (!ok) testing::write_failure_images(name, out->image, expected.value());
 }
 
-INSTANTIATE_TEST_SUITE_P(Examples, Golden,
-                         ::testing::Values("default", "gouraud_coarse_sphere",
-                                           "phong_coarse_sphere", "lecture_light_in_front",
-                                           "lecture_demo_light"),
-                         [](const ::testing::TestParamInfo<const char*>& p) {
-                           return std::string(p.param);
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Examples, Golden,
+    ::testing::Values("default", "gouraud_coarse_sphere", "phong_coarse_sphere",
+                      "lecture_light_in_front", "lecture_demo_light", "light_space_world",
+                      "light_space_view", "light_space_object", "transparency", "wireframe"),
+    [](const ::testing::TestParamInfo<const char*>& p) { return std::string(p.param); });
 
 }  // namespace
 }  // namespace shadepipe
