@@ -1,1 +1,13 @@
 # Benchmarks (not tests): see BENCHMARKS.md.
+
+# The speed/accuracy trade-off study (bench/run_tradeoff.sh runs it and plots the result).
+# It links the server core for the request parser, so that --scene reads the same JSON as
+# the service does.
+add_executable(shadepipe_tradeoff tradeoff.cpp)
+target_link_libraries(shadepipe_tradeoff PRIVATE shadepipe::render shadepipe_server_core
+                                                 shadepipe_warnings shadepipe_sanitizers)
+
+# The floor: a minimal EGL + GL program rendering S1/S2 (see floor_egl.cpp), the measuring
+# stick of bench/run_bench.sh. It calls GL directly on purpose, outside the library.
+add_executable(shadepipe_floor floor_egl.cpp)
+target_link_libraries(shadepipe_floor PRIVATE PkgConfig::EGL PNG::PNG shadepipe_warnings)
