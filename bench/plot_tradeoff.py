@@ -19,7 +19,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-COLOURS = {"flat": "tab:orange", "gouraud": "tab:green", "phong": "tab:blue"}
+COLOURS = {"flat": "tab:orange", "gouraud": "tab:green", "phong": "tab:blue",
+           "phong-exact": "tab:red"}
 MARKERS = {1: "o", 2: "D", 4: "s", 8: "^", 16: "v"}
 LABELS = {
     "mean_abs": ("mean |error| (8-bit levels)", "pareto_mean_abs"),
@@ -39,6 +40,8 @@ def read_rows(path):
 
 
 def tess_label(r):
+    if r["shading"] == "phong-exact":
+        return "exact"
     return "as given" if r["slices"] == 0 else f"{r['slices']}x{r['stacks']}"
 
 
@@ -65,7 +68,7 @@ def main():
             return max(r[args.metric], floor)
 
         for r in cells:
-            size = 14 + 10 * math.log2(max(r["slices"], 8) / 8)
+            size = 14 + 10 * math.log2(max(r["slices"], 8) / 8) if r["slices"] else 40
             ax.scatter(r["median_ms"], y(r), s=size, c=COLOURS.get(r["shading"], "grey"),
                        marker=MARKERS.get(r["msaa"], "x"), alpha=0.75, linewidths=0)
 

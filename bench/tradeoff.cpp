@@ -106,6 +106,7 @@ struct Cell {
   int slices = 0;  ///< 0: the scene's own meshes (nothing to tessellate)
   int stacks = 0;
   int msaa = 1;
+  bool exact = false;  ///< spheres ray-cast in the fragment shader (mesh.exact)
   std::uint64_t triangles = 0;
   double median_ms = 0;
   double min_ms = 0;
@@ -142,6 +143,7 @@ std::string fixed(double v, int digits) {
 }
 
 std::string tess_label(const Cell& c) {
+  if (c.exact) return "exact sphere";
   return c.slices == 0 ? std::string("as given")
                        : std::to_string(c.slices) + "x" + std::to_string(c.stacks);
 }
@@ -404,7 +406,8 @@ std::string csv_text(const std::vector<SceneReport>& reports) {
          "mean_abs,psnr_db,pct_over_2,pareto_mean_abs,pareto_pct_over_2\n";
   for (const auto& r : reports)
     for (const auto& c : r.cells)
-      out << r.name << ',' << r.width << ',' << r.height << ',' << shading_name(c.shading) << ','
+      out << r.name << ',' << r.width << ',' << r.height << ','
+          << (c.exact ? std::string_view("phong-exact") : shading_name(c.shading)) << ','
           << c.slices << ',' << c.stacks << ',' << c.msaa << ',' << c.triangles << ','
           << fixed(c.median_ms, 3) << ',' << fixed(c.min_ms, 3) << ',' << c.error.max_diff << ','
           << fixed(c.error.mean_abs, 4) << ',' << fixed(c.error.psnr_db, 2) << ','
@@ -520,6 +523,24 @@ Result<std::vector<Cell>> measure_cells(Renderer& renderer, const Study& study, 
         p.cell.msaa = msaa_list[mi];
         group.push_back(std::move(p));
       }
+    // One more point on the curve: the exact-sphere mode, where the scene has spheres.
+    bool has_sphere = false;
+    for (const Object& o : study.scene.objects)
+      has_sphere = has_sphere || std::holds_alternative<SphereMesh>(o.mesh);
+    if (has_sphere) {
+      Pending p;
+      p.order = options.shadings.size() * tess_list.size() * msaa_list.size() + mi;
+      p.scene = study.scene;
+      set_shading(p.scene, Shading::phong);
+      for (Object& o : p.scene.objects)
+        if (auto* sphere = std::get_if<SphereMesh>(&o.mesh)) sphere->exact = true;
+      p.scene.msaa = msaa_list[mi];
+      p.cell.scene = study.name;
+      p.cell.shading = Shading::phong;
+      p.cell.exact = true;
+      p.cell.msaa = msaa_list[mi];
+      group.push_back(std::move(p));
+    }
 
     std::optional<Error> failure;
     auto render_once = [&](Pending& p, bool timed) {
