@@ -56,15 +56,22 @@ float sp_powz(float x, float e) {
   return pow(min(x, 1.0), e);
 }
 
+// length(v) without squaring past float's range: scaled by the largest component first.
+float sp_length(vec3 v) {
+  float m = max(max(abs(v.x), abs(v.y)), abs(v.z));
+  return m > 0.0 ? m * length(v / m) : 0.0;
+}
+
 // Diffuse + specular of one light, before spot and attenuation.
 vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
   float ndotl = dot(N, L);
-  vec3 c = uMaterial.diffuse.rgb * Ld * max(ndotl, 0.0);
+  if (!(ndotl > 0.0)) return vec3(0.0);  // nothing on the unlit side (and no 0 * inf)
+  vec3 c = uMaterial.diffuse.rgb * (Ld * ndotl);
 #if SP_SPECULAR
   if (ndotl > 0.0) {
 #if SP_REFLECTION_BLINN
     vec3 h = L + V;
-    float hlen = length(h);
+    float hlen = sp_length(h);
     if (hlen > 1e-6)  // L = -V leaves H undefined: the documented limit is no highlight
       c += uMaterial.specular * Ls * sp_powz(max(dot(N, h / hlen), 0.0), uMaterial.shininess);
 #else
@@ -80,21 +87,24 @@ vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
 // (relative to the distance from the eye, so the rule is scale-invariant) shines along N.
 vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
   vec3 lv = P - p;
-  d = length(lv);
-  if (d <= 1e-6 * length(p)) {
+  float m = max(max(abs(lv.x), abs(lv.y)), abs(lv.z));
+  vec3 u = m > 0.0 ? lv / m : lv;
+  float lu = length(u);
+  d = m * lu;
+  if (d <= 1e-6 * sp_length(p)) {
     d = 0.0;
     return N;
   }
-  return lv / d;
+  return u / lu;
 }
 
 // 1 / (c0 + c1 d + c2 d^2), saturating at 1e30 where the denominator vanishes.
 float sp_attenuation(vec3 c, float d) { return 1.0 / max(c.x + c.y * d + c.z * d * d, 1e-30); }
 
 vec3 sp_shade(vec3 p, vec3 n) {
-  float plen = length(p);
-  vec3 V = plen > 0.0 ? -p / plen : vec3(0.0, 0.0, 1.0);
-  float nlen = length(n);
+  float pm = max(max(abs(p.x), abs(p.y)), abs(p.z));
+  vec3 V = pm > 0.0 ? normalize(-p / pm) : vec3(0.0, 0.0, 1.0);
+  float nlen = sp_length(n);
   vec3 N = nlen > 1e-20 ? n / nlen : V;  // a degenerate normal faces the viewer
   vec3 I = uMaterial.emission + uMaterial.ambient * uGlobalAmbient;
 #if SP_NUM_POINT > 0
@@ -121,8 +131,8 @@ vec3 sp_shade(vec3 p, vec3 n) {
     float spot = cos_phi >= uSpot[i].cos_cutoff ? sp_powz(max(cos_phi, 0.0), uSpot[i].exponent)
                                                 : 0.0;
     // (spot * att) first: both finite, so a zero factor can never meet an infinity.
-    I += (spot * sp_attenuation(uSpot[i].attenuation, d)) *
-         sp_direct(N, V, L, uSpot[i].diffuse, uSpot[i].specular);
+    float w = spot * sp_attenuation(uSpot[i].attenuation, d);
+    if (w > 0.0) I += w * sp_direct(N, V, L, uSpot[i].diffuse, uSpot[i].specular);
   }
 #endif
   return I;

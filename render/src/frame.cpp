@@ -27,9 +27,12 @@ glm::dmat3 normal_matrix(const glm::dmat3& m) {
 
 namespace {
 
+// Scaled by the largest component first, so that no square leaves double's range.
 glm::dvec3 safe_normalize(const glm::dvec3& v) {
-  const double len = glm::length(v);
-  return len > 0.0 ? v / len : glm::dvec3(0.0);
+  const double m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+  if (!(m > 0.0) || !std::isfinite(m)) return glm::dvec3(0.0);
+  const glm::dvec3 u = v / m;
+  return u / glm::length(u);
 }
 
 }  // namespace

@@ -145,7 +145,7 @@ Status validate(const Scene& scene) {
     const Light& l = scene.lights[i];
     const std::string path = "/lights/" + std::to_string(i);
     if (!finite(l.position)) return invalid("light position must be finite", path + "/position");
-    if (l.position.w == 0.0 && glm::length(glm::dvec3(l.position)) == 0.0)
+    if (l.position.w == 0.0 && glm::dvec3(l.position) == glm::dvec3(0.0))
       return invalid("a parallel light (w = 0) needs a non-zero direction", path + "/position");
     if (auto s = validate_colour(l.ambient, path + "/ambient"); !s) return s;
     if (auto s = validate_colour(l.diffuse, path + "/diffuse"); !s) return s;
@@ -159,7 +159,7 @@ Status validate(const Scene& scene) {
     if (l.spot) {
       if (l.position.w == 0.0)
         return invalid("a parallel light (w = 0) cannot be a spotlight", path + "/spot");
-      if (!finite(l.spot->direction) || glm::length(l.spot->direction) == 0.0)
+      if (!finite(l.spot->direction) || l.spot->direction == glm::dvec3(0.0))
         return invalid("spot direction must be finite and non-zero", path + "/spot/direction");
       if (!(l.spot->cutoff_deg >= 0.0 && l.spot->cutoff_deg <= 90.0))
         return invalid("spot cutoff_deg must be in [0, 90]", path + "/spot/cutoff_deg");
