@@ -9,5 +9,8 @@ namespace shadepipe::server {
 const char* version();
 int run_render(std::span<char*> args);
 int run_info(std::span<char*> args);
+int run_serve(std::span<char*> args);
+int run_compare(std::span<char*> args);
+int run_grade(std::span<char*> args);
 
 }  // namespace shadepipe::server

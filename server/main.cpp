@@ -16,6 +16,10 @@ constexpr const char* kUsage =
 Usage:
   shadepipe render [REQUEST.json|-] [-o OUT.png|-] [options]   render one request to a PNG
   shadepipe info [options]                                     backend, GL renderer, limits
+  shadepipe serve [--listen unix:PATH|tcp:HOST:PORT]... [options]
+                                                               the service (api/PROTOCOL.md)
+  shadepipe compare A.png B.png | REQUEST.json [options]      compare images, idiff-style
+  shadepipe grade ASSIGNMENT.json SUBMISSIONS_DIR [options]    grade shader submissions
   shadepipe --help | --version
   shadepipe COMMAND --help                                     options of one command
 
@@ -51,6 +55,9 @@ int main(int argc, char** argv) {
   const auto rest = args.subspan(1);
   if (cmd == "render") return shadepipe::server::run_render(rest);
   if (cmd == "info") return shadepipe::server::run_info(rest);
+  if (cmd == "serve") return shadepipe::server::run_serve(rest);
+  if (cmd == "compare") return shadepipe::server::run_compare(rest);
+  if (cmd == "grade") return shadepipe::server::run_grade(rest);
   std::fprintf(stderr, "shadepipe: unknown command \"%s\"; see shadepipe --help\n", argv[1]);
   return shadepipe::server::kExitUsage;
 }

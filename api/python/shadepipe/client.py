@@ -1,0 +1,292 @@
+"""A client of `shadepipe serve` (api/PROTOCOL.md), on the standard library alone.
+
+The protocol is one framing for every transport: a message is one line of JSON ended by
+"\\n", then the binary blobs its "blobs" field lists. This module writes requests, reads
+replies, and either spawns a private ``shadepipe serve`` on pipes or connects to a running
+one on a Unix or TCP socket.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import socket
+import subprocess
+import threading
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+from .errors import ConnectionLost, ProtocolError, ShadepipeError, error_from_reply
+
+__all__ = ["Client", "Reply", "encode_message"]
+
+
+def encode_message(header: dict, blobs: Sequence[bytes] = ()) -> bytes:
+    """Frames one message: the header as one line of JSON, then the blobs.
+
+    When blobs are given, their lengths are written into ``header["blobs"]``.
+    """
+    if blobs:
+        header = dict(header, blobs=[len(b) for b in blobs])
+    line = json.dumps(header, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    return line.encode("utf-8") + b"\n" + b"".join(bytes(b) for b in blobs)
+
+
+@dataclass
+class Reply:
+    """One reply: its header (a dict) and the blobs that followed it."""
+
+    header: dict
+    blobs: list = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.header.get("ok"))
+
+    @property
+    def images(self) -> dict:
+        """The reply's PNGs by name ("image"; for compare also "heatmap" and "reference"
+        when asked for), whether they came as blobs or as base64."""
+        out = {}
+        for descriptor, blob in zip(self.header.get("blobs", []), self.blobs):
+            out[descriptor.get("name", "image")] = blob
+        for name in ("image", "heatmap", "reference"):
+            value = self.header.get(name)
+            if isinstance(value, dict) and "base64" in value:
+                out[name] = base64.b64decode(value["base64"])
+        return out
+
+    @property
+    def image(self) -> bytes:
+        """The PNG of a render reply (the candidate's, for compare)."""
+        image = self.images.get("image")
+        if image is None:
+            raise ProtocolError("protocol_error", "the reply carries no image")
+        return image
+
+    def raise_for_error(self) -> "Reply":
+        if not self.ok:
+            raise error_from_reply(self.header)
+        return self
+
+
+class _Stream:
+    """A byte stream in both directions: pipes to a child, or a socket."""
+
+    def __init__(self, reader, write, close):
+        self.reader = reader
+        self.write = write
+        self._close = close
+
+    def read_exactly(self, n: int) -> bytes:
+        data = self.reader.read(n)
+        if data is None or len(data) != n:
+            raise ConnectionLost("connection_lost",
+                                 f"the service closed the stream {n - len(data or b'')} bytes "
+                                 "short of a reply's blob")
+        return data
+
+    def read_reply(self) -> Reply:
+        line = self.reader.readline()
+        if not line:
+            raise ConnectionLost("connection_lost", "the service closed the stream")
+        if not line.endswith(b"\n"):
+            raise ConnectionLost("connection_lost", "the stream ended inside a reply header")
+        try:
+            header = json.loads(line)
+        except ValueError as e:
+            raise ProtocolError("protocol_error", f"unreadable reply header: {e}") from None
+        if not isinstance(header, dict) or "ok" not in header:
+            raise ProtocolError("protocol_error", f"unexpected reply header: {line[:200]!r}")
+        blobs = []
+        for descriptor in header.get("blobs", []):
+            n = descriptor.get("bytes") if isinstance(descriptor, dict) else descriptor
+            if not isinstance(n, int) or n < 0:
+                raise ProtocolError("protocol_error", f"bad blob descriptor {descriptor!r}")
+            blobs.append(self.read_exactly(n))
+        return Reply(header, blobs)
+
+    def close(self):
+        self._close()
+
+
+def _parse_address(address: str):
+    if address.startswith("unix:"):
+        return socket.AF_UNIX, address[5:]
+    if address.startswith("tcp:"):
+        host, _, port = address[4:].rpartition(":")
+        if not host or not port.isdigit():
+            raise ValueError(f"bad address {address!r}; want tcp:HOST:PORT")
+        return socket.AF_INET6 if ":" in host.strip("[]") else socket.AF_INET, \
+            (host.strip("[]"), int(port))
+    if address.startswith("/") or address.startswith("."):
+        return socket.AF_UNIX, address
+    raise ValueError(f"bad address {address!r}; want unix:PATH or tcp:HOST:PORT")
+
+
+class Client:
+    """A connection to a shadepipe service.
+
+    ``Client()`` spawns ``shadepipe serve`` on pipes: the executable is ``executable``, else
+    the ``SHADEPIPE_BIN`` environment variable, else ``shadepipe`` on ``PATH``; ``args`` are
+    extra options for ``serve`` (``["--workers", "2"]``). ``Client(address="unix:/run/sp.sock")``
+    or ``Client(address="tcp:127.0.0.1:7000")`` connects to a running service instead.
+
+    One Client carries one request at a time; :meth:`render_many` pipelines many. It is not
+    meant to be shared between threads without a lock of your own (calls are serialised by
+    an internal lock, so sharing is safe but not concurrent). Use it as a context manager,
+    or call :meth:`close`.
+    """
+
+    def __init__(self, executable: str | None = None, *, address: str | None = None,
+                 args: Iterable[str] = (), quiet: bool = True, timeout: float | None = None):
+        self._lock = threading.Lock()
+        self._next_id = 0
+        self._proc = None
+        if address is not None:
+            family, where = _parse_address(address)
+            sock = socket.socket(family, socket.SOCK_STREAM)
+            sock.settimeout(timeout)
+            try:
+                sock.connect(where)
+            except OSError:
+                sock.close()
+                raise
+            reader = sock.makefile("rb")
+
+            def close_socket():
+                reader.close()
+                sock.close()
+
+            self._stream = _Stream(reader, sock.sendall, close_socket)
+            return
+        exe = executable or os.environ.get("SHADEPIPE_BIN") or shutil.which("shadepipe")
+        if not exe:
+            raise FileNotFoundError("no shadepipe executable: pass executable=..., set "
+                                    "SHADEPIPE_BIN, or put shadepipe on PATH")
+        argv = [exe, "serve", *(["--quiet"] if quiet else []), *args]
+        self._proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        proc = self._proc
+
+        def write(data: bytes):
+            proc.stdin.write(data)
+            proc.stdin.flush()
+
+        def close_pipes():
+            try:
+                proc.stdin.close()
+            except OSError:
+                pass  # the service is gone already
+            proc.wait()
+            proc.stdout.close()
+
+        self._stream = _Stream(proc.stdout, write, close_pipes)
+
+    # ---- lifetime --------------------------------------------------------------------
+
+    def close(self) -> int | None:
+        """Ends the stream. A spawned service answers what it has read and exits; its exit
+        status is returned (0 on a clean exit)."""
+        self._stream.close()
+        return self._proc.returncode if self._proc else None
+
+    def __enter__(self) -> "Client":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    @property
+    def pid(self) -> int | None:
+        """The process id of a spawned service (the supervisor), else None."""
+        return self._proc.pid if self._proc else None
+
+    # ---- requests --------------------------------------------------------------------
+
+    def _with_id(self, header: dict) -> dict:
+        if "id" in header:
+            return header
+        self._next_id += 1
+        return dict(header, id=f"py-{self._next_id}")
+
+    def _send(self, data: bytes):
+        try:
+            self._stream.write(data)
+        except (BrokenPipeError, ConnectionError) as e:
+            raise ConnectionLost("connection_lost", f"cannot write to the service: {e}") from None
+
+    def _check_id(self, sent: dict, reply: Reply):
+        # A reply to a header the service could not read carries id null.
+        got = reply.header.get("id")
+        if got is not None and got != sent["id"]:
+            raise ProtocolError("protocol_error",
+                                f"reply for id {got!r} where {sent['id']!r} was expected")
+
+    def request(self, header: dict, blobs: Sequence[bytes] = ()) -> Reply:
+        """Sends one request (any op) and returns its reply, error or not."""
+        header = self._with_id(header)
+        with self._lock:
+            self._send(encode_message(header, blobs))
+            reply = self._stream.read_reply()
+        self._check_id(header, reply)
+        return reply
+
+    def render(self, scene: dict, blobs: Sequence[bytes] = ()) -> bytes:
+        """Renders one request (api/REQUEST.md) and returns the PNG bytes.
+
+        Raises the ShadepipeError subclass of the error code when the service refuses or
+        fails (InvalidRequest, LimitExceeded, Timeout, WorkerCrashed, Overloaded, ...).
+        """
+        return self.request(scene, blobs).raise_for_error().image
+
+    def render_many(self, scenes: Iterable[dict], *,
+                    return_exceptions: bool = False) -> list:
+        """Renders many requests pipelined on one stream; the PNGs come back in order.
+
+        All requests are written (by a helper thread) while replies are read, so the stream
+        never waits for a round trip. With ``return_exceptions`` a failed request's slot
+        holds its ShadepipeError; otherwise the first error is raised after every reply has
+        been read, so the stream stays usable.
+        """
+        headers = [self._with_id(s) for s in scenes]
+        data = b"".join(encode_message(h) for h in headers)
+        results: list = []
+        with self._lock:
+            write_error: list = []
+
+            def writer():
+                try:
+                    self._send(data)
+                except ShadepipeError as e:
+                    write_error.append(e)
+
+            thread = threading.Thread(target=writer, daemon=True)
+            thread.start()
+            try:
+                for h in headers:
+                    reply = self._stream.read_reply()
+                    self._check_id(h, reply)
+                    results.append(reply.image if reply.ok else error_from_reply(reply.header))
+            finally:
+                thread.join()
+        if write_error and len(results) < len(headers):
+            raise write_error[0]
+        if not return_exceptions:
+            for r in results:
+                if isinstance(r, ShadepipeError):
+                    raise r
+        return results
+
+    def compare(self, request: dict) -> Reply:
+        """Runs an ``"op": "compare"`` request (the op is set for you) and returns its reply:
+        ``reply.header["verdict"]`` ("pass", "warn", "fail"), ``reply.header["metrics"]``,
+        and ``reply.images`` ("image", plus "heatmap" / "reference" when asked for).
+        A failed comparison is a reply, not an exception; a request that cannot be served
+        raises as :meth:`render` does."""
+        return self.request(dict(request, op="compare")).raise_for_error()
+
+    def info(self) -> dict:
+        """The service's version, backend, GL renderer and version, limits, and workers."""
+        return self.request({"op": "info"}).raise_for_error().header

@@ -1,0 +1,18 @@
+# Protocol and fault tests: pytest files that drive the real `shadepipe serve` through pipes
+# and sockets (tests/protocol/wire.py), and the Python client's tests (api/python/tests).
+# They need Debian's python3-pytest and python3-jsonschema (replies are validated against
+# api/schema/reply.schema.json).
+set(shadepipe_pytest /usr/bin/python3 -m pytest -q -p no:cacheprovider)
+
+function(shadepipe_pytest name label)
+  add_test(NAME ${name} COMMAND ${shadepipe_pytest} ${ARGN})
+  set_tests_properties(${name} PROPERTIES
+    LABELS ${label}
+    TIMEOUT 600
+    ENVIRONMENT "SHADEPIPE_BIN=$<TARGET_FILE:shadepipe>")
+endfunction()
+
+shadepipe_pytest(protocol_transcripts protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_transcripts.py)
+shadepipe_pytest(protocol_sockets protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_sockets.py)
+shadepipe_pytest(protocol_python_client protocol ${PROJECT_SOURCE_DIR}/api/python/tests)
+shadepipe_pytest(fault_workers_and_clients fault ${CMAKE_CURRENT_SOURCE_DIR}/test_faults.py)
