@@ -22,7 +22,16 @@ target_include_directories(shadepipe_render_obj
 target_link_libraries(shadepipe_render_obj
   PUBLIC glm::glm
   PRIVATE shadepipe_warnings shadepipe_sanitizers PkgConfig::EGL PkgConfig::DEFLATE PNG::PNG
-          ${CMAKE_DL_LIBS})
+          nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+
+# glTF: Debian's header-only tinygltf (libtinygltf-dev), compiled once in
+# src/tinygltf_impl.cpp with image decoding and its own file access compiled out
+# (src/tinygltf.hpp); libtinygltf.so is not linked.
+find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h)
+if(NOT TINYGLTF_INCLUDE_DIR)
+  message(FATAL_ERROR "tiny_gltf.h not found: install libtinygltf-dev (tinygltf 2.7)")
+endif()
+target_include_directories(shadepipe_render_obj SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
 if(OSMESA_FOUND)
   target_sources(shadepipe_render_obj PRIVATE src/context/osmesa_context.cpp)
   target_compile_definitions(shadepipe_render_obj PRIVATE SHADEPIPE_HAVE_OSMESA=1)

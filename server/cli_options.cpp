@@ -18,6 +18,7 @@ Limits (a request past one gets a limit_exceeded error naming the field):
   --max-triangles N   most triangles in one scene (default 8000000)
   --max-lights N      most lights in one scene (default 64)
   --max-objects N     most objects in one scene (default 4096)
+  --max-shader-bytes N  longest custom shader source, per stage (default 65536)
   --max-request-bytes N  largest request text (default 67108864)
   --max-json-depth N  deepest JSON nesting (default 64)
 )";
@@ -83,6 +84,7 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
   if (name == "--max-triangles") return positive(options.limits.max_triangles);
   if (name == "--max-lights") return positive(options.limits.max_lights);
   if (name == "--max-objects") return positive(options.limits.max_objects);
+  if (name == "--max-shader-bytes") return positive(options.limits.max_shader_bytes);
   if (name == "--max-request-bytes") return positive(options.json.max_bytes);
   if (name == "--max-json-depth") return positive(options.json.max_depth);
   return false;

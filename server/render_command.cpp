@@ -13,6 +13,7 @@
 #include "json_text.hpp"
 #include "render_service.hpp"
 #include "request.hpp"
+#include "shader_errors.hpp"
 
 namespace shadepipe::server {
 
@@ -49,6 +50,7 @@ int fail(const Error& e, const std::string& source) {
   std::fprintf(stderr, "shadepipe render: %s: %s%s%s\n", std::string(to_string(e.code)).c_str(),
                e.message.c_str(), e.path.empty() ? "" : " (at ",
                e.path.empty() ? "" : (e.path + " in " + source + ")").c_str());
+  print_shader_failure(stderr, e);
   return exit_code_for(e.code);
 }
 
@@ -101,10 +103,11 @@ int run_render(std::span<char*> args) {
   auto request = parse_request(json.value(), common.limits);
   if (!request) return fail(request.error(), source);
   if (request->op != Op::render)
-    return fail(
-        make_error(ErrorCode::invalid_request,
-                   "`shadepipe render` only renders; use `shadepipe info` for op info", "/op"),
-        source);
+    return fail(make_error(ErrorCode::invalid_request,
+                           "`shadepipe render` only renders; use `shadepipe info` for op info and "
+                           "`shadepipe compare REQUEST` for op compare",
+                           "/op"),
+                source);
 
   if (common.reference) request->backend = "reference";
   const bool needs_gl = request->backend != "reference";
@@ -125,6 +128,7 @@ int run_render(std::span<char*> args) {
   const double total =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (!quiet) {
+    for (const std::string& w : result->warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     std::fprintf(stderr, "shadepipe: wrote %s (%dx%d, %zu bytes) with backend %s (%s) in %.0f ms\n",
                  output == "-" ? "the PNG to stdout" : output.c_str(), result->width,
                  result->height, result->png.size(), result->backend.c_str(),

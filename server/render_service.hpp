@@ -1,6 +1,12 @@
 // What a render worker does with a parsed request: render it on its warm context (or with
-// the float64 reference renderer when the request asks) and encode the PNG. Shared by the
-// one-shot `render` command and the service's workers.
+// the float64 reference renderer when the request asks) and encode the PNG; for "op":
+// "compare", render the candidate and the reference configuration and compare them. Shared
+// by the one-shot `render` and `compare` commands and the service's workers.
+//
+// Custom shaders choose the context profile (shadepipe::required_profile): the service
+// holds its core context from the start and creates a compatibility one of the same backend
+// the first time a request's shaders need it (no #version, a version below 140, or the
+// compatibility keyword), then keeps both warm.
 #pragma once
 
 #include <cstdint>
@@ -8,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include <shadepipe/compare.hpp>
 #include <shadepipe/context.hpp>
 #include <shadepipe/png.hpp>
 #include <shadepipe/renderer.hpp>
@@ -21,7 +28,17 @@ struct RenderResult {
   int width = 0, height = 0;
   RenderStats stats;
   double encode_ms = 0;
-  std::string backend;  ///< the backend that served, or "reference"
+  std::string backend;                ///< the backend that served, or "reference"
+  std::string profile;                ///< "core" or "compatibility"; "" for the reference renderer
+  std::vector<std::string> warnings;  ///< RenderOutput::warnings
+};
+
+/// The outcome of "op": "compare".
+struct CompareOutcome {
+  RenderResult candidate;             ///< with the candidate's PNG
+  RenderResult reference;             ///< with a PNG only when the request asked for it
+  CompareResult metrics;              ///< error_map included
+  std::vector<std::uint8_t> heatmap;  ///< PNG, when the request asked for it
 };
 
 class RenderService {
@@ -30,16 +47,35 @@ class RenderService {
   /// `with_context` is false: then only "backend": "reference" requests can be served.
   static Result<std::unique_ptr<RenderService>> create(const ContextOptions& options,
                                                        bool with_context = true);
+  ~RenderService();
+  RenderService(const RenderService&) = delete;
+  RenderService& operator=(const RenderService&) = delete;
 
   Result<RenderResult> render(const Request& request);
+  /// Renders request.scene and request.compare->reference and compares them. Fails as
+  /// render does (the reference's errors with paths under "/reference"), and when the two
+  /// configurations render images of different sizes.
+  Result<CompareOutcome> compare(const Request& request);
+
   /// The GL context, or nullptr when created without one.
   Context* context() { return context_.get(); }
 
  private:
-  explicit RenderService(std::unique_ptr<Context> context);
+  RenderService(std::unique_ptr<Context> context, const ContextOptions& options);
+  /// Draws a scene with `backend` ("" or "reference") into an image; fills the result's
+  /// stats, backend, profile and warnings, not its PNG.
+  Result<Image> draw(const Scene& scene, const std::string& backend, RenderResult& result);
+  /// The renderer for a scene's profile, made current; creates the compatibility one lazily.
+  Result<Renderer*> renderer_for(const Scene& scene, std::string& profile);
+  Status encode(const Image& image, const OutputOptions& output, RenderResult& result);
+
+  ContextOptions options_;
   std::unique_ptr<Context> context_;
   std::unique_ptr<Renderer> renderer_;
-  PngEncoder encoder_;  ///< keeps its buffers warm between requests
+  std::unique_ptr<Context> compat_context_;  ///< created on first need
+  std::unique_ptr<Renderer> compat_renderer_;
+  Context* current_ = nullptr;  ///< the context made current last
+  PngEncoder encoder_;          ///< keeps its buffers warm between requests
 };
 
 }  // namespace shadepipe::server

@@ -7,9 +7,10 @@
 // Error names the exact field; pointers of array elements are only built on failure, which
 // keeps large inline meshes cheap.
 //
-// Order matters in three places: materials are read before objects (objects name them),
-// objects before lights (a light may move with a named object), and the triangle limit is
-// checked once every mesh is known.
+// Order matters in four places: glTF assets are loaded first (they bring materials, lights
+// and cameras that the request may override or choose by name), materials are read before
+// objects (objects name them), objects before lights (a light may move with a named
+// object), and the triangle limit is checked once every mesh is known.
 #include "request.hpp"
 
 #include <algorithm>
@@ -18,11 +19,13 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <memory>
 #include <span>
 #include <string_view>
 #include <utility>
 #include <vector>
 
+#include <shadepipe/gltf.hpp>
 #include <shadepipe/mesh.hpp>
 
 #include "json_text.hpp"
@@ -358,31 +361,34 @@ glm::dvec4 colour34(const Field& f) {
 // ---- field tables --------------------------------------------------------------------
 
 constexpr std::array kRequestFields{
-    "id"sv,         "op"sv,      "width"sv,          "height"sv,       "background"sv,
-    "camera"sv,     "shading"sv, "reflection"sv,     "polygon_mode"sv, "line_width"sv,
-    "point_size"sv, "msaa"sv,    "global_ambient"sv, "lights"sv,       "materials"sv,
-    "objects"sv,    "output"sv,  "backend"sv,        "blobs"sv};
-constexpr std::array kCameraFields{"projection"sv, "eye"sv,          "target"sv, "up"sv,
-                                   "fov_y_deg"sv,  "ortho_height"sv, "near"sv,   "far"sv};
-constexpr std::array kLightFields{"position"sv, "space"sv,       "ambient"sv, "diffuse"sv,
-                                  "specular"sv, "attenuation"sv, "spot"sv};
+    "id"sv,         "op"sv,        "width"sv,          "height"sv,         "background"sv,
+    "camera"sv,     "shading"sv,   "reflection"sv,     "polygon_mode"sv,   "line_width"sv,
+    "point_size"sv, "msaa"sv,      "global_ambient"sv, "lights"sv,         "materials"sv,
+    "objects"sv,    "output"sv,    "backend"sv,        "blobs"sv,          "shaders"sv,
+    "reference"sv,  "tolerance"sv, "heatmap"sv,        "reference_image"sv};
+constexpr std::array kCameraFields{"projection"sv,   "eye"sv,  "target"sv, "up"sv,  "fov_y_deg"sv,
+                                   "ortho_height"sv, "near"sv, "far"sv,    "gltf"sv};
+constexpr std::array kLightFields{"name"sv,    "position"sv, "space"sv, "ambient"sv,
+                                  "diffuse"sv, "specular"sv, "spot"sv,  "attenuation"sv};
 constexpr std::array kSpotFields{"direction"sv, "cutoff_deg"sv, "exponent"sv};
 constexpr std::array kMaterialFields{"ambient"sv, "diffuse"sv, "specular"sv, "shininess"sv,
                                      "emission"sv};
-constexpr std::array kObjectFields{"name"sv,      "mesh"sv,         "material"sv,
-                                   "transform"sv, "polygon_mode"sv, "shading"sv};
-constexpr std::array kSphereFields{"primitive"sv, "radius"sv, "slices"sv, "stacks"sv,
-                                   "exact"sv};
+constexpr std::array kObjectFields{"name"sv,         "mesh"sv,    "material"sv, "transform"sv,
+                                   "polygon_mode"sv, "shading"sv, "shaders"sv};
+constexpr std::array kSphereFields{"primitive"sv, "radius"sv, "slices"sv, "stacks"sv, "exact"sv};
 constexpr std::array kCubeFields{"primitive"sv, "size"sv};
 constexpr std::array kPlaneFields{"primitive"sv, "size"sv, "subdivisions"sv};
 constexpr std::array kTorusFields{"primitive"sv, "major_radius"sv, "minor_radius"sv, "slices"sv,
                                   "stacks"sv};
 constexpr std::array kInlineFields{"positions"sv, "normals"sv, "indices"sv};
+constexpr std::array kGltfMeshFields{"gltf"sv, "scene"sv, "lights"sv};
+constexpr std::array kGltfSourceFields{"blob"sv, "file"sv};
 constexpr std::array kTransformFields{"translate"sv, "rotate"sv, "scale"sv, "matrix"sv};
 constexpr std::array kRotateFields{"axis"sv, "deg"sv};
 constexpr std::array kOutputFields{"format"sv, "compression"sv, "filter"sv, "encoding"sv};
 
-constexpr std::array<Choice<Op>, 2> kOps{{{"render", Op::render}, {"info", Op::info}}};
+constexpr std::array<Choice<Op>, 3> kOps{
+    {{"render", Op::render}, {"info", Op::info}, {"compare", Op::compare}}};
 constexpr std::array<Choice<Projection>, 2> kProjections{
     {{"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
 constexpr std::array<Choice<Shading>, 3> kShadings{
@@ -445,9 +451,83 @@ void check_count(const Field& f, std::string_view what, int limit, std::string_v
   }
 }
 
-Camera parse_camera(const Field& f) {
+/// A glTF asset an object's mesh names. Assets are loaded before the rest of the request,
+/// since the materials, lights and cameras they bring can be overridden or chosen by name.
+struct Import {
+  std::size_t object = 0;     ///< index in "objects"
+  std::string name;           ///< the object's name (default: its index): prefix of all it brings
+  glm::dmat4 transform{1.0};  ///< the object's transform, applied to the whole asset
+  std::shared_ptr<const GltfScene> scene;
+};
+
+struct Imports {
+  std::vector<Import> list;
+  std::map<std::string, Material> materials;            ///< "NAME/MATERIAL"
+  std::vector<std::pair<std::string, Light>> lights;    ///< "NAME/NODE", placed in the world
+  std::vector<std::pair<std::string, Camera>> cameras;  ///< "NAME/NODE", placed in the world
+
+  const Import* find(std::size_t object) const {
+    for (const Import& i : list)
+      if (i.object == object) return &i;
+    return nullptr;
+  }
+
+  /// The import whose "NAME/" prefixes `key`, or nullptr.
+  const Import* owner(std::string_view key) const {
+    for (const Import& i : list)
+      if (key.size() > i.name.size() + 1 && key.starts_with(i.name) && key[i.name.size()] == '/')
+        return &i;
+    return nullptr;
+  }
+};
+
+/// Names under "NAME/" of a glTF object belong to its asset: a request that names one the
+/// asset does not have has a typo, not a new entry.
+void check_imported_name(const std::string& key, const std::string& path, const Imports& imports,
+                         std::string_view what, const std::vector<std::string_view>& known) {
+  const Import* owner = imports.owner(key);
+  if (owner == nullptr) return;
+  std::vector<std::string_view> candidates;
+  for (const std::string_view k : known)
+    if (k.starts_with(owner->name + "/")) candidates.push_back(k);
+  std::string message = in_quotes(key) + " at " + path + " names no " + std::string(what) +
+                        " of the glTF asset of object " + in_quotes(owner->name);
+  message += candidates.empty() ? "; the asset has none"
+                                : "; its " + std::string(what) + "s: " + quoted_list(candidates);
+  invalid(message + did_you_mean(key, candidates), path);
+}
+
+/// "camera": {"gltf": ...}: a camera of the request's glTF assets, by index or name.
+Camera gltf_camera(const Field& f, const Imports& imports) {
+  std::vector<std::string_view> names;
+  for (const auto& c : imports.cameras) names.push_back(c.first);
+  if (names.empty()) {
+    invalid(f.path + " chooses a glTF camera, but " +
+                (imports.list.empty() ? std::string("no object's mesh is a glTF asset")
+                                      : std::string("the glTF assets' scenes have no cameras")),
+            f.path);
+  }
+  if (f->is_string()) {
+    const std::string name = text(f);
+    for (const auto& c : imports.cameras)
+      if (c.first == name) return c.second;
+    invalid("no glTF camera " + in_quotes(name) + " at " + f.path +
+                "; cameras: " + quoted_list(names) + did_you_mean(name, names),
+            f.path);
+  }
+  const int index = integer_in(f, 0, std::numeric_limits<int>::max());
+  if (static_cast<std::size_t>(index) >= names.size()) {
+    invalid(f.path + " is " + f.dump() + ", but the glTF assets have " +
+                std::to_string(names.size()) + " camera(s): " + quoted_list(names),
+            f.path);
+  }
+  return imports.cameras[static_cast<std::size_t>(index)].second;
+}
+
+Camera parse_camera(const Field& f, const Imports& imports) {
   const Fields in(f, kCameraFields);
   Camera c;
+  if (auto v = in["gltf"]) c = gltf_camera(v, imports);
   if (auto v = in["projection"]) c.projection = choice(v, "projection", kProjections);
   if (auto v = in["eye"]) c.eye = vec3(v);
   if (auto v = in["target"]) c.target = vec3(v);
@@ -475,9 +555,10 @@ Camera parse_camera(const Field& f) {
   return c;
 }
 
-Material parse_material(const Field& f) {
+/// A material; fields absent from the request keep `m`'s values (the defaults, or an
+/// imported glTF material's).
+Material parse_material(const Field& f, Material m = {}) {
   const Fields in(f, kMaterialFields);
-  Material m;
   if (auto v = in["ambient"]) m.ambient = colour3(v);
   if (auto v = in["diffuse"]) m.diffuse = colour34(v);
   if (auto v = in["specular"]) m.specular = colour3(v);
@@ -546,7 +627,8 @@ InlineMesh parse_inline_mesh(const Field& f) {
 
 MeshSource parse_mesh(const Field& f) {
   if (!f->is_object()) wrong_type(f, "an object");
-  if (f->contains("gltf")) invalid("glTF meshes are not supported yet", f.path);
+  // glTF meshes are expanded by the caller (load_imports, parse); none reaches here.
+  if (f->contains("gltf")) invalid("a glTF mesh is only allowed as an object's mesh", f.path);
   if (f->contains("positions") || f->contains("normals") || f->contains("indices"))
     return parse_inline_mesh(f);
 
@@ -629,6 +711,154 @@ glm::dmat4 parse_transform(const Field& f) {
   return model;
 }
 
+/// Loads the glTF asset an object's mesh names ({"gltf": {"blob": N} | {"file": PATH}}).
+std::shared_ptr<const GltfScene> load_asset(const Field& mesh, const RequestLimits& limits,
+                                            Blobs blobs, const ParseContext& context) {
+  const Fields in(mesh, kGltfMeshFields);
+  GltfOptions options;
+  options.asset_root = context.asset_root;
+  options.limits.max_bytes = limits.max_asset_bytes;
+  options.limits.max_triangles = limits.max_triangles;
+  options.limits.max_objects = static_cast<std::size_t>(limits.max_objects);
+  constexpr std::uint64_t kMaxU64 = std::numeric_limits<std::uint64_t>::max();
+  options.limits.max_vertices = limits.max_triangles > kMaxU64 / 3
+                                    ? kMaxU64
+                                    : std::max<std::uint64_t>(3 * limits.max_triangles, 3);
+  if (auto v = in["scene"]) {
+    if (v->is_string()) {
+      options.scene_name = text(v);
+      if (options.scene_name.empty()) invalid(v.path + " must not be empty", v.path);
+    } else {
+      options.scene = integer_in(v, 0, std::numeric_limits<int>::max());
+    }
+  }
+  if (auto v = in["lights"]) {
+    if (!v->is_boolean()) wrong_type(v, "a boolean");
+  }
+  const Field source = in["gltf"];
+  const Fields src(source, kGltfSourceFields);
+  const Field blob = src["blob"];
+  const Field file = src["file"];
+  if (blob && file) invalid(source.path + " has both \"blob\" and \"file\"; give one", file.path);
+  if (!blob && !file) {
+    invalid(source.path + " needs \"blob\" (the index of a blob attached to the message) or " +
+                "\"file\" (a path beneath the server's asset root)",
+            source.path);
+  }
+  Result<std::shared_ptr<const GltfScene>> loaded =
+      make_error(ErrorCode::internal, "the glTF asset was not loaded");
+  const auto shared = [](Result<GltfScene> r) -> Result<std::shared_ptr<const GltfScene>> {
+    if (!r) return r.error();
+    return std::make_shared<const GltfScene>(std::move(r.value()));
+  };
+  const Field& at = blob ? blob : file;
+  if (blob) {
+    const int index = integer_in(blob, 0, std::numeric_limits<int>::max());
+    if (static_cast<std::size_t>(index) >= blobs.size()) {
+      invalid(blob.path + " is " + blob.dump() + ", but the message carries " +
+                  std::to_string(blobs.size()) + " blob(s)",
+              blob.path);
+    }
+    const auto bytes = blobs[static_cast<std::size_t>(index)];
+    loaded = context.gltf_cache != nullptr ? context.gltf_cache->load(bytes, options)
+                                           : shared(load_gltf(bytes, options));
+  } else {
+    const std::string path = text(file);
+    if (context.asset_root.empty()) {
+      fail(ErrorCode::asset_denied,
+           file.path + " names the file " + in_quotes(path) +
+               ", but file references are refused: the server has no asset root (start it with "
+               "--asset-root DIR), or attach the asset as a blob",
+           file.path);
+    }
+    loaded = context.gltf_cache != nullptr ? context.gltf_cache->load_file(path, options)
+                                           : shared(load_gltf_file(path, options));
+  }
+  if (!loaded) {
+    const Error& e = loaded.error();
+    fail(e.code, "the glTF asset of " + at.path + ": " + e.message, at.path);
+  }
+  return std::move(loaded.value());
+}
+
+/// Every object whose mesh is a glTF asset, loaded, with what it brings named and placed.
+Imports load_imports(const Field& objects, const RequestLimits& limits, Blobs blobs,
+                     const ParseContext& context) {
+  Imports out;
+  if (!objects) return out;
+  check_count(objects, "objects", limits.max_objects, "--max-objects");
+  for (std::size_t i = 0; i < objects->size(); ++i) {
+    const Field element = objects.element(i);
+    if (!element->is_object()) continue;
+    const auto mesh = element->find("mesh");
+    if (mesh == element->end() || !mesh->is_object() || !mesh->contains("gltf")) continue;
+    const Fields in(element, kObjectFields);
+    Import import;
+    import.object = i;
+    import.name = std::to_string(i);
+    if (auto v = in["name"]) {
+      import.name = text(v);
+      if (import.name.empty()) invalid(v.path + " must not be empty", v.path);
+    }
+    if (auto v = in["transform"]) import.transform = parse_transform(v);
+    const Field mesh_field = in["mesh"];
+    import.scene = load_asset(mesh_field, limits, blobs, context);
+    const GltfScene& scene = *import.scene;
+    const std::string prefix = import.name + "/";
+    for (const auto& [name, material] : scene.materials)
+      out.materials.emplace(prefix + name, material);
+    for (const GltfCamera& c : scene.cameras)
+      out.cameras.emplace_back(prefix + c.name, place_camera(c.camera_data, import.transform));
+    const auto lights = mesh->find("lights");
+    if (lights == mesh->end() || lights->get<bool>()) {
+      for (const GltfLight& l : scene.lights)
+        out.lights.emplace_back(prefix + l.name, place_light(l.light_data, import.transform));
+    }
+    out.list.push_back(std::move(import));
+  }
+  return out;
+}
+
+/// The scene objects of a glTF object: one per primitive instance, "NAME/NODE/PRIMITIVE".
+/// The object's material (when given) replaces the asset's on every primitive; its
+/// transform places the whole asset.
+std::vector<Object> expand_import(const Field& f, const Import& import, const Scene& scene) {
+  const Fields in(f, kObjectFields);
+  std::optional<std::string> material;
+  if (auto v = in["material"]) {
+    material = text(v);
+    if (*material != "default" && !scene.materials.contains(*material)) {
+      std::vector<std::string_view> known{"default"};
+      for (const auto& entry : scene.materials)
+        if (entry.first != "default") known.push_back(entry.first);
+      invalid("unknown material " + in_quotes(*material) + " at " + v.path +
+                  "; known materials: " + quoted_list(known) + did_you_mean(*material, known),
+              v.path);
+    }
+  }
+  std::optional<PolygonMode> polygon_mode;
+  std::optional<Shading> shading;
+  if (auto v = in["polygon_mode"]) polygon_mode = choice(v, "polygon_mode", kPolygonModes);
+  if (auto v = in["shading"]) shading = choice(v, "shading", kShadings);
+  std::vector<Object> out;
+  out.reserve(import.scene->objects.size());
+  for (const GltfObject& g : import.scene->objects) {
+    Object o;
+    o.name = import.name + "/" + g.name;
+    o.mesh = g.mesh_data;
+    if (material) {
+      o.material = *material;
+    } else {
+      o.material = g.material.empty() ? "default" : import.name + "/" + g.material;
+    }
+    o.model = import.transform * g.model;
+    o.polygon_mode = polygon_mode;
+    o.shading = shading;
+    out.push_back(std::move(o));
+  }
+  return out;
+}
+
 Object parse_object(const Field& f, const Scene& scene) {
   const Fields in(f, kObjectFields);
   Object o;
@@ -693,9 +923,13 @@ void parse_space(const Field& f, const Scene& scene, Light& light) {
   invalid(message + hint, f.path);
 }
 
-Light parse_light(const Field& f, const Scene& scene) {
+/// A light; fields absent from the request keep `l`'s values (the defaults, or an imported
+/// glTF light's).
+Light parse_light(const Field& f, const Scene& scene, Light l = {}) {
   const Fields in(f, kLightFields);
-  Light l;
+  if (auto v = in["name"]) {
+    if (text(v).empty()) invalid(v.path + " must not be empty", v.path);
+  }
   if (auto v = in["position"]) {
     const auto p = numbers(v, 4, 4);
     if (p[3] == 0.0) {
@@ -729,7 +963,7 @@ Light parse_light(const Field& f, const Scene& scene) {
               v.path);
     }
     const Fields spot_in(v, kSpotFields);
-    Spot spot;
+    Spot spot = l.spot.value_or(Spot{});
     if (auto d = spot_in["direction"]) spot.direction = direction(d);
     if (auto c = spot_in["cutoff_deg"]) {
       spot.cutoff_deg = number(c);
@@ -739,7 +973,18 @@ Light parse_light(const Field& f, const Scene& scene) {
     if (auto e = spot_in["exponent"]) spot.exponent = non_negative(e);
     l.spot = spot;
   }
+  if (l.spot && l.position.w == 0.0) {
+    invalid(f.path + "/position has w = 0 (a parallel light), but the light is a spotlight",
+            f.path + "/position");
+  }
   return l;
+}
+
+/// A light's "name", or "" when it has none (parse_light checks it).
+std::string light_name(const Field& f) {
+  if (!f->is_object()) return {};
+  const auto it = f->find("name");
+  return it != f->end() && it->is_string() ? it->get<std::string>() : std::string();
 }
 
 OutputOptions parse_output(const Field& f) {
@@ -755,7 +1000,8 @@ OutputOptions parse_output(const Field& f) {
   return out;
 }
 
-Request parse(const json& j, const RequestLimits& limits) {
+Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
+              const ParseContext& context) {
   const Fields in(Field{&j, ""}, kRequestFields);
   Request r;
   Scene& s = r.scene;
@@ -769,7 +1015,8 @@ Request parse(const json& j, const RequestLimits& limits) {
   if (auto v = in["width"]) s.width = limited(v, limits.max_width, "--max-width");
   if (auto v = in["height"]) s.height = limited(v, limits.max_height, "--max-height");
   if (auto v = in["background"]) s.background = colour34(v);
-  if (auto v = in["camera"]) s.camera = parse_camera(v);
+  const Imports imports = load_imports(in["objects"], limits, blobs, context);
+  if (auto v = in["camera"]) s.camera = parse_camera(v, imports);
   if (auto v = in["shading"]) s.shading = choice(v, "shading", kShadings);
   if (auto v = in["reflection"]) s.reflection = choice(v, "reflection", kReflections);
   if (auto v = in["polygon_mode"]) s.polygon_mode = choice(v, "polygon_mode", kPolygonModes);
@@ -780,41 +1027,94 @@ Request parse(const json& j, const RequestLimits& limits) {
 
   if (auto v = in["materials"]) {
     if (!v->is_object()) wrong_type(v, "an object mapping names to materials");
+    std::vector<std::string_view> imported;
+    for (const auto& entry : imports.materials) imported.push_back(entry.first);
     for (const auto& [name, value] : v->items()) {
       const Field m{&value, pointer_append(v.path, name)};
       if (name.empty()) invalid("material names must not be empty", m.path);
-      s.materials.emplace(name, parse_material(m));
+      const auto base = imports.materials.find(name);
+      if (base == imports.materials.end())
+        check_imported_name(name, m.path, imports, "material", imported);
+      s.materials.emplace(
+          name, parse_material(m, base == imports.materials.end() ? Material{} : base->second));
     }
   }
+  // An asset's materials, unless the request overrode them above.
+  for (const auto& [name, material] : imports.materials) s.materials.emplace(name, material);
 
   if (auto v = in["objects"]) {
     check_count(v, "objects", limits.max_objects, "--max-objects");
     std::map<std::string, std::size_t, std::less<>> first_use;
+    const auto claim = [&](const std::string& name, std::size_t i, const Field& element) {
+      const auto [it, fresh] = first_use.emplace(name, i);
+      if (!fresh) {
+        const std::string path = element.path + "/name";
+        invalid("object name " + in_quotes(name) + " at " + path + " is already used by " +
+                    pointer_append(v.path, it->second),
+                path);
+      }
+    };
     for (std::size_t i = 0; i < v->size(); ++i) {
       const Field element = v.element(i);
-      Object o = parse_object(element, s);
-      if (!o.name.empty()) {
-        const auto [it, fresh] = first_use.emplace(o.name, i);
-        if (!fresh) {
-          const std::string path = element.path + "/name";
-          invalid("object name " + in_quotes(o.name) + " at " + path + " is already used by " +
-                      pointer_append(v.path, it->second),
-                  path);
+      if (const Import* import = imports.find(i)) {
+        claim(import->name, i, element);
+        for (Object& o : expand_import(element, *import, s)) {
+          claim(o.name, i, element);
+          s.objects.push_back(std::move(o));
+          r.object_sources.push_back(i);
         }
+        continue;
       }
+      Object o = parse_object(element, s);
+      if (!o.name.empty()) claim(o.name, i, element);
       s.objects.push_back(std::move(o));
+      r.object_sources.push_back(i);
+    }
+    if (s.objects.size() > static_cast<std::size_t>(limits.max_objects)) {
+      fail(ErrorCode::limit_exceeded,
+           "the glTF assets expand the scene to " + std::to_string(s.objects.size()) +
+               " objects, over the limit of " + std::to_string(limits.max_objects) +
+               " (the server's --max-objects)",
+           "/objects");
     }
   } else {
     Object ball;
     ball.name = "ball";
     s.objects.push_back(std::move(ball));
+    r.object_sources.push_back(0);
   }
 
+  // The request's lights, then the assets' (a request light named like an asset's light
+  // overrides that one in place). Without "lights", the default light only when no asset
+  // brings any.
+  std::vector<std::pair<std::string, Light>> imported_lights = imports.lights;
   if (auto v = in["lights"]) {
     check_count(v, "lights", limits.max_lights, "--max-lights");
-    for (std::size_t i = 0; i < v->size(); ++i) s.lights.push_back(parse_light(v.element(i), s));
-  } else {
+    std::vector<std::string_view> imported;
+    for (const auto& entry : imports.lights) imported.push_back(entry.first);
+    for (std::size_t i = 0; i < v->size(); ++i) {
+      const Field element = v.element(i);
+      const std::string name = light_name(element);
+      const auto base = std::find_if(imported_lights.begin(), imported_lights.end(),
+                                     [&](const auto& entry) { return entry.first == name; });
+      if (!name.empty() && base != imported_lights.end()) {
+        base->second = parse_light(element, s, base->second);
+        continue;
+      }
+      if (!name.empty())
+        check_imported_name(name, element.path + "/name", imports, "light", imported);
+      s.lights.push_back(parse_light(element, s));
+    }
+  } else if (imported_lights.empty()) {
     s.lights.push_back(Light{});
+  }
+  for (auto& entry : imported_lights) s.lights.push_back(std::move(entry.second));
+  if (s.lights.size() > static_cast<std::size_t>(limits.max_lights)) {
+    fail(ErrorCode::limit_exceeded,
+         "the scene has " + std::to_string(s.lights.size()) +
+             " lights with those of its glTF assets, over the limit of " +
+             std::to_string(limits.max_lights) + " (the server's --max-lights)",
+         "/lights");
   }
 
   std::uint64_t triangles = 0;
@@ -839,14 +1139,18 @@ Request parse(const json& j, const RequestLimits& limits) {
         invalid(element.path + " must be non-negative, got " + element.dump(), element.path);
     }
   }
+  // Custom shaders and the compare op's fields (request_shaders.cpp).
+  if (auto custom = parse_custom_fields(j, limits, blobs, context, r); !custom)
+    throw RequestFailure{custom.error()};
   return r;
 }
 
 }  // namespace
 
-Result<Request> parse_request(const nlohmann::json& j, const RequestLimits& limits) {
+Result<Request> parse_request(const nlohmann::json& j, const RequestLimits& limits, Blobs blobs,
+                              const ParseContext& context) {
   try {
-    return parse(j, limits);
+    return parse(j, limits, blobs, context);
   } catch (RequestFailure& failure) {
     return std::move(failure.error);
   }

@@ -5,13 +5,18 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include <shadepipe/error.hpp>
+#include <shadepipe/gltf.hpp>
 #include <shadepipe/png.hpp>
 #include <shadepipe/scene.hpp>
+
+#include "request_shaders.hpp"
 
 namespace shadepipe::server {
 
@@ -31,8 +36,9 @@ PngOptions png_options(const OutputOptions& output);
 
 /// What a request asks the service to do.
 enum class Op {
-  render,  ///< render the scene, reply with an image
-  info,    ///< report version, backend, GL renderer and limits
+  render,   ///< render the scene, reply with an image
+  info,     ///< report version, backend, GL renderer and limits
+  compare,  ///< render a candidate and a reference configuration, reply with metrics
 };
 
 /// Limits on what one request may ask for; the server sets them from its flags
@@ -45,6 +51,25 @@ struct RequestLimits {
   std::uint64_t max_triangles = 8'000'000;  ///< summed over all objects
   int max_lights = 64;
   int max_objects = 4096;
+  std::size_t max_shader_bytes = 64 * 1024;  ///< per custom shader stage (--max-shader-bytes)
+  /// A glTF asset (blob or file), and each external buffer it names (--max-asset-bytes).
+  std::size_t max_asset_bytes = std::size_t{256} << 20;
+};
+
+/// The binary blobs that followed the request's header line, in order (PROTOCOL.md,
+/// framing); `{"gltf": {"blob": N}}` names blobs[N].
+using Blobs = std::span<const std::span<const std::uint8_t>>;
+
+/// What a request may reach besides its own JSON. The defaults refuse every file reference
+/// and parse each glTF asset afresh.
+struct ParseContext {
+  /// The server's --asset-root: `{"gltf": {"file": PATH}}` and the external URIs of glTF
+  /// assets resolve beneath it (no `..`, no absolute paths, no symlinks leading out).
+  /// Empty: file references fail with asset_denied.
+  std::string asset_root;
+  /// Parsed glTF assets kept between requests, so one model sent for many requests is
+  /// parsed once. Owned by the caller (one per worker; not thread-safe); nullptr: no cache.
+  GltfCache* gltf_cache = nullptr;
 };
 
 /// A parsed, validated request.
@@ -54,6 +79,10 @@ struct Request {
   Scene scene;
   OutputOptions output;
   std::string backend;  ///< "" = the service's context; "reference" = float64 reference renderer
+  std::optional<CompareSpec> compare;  ///< for Op::compare
+  /// For each scene object, the index in the request's "objects" it came from: an object
+  /// whose mesh is a glTF asset expands into one scene object per primitive instance.
+  std::vector<std::size_t> object_sources;
 };
 
 /// Maps a request's JSON onto a Request, checking every field: unknown fields (with a "did
@@ -61,9 +90,16 @@ struct Request {
 /// materials, and `limits`. Absent fields take the defaults of api/REQUEST.md, so `{}` is the
 /// default scene (shadepipe::default_scene()).
 ///
+/// glTF meshes are loaded from `blobs` or from files beneath context.asset_root and
+/// expanded into one object per primitive instance (api/REQUEST.md, "glTF").
+///
 /// Fails with invalid_request, or limit_exceeded when a value is well formed but past one
-/// of `limits`; Error::path is the JSON pointer of the offending value.
-Result<Request> parse_request(const nlohmann::json& j, const RequestLimits& limits = {});
+/// of `limits`; Error::path is the JSON pointer of the offending value. A glTF asset can
+/// also fail with invalid_gltf (the message names the glTF path at fault, e.g.
+/// "/accessors/3/byteOffset"), asset_denied or io_error, with the pointer of its "blob" or
+/// "file" field.
+Result<Request> parse_request(const nlohmann::json& j, const RequestLimits& limits = {},
+                              Blobs blobs = {}, const ParseContext& context = {});
 
 /// The request's "id" when it has a usable one (a string or a number), else null: for error
 /// replies to requests that parse_request rejected.

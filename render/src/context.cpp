@@ -11,17 +11,21 @@ namespace shadepipe {
 
 std::string_view to_string(Backend backend) {
   switch (backend) {
-    case Backend::automatic: return "auto";
-    case Backend::egl_device: return "egl-device";
-    case Backend::egl_surfaceless: return "egl-surfaceless";
-    case Backend::osmesa: return "osmesa";
+    case Backend::automatic:
+      return "auto";
+    case Backend::egl_device:
+      return "egl-device";
+    case Backend::egl_surfaceless:
+      return "egl-surfaceless";
+    case Backend::osmesa:
+      return "osmesa";
   }
   return "auto";
 }
 
 Result<Backend> parse_backend(std::string_view name) {
-  for (Backend b : {Backend::automatic, Backend::egl_device, Backend::egl_surfaceless,
-                    Backend::osmesa})
+  for (Backend b :
+       {Backend::automatic, Backend::egl_device, Backend::egl_surfaceless, Backend::osmesa})
     if (name == to_string(b)) return b;
   return make_error(ErrorCode::invalid_request,
                     "unknown backend \"" + std::string(name) +
@@ -36,15 +40,18 @@ bool osmesa_compiled() {
 #endif
 }
 
-Result<std::vector<DeviceInfo>> list_devices() { return detail::list_egl_devices(); }
+Result<std::vector<DeviceInfo>> list_devices() {
+  return detail::list_egl_devices();
+}
 
 namespace {
 
-Result<std::unique_ptr<detail::ContextBackend>> create_backend(Backend b,
-                                                               const ContextOptions& o) {
+Result<std::unique_ptr<detail::ContextBackend>> create_backend(Backend b, const ContextOptions& o) {
   switch (b) {
-    case Backend::egl_device: return detail::create_egl_device(o.device, o.profile);
-    case Backend::egl_surfaceless: return detail::create_egl_surfaceless(o.profile);
+    case Backend::egl_device:
+      return detail::create_egl_device(o.device, o.profile);
+    case Backend::egl_surfaceless:
+      return detail::create_egl_surfaceless(o.profile);
     case Backend::osmesa:
 #ifdef SHADEPIPE_HAVE_OSMESA
       return detail::create_osmesa(o.profile);
@@ -53,7 +60,8 @@ Result<std::unique_ptr<detail::ContextBackend>> create_backend(Backend b,
                         "osmesa: this build has no OSMesa backend (libOSMesa was not found "
                         "when shadepipe was built)");
 #endif
-    case Backend::automatic: break;
+    case Backend::automatic:
+      break;
   }
   return make_error(ErrorCode::internal, "create_backend(auto)");
 }
@@ -112,8 +120,12 @@ Result<std::unique_ptr<Context>> Context::create(const ContextOptions& options) 
 Context::Context(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 Context::~Context() = default;
 
-Backend Context::backend() const { return impl_->backend->kind(); }
-GlProfile Context::profile() const { return impl_->profile; }
+Backend Context::backend() const {
+  return impl_->backend->kind();
+}
+GlProfile Context::profile() const {
+  return impl_->profile;
+}
 std::string Context::gl_vendor() const {
   auto s = query_string(impl_->gl, GL_VENDOR);
   return s ? s.value() : std::string();
@@ -130,8 +142,12 @@ std::string Context::glsl_version() const {
   auto s = query_string(impl_->gl, GL_SHADING_LANGUAGE_VERSION);
   return s ? s.value() : std::string();
 }
-int Context::max_samples() const { return impl_->max_samples; }
-int Context::max_image_size() const { return impl_->max_image_size; }
+int Context::max_samples() const {
+  return impl_->max_samples;
+}
+int Context::max_image_size() const {
+  return impl_->max_image_size;
+}
 
 Status Context::make_current() {
   if (std::string e = impl_->backend->make_current(); !e.empty())

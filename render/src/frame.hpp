@@ -37,16 +37,16 @@ struct EyeObject {
   glm::dmat3 normal_matrix{1.0};
   Shading shading = Shading::phong;
   PolygonMode polygon_mode = PolygonMode::fill;
-  bool blended = false;      ///< diffuse alpha < 1
-  double sort_depth = 0.0;   ///< eye-space z of the object's origin (more negative = farther)
+  bool blended = false;     ///< diffuse alpha < 1
+  double sort_depth = 0.0;  ///< eye-space z of the object's origin (more negative = farther)
 };
 
 struct Frame {
   glm::dmat4 view{1.0};
   glm::dmat4 projection{1.0};
-  std::vector<EyeLight> lights;     ///< in the scene's order
-  std::vector<EyeObject> objects;   ///< opaque first (scene order), then blended back to front
-  std::size_t first_blended = 0;    ///< index of the first blended object in `objects`
+  std::vector<EyeLight> lights;    ///< in the scene's order
+  std::vector<EyeObject> objects;  ///< opaque first (scene order), then blended back to front
+  std::size_t first_blended = 0;   ///< index of the first blended object in `objects`
 };
 
 /// Prepares the frame; fails on invalid scenes (see shadepipe::validate) and on an

@@ -7,14 +7,17 @@
 #include <shadepipe/mesh.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <set>
 #include <unordered_map>
 #include <utility>
 
 #include "context_impl.hpp"
+#include "custom_program.hpp"
 #include "frame.hpp"
 #include "gl/gl_api.hpp"
 #include "gl/handles.hpp"
@@ -35,12 +38,20 @@ struct ProgramEntry {
   std::unordered_map<std::string, GLint> locations;
 };
 
+/// How a mesh's vertices are laid out for the programs that draw it.
+enum class MeshLayout {
+  smooth,  ///< position, normal (vec3 each) at locations 0, 1
+  flat,    ///< de-indexed: position, face normal, centroid at 0, 1, 2
+  custom,  ///< position (w = 1), normal (w = 0) as vec4s, at the locations a custom program uses
+};
+
 struct GpuMesh {
   gl::VertexArray vao;
   gl::Buffer vertices;
   gl::Buffer indices;
   GLsizei count = 0;
   std::uint64_t triangles = 0;
+  GLint fed_position = -1, fed_normal = -1;  ///< custom layout: the locations enabled now
 };
 
 struct Target {
@@ -53,6 +64,20 @@ struct Target {
 };
 
 constexpr std::size_t kMaxCachedMeshes = 256;
+/// Custom programs are keyed by their whole sources; a grader sends many different ones.
+constexpr std::size_t kMaxCachedCustomPrograms = 64;
+
+/// The cache key of a custom program: everything that changes what is compiled or linked.
+std::string custom_key(const CustomShaders& s) {
+  std::string key = s.vertex;
+  key += '\0';
+  key += s.fragment;
+  key += '\0';
+  key += s.attribute(VertexSemantic::position);
+  key += '\0';
+  key += s.attribute(VertexSemantic::normal);
+  return key;
+}
 
 }  // namespace
 
@@ -61,12 +86,20 @@ struct Renderer::Impl {
   const gl::Api& gl;
   std::string shader_dir;
   std::map<detail::FeatureKey, ProgramEntry> programs;
-  std::map<std::pair<std::uint64_t, bool>, GpuMesh> meshes;
+  std::map<std::string, detail::CustomProgram> custom_programs;
+  std::map<std::pair<std::uint64_t, MeshLayout>, GpuMesh> meshes;
   Target target;
   GLuint current_program = 0;
+  std::vector<std::string> warnings;  ///< of the render in progress
+
+  int newest_glsl = 0;  ///< the context's GLSL version, e.g. 450
 
   explicit Impl(Context& c) : context(&c), gl(c.impl().gl) {
     if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir = dir;
+    // "4.50", "4.50 (Compatibility Profile) Mesa ...": the leading major.minor.
+    const std::string v = c.glsl_version();
+    if (v.size() >= 4 && std::isdigit(static_cast<unsigned char>(v[0])) && v[1] == '.')
+      newest_glsl = (v[0] - '0') * 100 + std::atoi(v.c_str() + 2);
   }
 
   Error gl_failure(const std::string& what) { return make_error(ErrorCode::gl_error, what); }
@@ -177,8 +210,9 @@ struct Renderer::Impl {
     return &programs.emplace(key, std::move(entry)).first->second;
   }
 
-  Result<GpuMesh*> mesh_for(const MeshSource& source, bool flat, RenderStats& stats) {
-    const auto cache_key = std::make_pair(content_hash(source), flat);
+  Result<GpuMesh*> mesh_for(const MeshSource& source, MeshLayout layout, RenderStats& stats) {
+    const bool flat = layout == MeshLayout::flat;
+    const auto cache_key = std::make_pair(content_hash(source), layout);
     if (auto it = meshes.find(cache_key); it != meshes.end()) {
       ++stats.mesh_hits;
       return &it->second;
@@ -193,7 +227,16 @@ struct Renderer::Impl {
     const auto t0 = Clock::now();
     std::vector<float> vertices;
     std::vector<std::uint32_t> indices;
-    if (!flat) {
+    if (layout == MeshLayout::custom) {
+      vertices.reserve(m.positions.size() * 8);
+      for (std::size_t i = 0; i < m.positions.size(); ++i) {
+        for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.positions[i][k]));
+        vertices.push_back(1.0f);
+        for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.normals[i][k]));
+        vertices.push_back(0.0f);
+      }
+      indices = m.indices;
+    } else if (!flat) {
       vertices.reserve(m.positions.size() * 6);
       for (std::size_t i = 0; i < m.positions.size(); ++i) {
         for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.positions[i][k]));
@@ -232,7 +275,8 @@ struct Renderer::Impl {
     gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(vertices.size() * sizeof(float)),
                   vertices.data(), GL_STATIC_DRAW);
     const GLsizei stride = static_cast<GLsizei>((flat ? 9 : 6) * sizeof(float));
-    for (GLuint attr = 0; attr < (flat ? 3u : 2u); ++attr) {
+    // A custom layout's attributes are enabled at draw time, at the program's locations.
+    for (GLuint attr = 0; layout != MeshLayout::custom && attr < (flat ? 3u : 2u); ++attr) {
       gl.EnableVertexAttribArray(attr);
       gl.VertexAttribPointer(attr, 3, GL_FLOAT, GL_FALSE, stride,
                              reinterpret_cast<const void*>(attr * 3 * sizeof(float)));
@@ -339,8 +383,79 @@ struct Renderer::Impl {
     return key;
   }
 
+  Result<detail::CustomProgram*> custom_program_for(const CustomShaders& shaders,
+                                                    RenderStats& stats) {
+    std::string key = custom_key(shaders);
+    if (auto it = custom_programs.find(key); it != custom_programs.end()) {
+      ++stats.shader_hits;
+      return &it->second;
+    }
+    ++stats.shader_misses;
+    const auto t0 = Clock::now();
+    auto built = detail::build_custom_program(gl, shaders, newest_glsl);
+    stats.compile_ms += ms_since(t0);
+    if (!built) return built.error();
+    if (custom_programs.size() >= kMaxCachedCustomPrograms) {
+      custom_programs.clear();
+      current_program = 0;
+    }
+    return &custom_programs.emplace(std::move(key), std::move(built.value())).first->second;
+  }
+
+  void use_program(GLuint program) {
+    if (current_program != program) {
+      gl.UseProgram(program);
+      current_program = program;
+    }
+  }
+
+  /// Draws a custom program's object: its mesh fed at the program's attribute locations,
+  /// every declared uniform set.
+  Status draw_custom(const detail::EyeObject& o, const CustomShaders& shaders,
+                     const detail::Frame& frame, const Scene& scene, RenderStats& stats) {
+    auto program = custom_program_for(shaders, stats);
+    if (!program) return program.error();
+    detail::CustomProgram& p = *program.value();
+    auto mesh = mesh_for(o.object->mesh, MeshLayout::custom, stats);
+    if (!mesh) return mesh.error();
+    GpuMesh& g = *mesh.value();
+    use_program(p.program.get());
+    warnings.insert(warnings.end(), p.warnings.begin(), p.warnings.end());
+    const detail::DrawInputs inputs{&scene, &frame, &o};
+    if (auto s = detail::bind_custom_uniforms(gl, p, shaders, inputs, warnings); !s)
+      return s.error();
+    gl.BindVertexArray(g.vao.get());
+    if (g.fed_position != p.position || g.fed_normal != p.normal) {
+      for (GLint old : {g.fed_position, g.fed_normal})
+        if (old >= 0) gl.DisableVertexAttribArray(static_cast<GLuint>(old));
+      gl.BindBuffer(GL_ARRAY_BUFFER, g.vertices.get());
+      const GLsizei stride = static_cast<GLsizei>(8 * sizeof(float));
+      const std::pair<GLint, std::size_t> feeds[] = {{p.position, 0}, {p.normal, 4}};
+      for (const auto& [loc, offset] : feeds) {
+        if (loc < 0) continue;
+        gl.EnableVertexAttribArray(static_cast<GLuint>(loc));
+        gl.VertexAttribPointer(static_cast<GLuint>(loc), 4, GL_FLOAT, GL_FALSE, stride,
+                               reinterpret_cast<const void*>(offset * sizeof(float)));
+      }
+      g.fed_position = p.position;
+      g.fed_normal = p.normal;
+    }
+    submit(o, g, false);
+    stats.triangles += g.triangles;
+    return Ok{};
+  }
+
+  /// The shaders an object is drawn with, when they are not the built-in model's.
+  static const CustomShaders* custom_shaders(const detail::EyeObject& o, const Scene& scene) {
+    if (o.object->shaders) return &*o.object->shaders;
+    if (scene.shaders) return &*scene.shaders;
+    return nullptr;
+  }
+
   Status draw_object(const detail::EyeObject& o, const detail::Frame& frame, const Scene& scene,
                      RenderStats& stats) {
+    if (const CustomShaders* shaders = custom_shaders(o, scene))
+      return draw_custom(o, *shaders, frame, scene, stats);
     const detail::FeatureKey key = key_for(o, frame, scene);
     auto program = program_for(key, stats);
     if (!program) return program.error();
@@ -349,13 +464,11 @@ struct Renderer::Impl {
         key.exact_sphere ? MeshSource(CubeMesh{2.0 * std::get<SphereMesh>(o.object->mesh).radius})
                          : MeshSource(CubeMesh{});
     auto mesh =
-        mesh_for(key.exact_sphere ? proxy : o.object->mesh, key.shading == Shading::flat, stats);
+        mesh_for(key.exact_sphere ? proxy : o.object->mesh,
+                 key.shading == Shading::flat ? MeshLayout::flat : MeshLayout::smooth, stats);
     if (!mesh) return mesh.error();
     ProgramEntry& p = *program.value();
-    if (current_program != p.program.get()) {
-      gl.UseProgram(p.program.get());
-      current_program = p.program.get();
-    }
+    use_program(p.program.get());
     GLfloat m4[16];
     for (int i = 0; i < 16; ++i) m4[i] = static_cast<GLfloat>(o.model_view[i / 4][i % 4]);
     gl.UniformMatrix4fv(location(p, gl, "uModelView"), 1, GL_FALSE, m4);
@@ -383,19 +496,27 @@ struct Renderer::Impl {
                    scene.camera.projection == Projection::orthographic ? 1 : 0);
     }
 
+    GpuMesh& g = *mesh.value();
+    gl.BindVertexArray(g.vao.get());
+    submit(o, g, key.exact_sphere);
+    stats.triangles += g.triangles;
+    return Ok{};
+  }
+
+  /// Draws the bound mesh with the object's polygon mode, blended in two culled passes when
+  /// it is transparent.
+  void submit(const detail::EyeObject& o, const GpuMesh& g, bool exact_sphere) {
     const GLenum mode = o.polygon_mode == PolygonMode::line    ? GL_LINE
                         : o.polygon_mode == PolygonMode::point ? GL_POINT
                                                                : GL_FILL;
     gl.PolygonMode(GL_FRONT_AND_BACK, mode);
-    GpuMesh& g = *mesh.value();
-    gl.BindVertexArray(g.vao.get());
     auto draw = [&] {
       if (g.indices)
         gl.DrawElements(GL_TRIANGLES, g.count, GL_UNSIGNED_INT, nullptr);
       else
         gl.DrawArrays(GL_TRIANGLES, 0, g.count);
     };
-    if (key.exact_sphere) {
+    if (exact_sphere) {
       // The far faces of the proxy box cover the sphere even when the eye is inside the box.
       // One pass also when blended: the ray cast shows the sphere's near surface only.
       gl.Enable(GL_CULL_FACE);
@@ -416,13 +537,12 @@ struct Renderer::Impl {
     } else {
       draw();
     }
-    stats.triangles += g.triangles;
-    return Ok{};
   }
 
   Result<RenderOutput> render(const Scene& scene, const RenderOptions& options) {
     RenderOutput out;
     RenderStats& stats = out.stats;
+    warnings.clear();
     const auto t_scene = Clock::now();
     auto frame = detail::prepare_frame(scene);
     if (!frame) return frame.error();
@@ -509,6 +629,10 @@ struct Renderer::Impl {
     stats.readback_ms = ms_since(t_read);
     if (std::string e = gl::drain_errors(gl); !e.empty())
       return gl_failure("the render raised GL errors: " + e);
+    std::set<std::string> seen;
+    for (std::string& warning : warnings)
+      if (seen.insert(warning).second) out.warnings.push_back(std::move(warning));
+    warnings.clear();
     return out;
   }
 };
@@ -522,7 +646,16 @@ Result<RenderOutput> Renderer::render(const Scene& scene, const RenderOptions& o
   return impl_->render(scene, options);
 }
 std::size_t Renderer::cached_programs() const {
-  return impl_->programs.size();
+  return impl_->programs.size() + impl_->custom_programs.size();
+}
+
+GlProfile required_profile(const Scene& scene) {
+  if (scene.shaders && required_profile(*scene.shaders) == GlProfile::compatibility)
+    return GlProfile::compatibility;
+  for (const Object& o : scene.objects)
+    if (o.shaders && required_profile(*o.shaders) == GlProfile::compatibility)
+      return GlProfile::compatibility;
+  return GlProfile::core;
 }
 std::size_t Renderer::cached_meshes() const {
   return impl_->meshes.size();

@@ -75,8 +75,12 @@ namespace {
 bool finite(const glm::dvec3& v) {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
 }
-bool finite(const glm::dvec4& v) { return finite(glm::dvec3(v)) && std::isfinite(v.w); }
-bool non_negative(const glm::dvec3& v) { return v.x >= 0.0 && v.y >= 0.0 && v.z >= 0.0; }
+bool finite(const glm::dvec4& v) {
+  return finite(glm::dvec3(v)) && std::isfinite(v.w);
+}
+bool non_negative(const glm::dvec3& v) {
+  return v.x >= 0.0 && v.y >= 0.0 && v.z >= 0.0;
+}
 
 Error invalid(std::string message, std::string path) {
   return make_error(ErrorCode::invalid_request, std::move(message), std::move(path));
@@ -93,8 +97,7 @@ Status validate_colour(const glm::dvec3& c, const std::string& path) {
 Status validate(const Scene& scene) {
   if (scene.width < 1 || scene.height < 1)
     return invalid("width and height must be at least 1", scene.width < 1 ? "/width" : "/height");
-  if (scene.msaa != 1 && scene.msaa != 2 && scene.msaa != 4 && scene.msaa != 8 &&
-      scene.msaa != 16)
+  if (scene.msaa != 1 && scene.msaa != 2 && scene.msaa != 4 && scene.msaa != 8 && scene.msaa != 16)
     return invalid("msaa must be 1, 2, 4, 8 or 16", "/msaa");
   if (!finite(scene.background)) return invalid("background must be finite", "/background");
   if (auto s = validate_colour(scene.global_ambient, "/global_ambient"); !s) return s;

@@ -22,7 +22,6 @@ int main() {
   }
   auto png = shadepipe::encode_png(out->image);
   const std::uint8_t* c = out->image.pixel(32, 32);
-  std::printf("centre %d %d %d %d, png %zu bytes\n", c[0], c[1], c[2], c[3],
-              png ? png->size() : 0);
+  std::printf("centre %d %d %d %d, png %zu bytes\n", c[0], c[1], c[2], c[3], png ? png->size() : 0);
   return png && c[0] > 0 && c[3] == 255 ? 0 : 1;
 }

@@ -187,8 +187,9 @@ TEST_P(BackendTest, MsaaOnlyChangesSilhouettePixels) {
   auto msaa = renderer.render(scene);
   ASSERT_TRUE(plain && msaa);
   std::size_t changed = 0;
-  // Pixels changed by more than 2 levels must lie on the silhouette. The sphere's radius in pixels: r / (d tan(fov/2)) * half height, with the
-  // sphere's angular radius asin(1/3) (eye at distance 3).
+  // Pixels changed by more than 2 levels must lie on the silhouette. The sphere's radius in pixels:
+  // r / (d tan(fov/2)) * half height, with the sphere's angular radius asin(1/3) (eye at distance
+  // 3).
   const double radius_px = std::tan(std::asin(1.0 / 3)) / std::tan(glm::radians(22.5)) * 64;
   for (int y = 0; y < 128; ++y) {
     for (int x = 0; x < 128; ++x) {

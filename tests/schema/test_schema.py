@@ -153,6 +153,12 @@ VALID = [
     {"lights": [{"spot": {}}]},
     {"camera": {"projection": "orthographic", "ortho_height": 5}},
     {"materials": {"default": {"shininess": 0}}},
+    {"op": "compare", "shaders": {"vertex": "v", "fragment": "f", "uniforms": {"uS": {"a": [1, 2]}},
+                                  "attributes": {"position": "inPos"}},
+     "reference": {"shaders": None, "shading": "phong"},
+     "tolerance": {"fail": 0.02, "fail_percent": 0.1, "shift": 1, "alpha": False},
+     "heatmap": {"scale": 0.25}, "reference_image": True,
+     "objects": [{"shaders": {"vertex": "v", "fragment": "f"}}]},
     FULL,
 ]
 
@@ -226,7 +232,9 @@ INVALID = {
     "reflection typo": {"reflection": "blinn_phong"},
     "polygon mode typo": {"polygon_mode": "lines"},
     "projection typo": {"camera": {"projection": "ortho"}},
-    "op compare": {"op": "compare"},
+    "op typo": {"op": "comapre"},
+    "tolerance outside compare fields": {"tolerance": {"failpercent": 1}},
+    "shaders without fragment": {"shaders": {"vertex": "void main() {}"}},
     "format jpeg": {"output": {"format": "jpeg"}},
     "filter sub": {"output": {"filter": "sub"}},
     "encoding hex": {"output": {"encoding": "hex"}},
@@ -234,7 +242,9 @@ INVALID = {
     "space typo": {"lights": [{"space": "wrld"}]},
     "space no name": {"lights": [{"space": "object:"}]},
     "primitive cylinder": {"objects": [{"mesh": {"primitive": "cylinder"}}]},
-    "gltf (not yet)": {"objects": [{"mesh": {"gltf": {"blob": 0}}}]},
+    "gltf blob and file": {"objects": [{"mesh": {"gltf": {"blob": 0, "file": "a.glb"}}}]},
+    "gltf no source": {"objects": [{"mesh": {"gltf": {}}}]},
+    "gltf scene negative": {"objects": [{"mesh": {"gltf": {"blob": 0}, "scene": -1}}]},
     "not an object": [],
 }
 

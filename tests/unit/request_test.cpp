@@ -433,7 +433,7 @@ TEST(Request, EnumTyposGetDidYouMean) {
   EXPECT_INVALID(R"({"polygon_mode": "lines"})", "/polygon_mode");
   EXPECT_INVALID(R"({"camera": {"projection": "ortho"}})", "/camera/projection");
   EXPECT_INVALID(R"({"op": "rendr"})", "/op");
-  EXPECT_INVALID(R"({"op": "compare"})", "/op");
+  EXPECT_INVALID(R"({"op": "comapre"})", "/op");
   EXPECT_INVALID(R"({"objects": [{"shading": "smooth"}]})", "/objects/0/shading");
   EXPECT_INVALID(R"({"objects": [{"polygon_mode": "wire"}]})", "/objects/0/polygon_mode");
   EXPECT_INVALID(R"({"objects": [{"mesh": {"primitive": "cylinder"}}]})",
@@ -698,11 +698,11 @@ TEST(Request, InlineMeshChecks) {
                  "/objects/0/mesh/positions/5");
 }
 
-TEST(Request, GltfIsNotSupportedYet) {
+TEST(Request, GltfBlobMustBeAttached) {
+  // glTF itself is tested in request_gltf_test.cpp; here: no blobs, so blob 0 is missing.
   const Error e = parse_fail(R"({"objects": [{"mesh": {"gltf": {"blob": 0}}}]})");
   EXPECT_EQ(e.code, ErrorCode::invalid_request);
-  EXPECT_EQ(e.path, "/objects/0/mesh");
-  EXPECT_EQ(e.message, "glTF meshes are not supported yet");
+  EXPECT_EQ(e.path, "/objects/0/mesh/gltf/blob");
 }
 
 TEST(Request, TransformChecks) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cassert>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -29,12 +30,17 @@ enum class ErrorCode {
 /// The protocol spelling of a code, e.g. "invalid_request".
 std::string_view to_string(ErrorCode code);
 
+struct ShaderFailure;  // shader_diagnostics.hpp
+
 struct Error {
   ErrorCode code = ErrorCode::internal;
   std::string message;
   /// Where the error came from: a JSON pointer into the request ("/lights/0/position"),
   /// empty when there is no better location.
   std::string path;
+  /// For shader_compile: the stage, the diagnostics on the caller's own lines and the
+  /// driver's log (include <shadepipe/shader_diagnostics.hpp> to read it); else null.
+  std::shared_ptr<const ShaderFailure> shader;
 };
 
 /// A value or an Error. Small on purpose: C++20 has no std::expected.
@@ -75,7 +81,11 @@ struct Ok {};
 using Status = Result<Ok>;
 
 inline Error make_error(ErrorCode code, std::string message, std::string path = {}) {
-  return Error{code, std::move(message), std::move(path)};
+  Error e;
+  e.code = code;
+  e.message = std::move(message);
+  e.path = std::move(path);
+  return e;
 }
 
 }  // namespace shadepipe

@@ -14,9 +14,7 @@ struct Image {
   std::vector<std::uint8_t> rgba;  ///< width * height * 4 bytes, top row first
 
   std::uint8_t* pixel(int x, int y) { return &rgba[(std::size_t(y) * width + x) * 4]; }
-  const std::uint8_t* pixel(int x, int y) const {
-    return &rgba[(std::size_t(y) * width + x) * 4];
-  }
+  const std::uint8_t* pixel(int x, int y) const { return &rgba[(std::size_t(y) * width + x) * 4]; }
   bool opaque() const {
     for (std::size_t i = 3; i < rgba.size(); i += 4)
       if (rgba[i] != 255) return false;

@@ -5,6 +5,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <shadepipe/context.hpp>
 #include <shadepipe/error.hpp>
@@ -35,6 +37,9 @@ struct RenderOutput {
   Image image;
   FloatImage float_image;  ///< filled when RenderOptions::float_output
   RenderStats stats;
+  /// Things a caller should know that did not stop the render, once each: uniforms of a
+  /// custom program that nothing set, attributes nothing feeds, compile warnings.
+  std::vector<std::string> warnings;
 };
 
 class Renderer {
@@ -49,7 +54,11 @@ class Renderer {
 
   /// Renders the scene. Fails on an invalid scene (invalid_request with a path), on limits
   /// the context cannot meet (msaa, size), and on any GL error or incomplete framebuffer:
-  /// a wrong image is never returned silently.
+  /// a wrong image is never returned silently. Custom shaders (Scene::shaders,
+  /// Object::shaders) are compiled as written on this context: a source whose profile
+  /// (required_profile) this context lacks fails with the driver's shader_compile error;
+  /// a request value that does not fit a uniform's declared type fails with
+  /// invalid_request naming it ("/shaders/uniforms/NAME").
   Result<RenderOutput> render(const Scene& scene, const RenderOptions& options = {});
 
   /// Number of cached shader programs and meshes (for tests and `info`).
@@ -61,5 +70,10 @@ class Renderer {
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+/// The context profile a scene's custom shaders need (compatibility when any of them does:
+/// no #version, a version below 140, or the compatibility keyword); core for built-in
+/// shading only.
+GlProfile required_profile(const Scene& scene);
 
 }  // namespace shadepipe

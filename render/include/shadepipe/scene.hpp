@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <shadepipe/error.hpp>
+#include <shadepipe/shaders.hpp>
 
 namespace shadepipe {
 
@@ -114,6 +115,7 @@ struct Object {
   glm::dmat4 model{1.0};              ///< object to world, composed in double
   std::optional<PolygonMode> polygon_mode;  ///< overrides Scene::polygon_mode
   std::optional<Shading> shading;           ///< overrides Scene::shading
+  std::optional<CustomShaders> shaders;     ///< overrides Scene::shaders
 };
 
 struct Scene {
@@ -131,6 +133,9 @@ struct Scene {
   std::vector<Light> lights;
   std::map<std::string, Material> materials;
   std::vector<Object> objects;
+  /// Caller-supplied GLSL in place of the built-in model (api/SHADERS.md); shading and
+  /// reflection then do not apply to the objects it draws.
+  std::optional<CustomShaders> shaders;
 
   /// The material an object names; "default" resolves to Material{} unless the scene
   /// defines it. nullptr when the name is unknown.

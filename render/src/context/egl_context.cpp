@@ -19,22 +19,38 @@ namespace {
 
 std::string egl_error_name(EGLint e) {
   switch (e) {
-    case EGL_SUCCESS: return "EGL_SUCCESS";
-    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-    case EGL_BAD_CURRENT_SURFACE: return "EGL_BAD_CURRENT_SURFACE";
-    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-    case EGL_BAD_NATIVE_PIXMAP: return "EGL_BAD_NATIVE_PIXMAP";
-    case EGL_BAD_NATIVE_WINDOW: return "EGL_BAD_NATIVE_WINDOW";
-    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-    case EGL_BAD_SURFACE: return "EGL_BAD_SURFACE";
-    case EGL_CONTEXT_LOST: return "EGL_CONTEXT_LOST";
-    default: return "EGL error 0x" + std::to_string(e);
+    case EGL_SUCCESS:
+      return "EGL_SUCCESS";
+    case EGL_NOT_INITIALIZED:
+      return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS:
+      return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC:
+      return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE:
+      return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG:
+      return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT:
+      return "EGL_BAD_CONTEXT";
+    case EGL_BAD_CURRENT_SURFACE:
+      return "EGL_BAD_CURRENT_SURFACE";
+    case EGL_BAD_DISPLAY:
+      return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH:
+      return "EGL_BAD_MATCH";
+    case EGL_BAD_NATIVE_PIXMAP:
+      return "EGL_BAD_NATIVE_PIXMAP";
+    case EGL_BAD_NATIVE_WINDOW:
+      return "EGL_BAD_NATIVE_WINDOW";
+    case EGL_BAD_PARAMETER:
+      return "EGL_BAD_PARAMETER";
+    case EGL_BAD_SURFACE:
+      return "EGL_BAD_SURFACE";
+    case EGL_CONTEXT_LOST:
+      return "EGL_CONTEXT_LOST";
+    default:
+      return "EGL error 0x" + std::to_string(e);
   }
 }
 
@@ -49,11 +65,12 @@ bool has_extension(const char* list, const char* name) {
   return false;
 }
 
-void* egl_loader(const char* name) { return reinterpret_cast<void*>(eglGetProcAddress(name)); }
+void* egl_loader(const char* name) {
+  return reinterpret_cast<void*>(eglGetProcAddress(name));
+}
 
 Error unavailable(Backend b, const std::string& what) {
-  return make_error(ErrorCode::backend_unavailable,
-                    std::string(to_string(b)) + ": " + what);
+  return make_error(ErrorCode::backend_unavailable, std::string(to_string(b)) + ": " + what);
 }
 
 template <class Fn>
@@ -88,27 +105,31 @@ class EglContext final : public ContextBackend {
     if (eglInitialize(display_, &major, &minor) != EGL_TRUE)
       return unavailable(kind_, "eglInitialize failed: " + egl_error_name(eglGetError()));
     if (eglBindAPI(EGL_OPENGL_API) != EGL_TRUE)
-      return unavailable(kind_, "eglBindAPI(EGL_OPENGL_API) failed: " +
-                                    egl_error_name(eglGetError()));
+      return unavailable(kind_,
+                         "eglBindAPI(EGL_OPENGL_API) failed: " + egl_error_name(eglGetError()));
     const char* exts = eglQueryString(display_, EGL_EXTENSIONS);
     const bool surfaceless = has_extension(exts, "EGL_KHR_surfaceless_context");
 
-    const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-                                     EGL_SURFACE_TYPE,    surfaceless ? 0 : EGL_PBUFFER_BIT,
-                                     EGL_NONE};
+    const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE,
+                                     surfaceless ? 0 : EGL_PBUFFER_BIT, EGL_NONE};
     EGLConfig config = nullptr;
     EGLint count = 0;
     if (eglChooseConfig(display_, config_attribs, &config, 1, &count) != EGL_TRUE || count < 1)
-      return unavailable(kind_, "no EGL config supports desktop OpenGL (" +
-                                    egl_error_name(eglGetError()) + ")");
+      return unavailable(
+          kind_, "no EGL config supports desktop OpenGL (" + egl_error_name(eglGetError()) + ")");
 
     const EGLint mask = profile == GlProfile::core ? EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT
                                                    : EGL_CONTEXT_OPENGL_COMPATIBILITY_PROFILE_BIT;
     static constexpr std::pair<int, int> kVersions[] = {{4, 6}, {4, 5}, {4, 3}, {4, 1}, {3, 3}};
     EGLint last_error = EGL_SUCCESS;
     for (auto [vmaj, vmin] : kVersions) {
-      const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION, vmaj, EGL_CONTEXT_MINOR_VERSION,
-                                    vmin, EGL_CONTEXT_OPENGL_PROFILE_MASK, mask, EGL_NONE};
+      const EGLint ctx_attribs[] = {EGL_CONTEXT_MAJOR_VERSION,
+                                    vmaj,
+                                    EGL_CONTEXT_MINOR_VERSION,
+                                    vmin,
+                                    EGL_CONTEXT_OPENGL_PROFILE_MASK,
+                                    mask,
+                                    EGL_NONE};
       context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, ctx_attribs);
       if (context_ != EGL_NO_CONTEXT) break;
       last_error = eglGetError();
@@ -120,8 +141,8 @@ class EglContext final : public ContextBackend {
       const EGLint pb_attribs[] = {EGL_WIDTH, 1, EGL_HEIGHT, 1, EGL_NONE};
       surface_ = eglCreatePbufferSurface(display_, config, pb_attribs);
       if (surface_ == EGL_NO_SURFACE)
-        return unavailable(kind_, "eglCreatePbufferSurface failed: " +
-                                      egl_error_name(eglGetError()));
+        return unavailable(kind_,
+                           "eglCreatePbufferSurface failed: " + egl_error_name(eglGetError()));
     }
     if (std::string e = make_current(); !e.empty()) return unavailable(kind_, e);
     return Ok{};
@@ -215,13 +236,12 @@ Result<std::unique_ptr<ContextBackend>> create_egl_device(int device, GlProfile 
                        "device " + std::to_string(device) + " does not exist: EGL enumerates " +
                            std::to_string(devices->size()) + " device(s), 0.." +
                            std::to_string(devices->size() - 1));
-  EGLDisplay display = api->get_platform_display(EGL_PLATFORM_DEVICE_EXT,
-                                                 (*devices)[static_cast<std::size_t>(device)],
-                                                 nullptr);
+  EGLDisplay display = api->get_platform_display(
+      EGL_PLATFORM_DEVICE_EXT, (*devices)[static_cast<std::size_t>(device)], nullptr);
   if (display == EGL_NO_DISPLAY)
     return unavailable(Backend::egl_device, "eglGetPlatformDisplayEXT(device " +
-                                                std::to_string(device) + ") failed: " +
-                                                egl_error_name(eglGetError()));
+                                                std::to_string(device) +
+                                                ") failed: " + egl_error_name(eglGetError()));
   return finish(Backend::egl_device, display, profile);
 }
 
@@ -233,16 +253,14 @@ Result<std::unique_ptr<ContextBackend>> create_egl_surfaceless(GlProfile profile
                            egl_error_name(eglGetError()));
   if (!has_extension(client, "EGL_MESA_platform_surfaceless"))
     return unavailable(Backend::egl_surfaceless, "EGL lacks EGL_MESA_platform_surfaceless");
-  auto get_platform_display =
-      load_egl<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
+  auto get_platform_display = load_egl<PFNEGLGETPLATFORMDISPLAYEXTPROC>("eglGetPlatformDisplayEXT");
   if (get_platform_display == nullptr)
     return unavailable(Backend::egl_surfaceless, "eglGetPlatformDisplayEXT is missing");
   EGLDisplay display =
       get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
   if (display == EGL_NO_DISPLAY)
-    return unavailable(Backend::egl_surfaceless,
-                       "eglGetPlatformDisplayEXT(surfaceless) failed: " +
-                           egl_error_name(eglGetError()));
+    return unavailable(Backend::egl_surfaceless, "eglGetPlatformDisplayEXT(surfaceless) failed: " +
+                                                     egl_error_name(eglGetError()));
   return finish(Backend::egl_surfaceless, display, profile);
 }
 

@@ -8,6 +8,9 @@ std::string Api::load(ProcLoader loader) {
   if (name == nullptr) return "gl" #name;
   SHADEPIPE_GL_FUNCTIONS(SHADEPIPE_GL_LOAD)
 #undef SHADEPIPE_GL_LOAD
+#define SHADEPIPE_GL_LOAD_OPTIONAL(type, name) name = reinterpret_cast<type>(loader("gl" #name));
+  SHADEPIPE_GL_OPTIONAL_FUNCTIONS(SHADEPIPE_GL_LOAD_OPTIONAL)
+#undef SHADEPIPE_GL_LOAD_OPTIONAL
   return {};
 }
 

@@ -52,6 +52,7 @@ namespace shadepipe::gl {
   X(PFNGLDELETEVERTEXARRAYSPROC, DeleteVertexArrays)              \
   X(PFNGLBINDVERTEXARRAYPROC, BindVertexArray)                    \
   X(PFNGLENABLEVERTEXATTRIBARRAYPROC, EnableVertexAttribArray)    \
+  X(PFNGLDISABLEVERTEXATTRIBARRAYPROC, DisableVertexAttribArray)  \
   X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)            \
   X(PFNGLCREATESHADERPROC, CreateShader)                          \
   X(PFNGLDELETESHADERPROC, DeleteShader)                          \
@@ -83,16 +84,49 @@ namespace shadepipe::gl {
   X(PFNGLUNIFORM3IVPROC, Uniform3iv)                              \
   X(PFNGLUNIFORM4IVPROC, Uniform4iv)                              \
   X(PFNGLUNIFORM1UIVPROC, Uniform1uiv)                            \
+  X(PFNGLUNIFORM2UIVPROC, Uniform2uiv)                            \
+  X(PFNGLUNIFORM3UIVPROC, Uniform3uiv)                            \
+  X(PFNGLUNIFORM4UIVPROC, Uniform4uiv)                            \
+  X(PFNGLUNIFORMMATRIX2X3FVPROC, UniformMatrix2x3fv)              \
+  X(PFNGLUNIFORMMATRIX3X2FVPROC, UniformMatrix3x2fv)              \
+  X(PFNGLUNIFORMMATRIX2X4FVPROC, UniformMatrix2x4fv)              \
+  X(PFNGLUNIFORMMATRIX4X2FVPROC, UniformMatrix4x2fv)              \
+  X(PFNGLUNIFORMMATRIX3X4FVPROC, UniformMatrix3x4fv)              \
+  X(PFNGLUNIFORMMATRIX4X3FVPROC, UniformMatrix4x3fv)              \
+  X(PFNGLGETACTIVEUNIFORMSIVPROC, GetActiveUniformsiv)            \
+  X(PFNGLGETUNIFORMFVPROC, GetUniformfv)                          \
+  X(PFNGLGETUNIFORMIVPROC, GetUniformiv)                          \
+  X(PFNGLGETUNIFORMUIVPROC, GetUniformuiv)                        \
   X(PFNGLUNIFORMMATRIX2FVPROC, UniformMatrix2fv)                  \
   X(PFNGLUNIFORMMATRIX3FVPROC, UniformMatrix3fv)                  \
   X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                  \
   X(PFNGLDRAWELEMENTSPROC, DrawElements)                          \
   X(PFNGLDRAWARRAYSPROC, DrawArrays)
 
-/// Function table of one context. Missing entry points are nullptr and make load() fail.
+// Entry points a context may lack (GL 4.0 double-precision uniforms, for custom shaders that
+// declare dvec or dmat uniforms); missing ones stay nullptr and load() still succeeds.
+#define SHADEPIPE_GL_OPTIONAL_FUNCTIONS(X)                        \
+  X(PFNGLUNIFORM1DVPROC, Uniform1dv)                              \
+  X(PFNGLUNIFORM2DVPROC, Uniform2dv)                              \
+  X(PFNGLUNIFORM3DVPROC, Uniform3dv)                              \
+  X(PFNGLUNIFORM4DVPROC, Uniform4dv)                              \
+  X(PFNGLUNIFORMMATRIX2DVPROC, UniformMatrix2dv)                  \
+  X(PFNGLUNIFORMMATRIX3DVPROC, UniformMatrix3dv)                  \
+  X(PFNGLUNIFORMMATRIX4DVPROC, UniformMatrix4dv)                  \
+  X(PFNGLUNIFORMMATRIX2X3DVPROC, UniformMatrix2x3dv)              \
+  X(PFNGLUNIFORMMATRIX3X2DVPROC, UniformMatrix3x2dv)              \
+  X(PFNGLUNIFORMMATRIX2X4DVPROC, UniformMatrix2x4dv)              \
+  X(PFNGLUNIFORMMATRIX4X2DVPROC, UniformMatrix4x2dv)              \
+  X(PFNGLUNIFORMMATRIX3X4DVPROC, UniformMatrix3x4dv)              \
+  X(PFNGLUNIFORMMATRIX4X3DVPROC, UniformMatrix4x3dv)              \
+  X(PFNGLGETUNIFORMDVPROC, GetUniformdv)
+
+/// Function table of one context. Missing entry points are nullptr and make load() fail,
+/// except the optional ones.
 struct Api {
 #define SHADEPIPE_GL_MEMBER(type, name) type name = nullptr;
   SHADEPIPE_GL_FUNCTIONS(SHADEPIPE_GL_MEMBER)
+  SHADEPIPE_GL_OPTIONAL_FUNCTIONS(SHADEPIPE_GL_MEMBER)
 #undef SHADEPIPE_GL_MEMBER
 
   using ProcLoader = void* (*)(const char* name);

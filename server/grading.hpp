@@ -1,0 +1,79 @@
+// Grading shader submissions (`shadepipe grade`, examples/grading/README.md): an assignment
+// file names the programs a submission holds (vertex and fragment files), the scenes each
+// program is rendered in, the reference configuration, tolerances and points; every
+// submission folder is graded scene by scene with "op": "compare" requests, and each
+// student gets one JSON result (score, verdict per scene, metrics, compile errors, image
+// paths).
+//
+// This file holds what needs no process or GL: reading the assignment, building the compare
+// requests, and scoring replies. grade_command.cpp sends the requests (to a child
+// `shadepipe serve`, or in-process) and writes the results.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <shadepipe/error.hpp>
+
+namespace shadepipe::server {
+
+struct GradedProgram {
+  std::string vertex_file;  ///< file name inside a submission folder
+  std::string fragment_file;
+  nlohmann::json uniforms;    ///< "uniforms" sent with the program (may be null)
+  nlohmann::json attributes;  ///< "attributes" (may be null)
+};
+
+struct GradedScene {
+  std::string name;
+  std::string program;  ///< key into Assignment::programs
+  double points = 1.0;
+  nlohmann::json request;    ///< the scene: a render request (REQUEST.md)
+  nlohmann::json tolerance;  ///< the scene's own, else the assignment's
+  nlohmann::json reference;  ///< merge patch for the reference; null: built-in model
+  std::string hint;          ///< shown with a failing verdict
+};
+
+struct Assignment {
+  std::string title;
+  std::filesystem::path file;  ///< where it was read from; scene files are relative to it
+  std::map<std::string, GradedProgram> programs;
+  std::vector<GradedScene> scenes;
+  double warn_credit = 1.0;  ///< share of a scene's points a "warn" verdict earns
+  double max_score() const;
+};
+
+/// Reads and checks an assignment file (format in examples/grading/README.md). Scene
+/// requests may be inline objects or file names relative to the assignment. Fails with
+/// io_error for unreadable files and invalid_request (with a JSON pointer into the
+/// assignment) for anything malformed.
+Result<Assignment> load_assignment(const std::filesystem::path& file);
+
+/// The compare request of one scene for one submission folder. Fails with io_error naming
+/// the missing shader file.
+Result<nlohmann::json> compare_request(const Assignment& assignment, const GradedScene& scene,
+                                       const std::filesystem::path& submission);
+
+/// What one scene came to.
+struct SceneOutcome {
+  std::string
+      verdict;  ///< "pass", "warn", "fail", "error" (no image: compile error...) or "timeout"
+  double earned = 0.0;
+  nlohmann::ordered_json metrics;  ///< the reply's, when there was an image
+  nlohmann::ordered_json error;    ///< the reply's error object, when there was none
+  std::vector<std::string> warnings;
+  std::string candidate_png, diff_png;  ///< paths written, relative to the output folder
+  double seconds = 0.0;
+};
+
+/// Scores one reply header: verdict and points from "verdict", or "error" / "timeout" from
+/// an error reply.
+SceneOutcome score_reply(const Assignment& assignment, const GradedScene& scene,
+                         const nlohmann::ordered_json& reply);
+
+}  // namespace shadepipe::server

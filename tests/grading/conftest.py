@@ -1,0 +1,49 @@
+"""Fixtures of the grading tests: the shadepipe binary (SHADEPIPE_BIN), `serve` processes
+through tests/protocol/wire.py (killed at the end of each test), and the worked example."""
+
+import json
+import os
+import pathlib
+import sys
+
+import pytest
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+sys.path.insert(0, str(ROOT / "tests" / "protocol"))
+
+import wire  # noqa: E402
+
+EXAMPLE = ROOT / "examples" / "grading"
+
+
+@pytest.fixture(scope="session")
+def shadepipe_bin():
+    path = os.environ.get("SHADEPIPE_BIN")
+    if not path or not os.access(path, os.X_OK):
+        pytest.fail("SHADEPIPE_BIN must name the built shadepipe executable")
+    return path
+
+
+@pytest.fixture
+def serve(shadepipe_bin):
+    started = []
+
+    def start(*args):
+        s = wire.Serve(*args)
+        started.append(s)
+        return s
+
+    yield start
+    for s in started:
+        s.kill()
+
+
+@pytest.fixture(scope="session")
+def expected():
+    return json.loads((EXAMPLE / "expected.json").read_text())["verdicts"]
+
+
+def program(student, name):
+    d = EXAMPLE / "submissions" / student
+    return {"vertex": (d / f"{name}.vert").read_text(), "fragment": (d / f"{name}.frag").read_text()}
