@@ -195,10 +195,11 @@ int main(int argc, char** argv) {
   EGLDisplay dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
   if (dpy == EGL_NO_DISPLAY || !eglInitialize(dpy, nullptr, nullptr)) return 3;
   eglBindAPI(EGL_OPENGL_API);
-  const EGLint cfg_attr[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
-  EGLConfig cfg;
+  // EGL_SURFACE_TYPE defaults to EGL_WINDOW_BIT, which the surfaceless platform never has.
+  const EGLint cfg_attr[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, 0, EGL_NONE};
+  EGLConfig cfg = nullptr;
   EGLint n = 0;
-  eglChooseConfig(dpy, cfg_attr, &cfg, 1, &n);
+  if (!eglChooseConfig(dpy, cfg_attr, &cfg, 1, &n) || n < 1) return 3;
   const EGLint ctx_attr[] = {EGL_CONTEXT_MAJOR_VERSION,
                              4,
                              EGL_CONTEXT_MINOR_VERSION,
