@@ -69,6 +69,7 @@ class Service:
         args = [binary, "serve", "--quiet", "--workers", str(workers), *extra]
         if listen:
             args += ["--listen", listen, "--stdio"]
+        self.listen = listen
         self.proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE if listen else subprocess.DEVNULL)
         if listen:  # wait for "listening on ..." so connects cannot race the bind
@@ -85,6 +86,8 @@ class Service:
 
     def close(self):
         self.proc.stdin.close()
+        if self.listen:  # a listening service runs until SIGTERM
+            self.proc.terminate()
         self.proc.wait(timeout=60)
 
 
