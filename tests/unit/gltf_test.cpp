@@ -820,7 +820,9 @@ TEST(GltfSafety, RandomFieldValuesNeverCrash) {
     for (int k = 0; k < edits; ++k)
       m.doc[leaves[rng() % leaves.size()]] = hostile[rng() % std::size(hostile)];
     auto r = load(m.glb());
-    if (!r) EXPECT_NE(r.error().code, ErrorCode::internal) << r.error().message;
+    if (!r) {
+      EXPECT_NE(r.error().code, ErrorCode::internal) << r.error().message;
+    }
   }
 }
 
