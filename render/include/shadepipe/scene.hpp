@@ -25,8 +25,8 @@ struct Camera {
   glm::dvec3 eye{0.0, 0.0, 3.0};
   glm::dvec3 target{0.0, 0.0, 0.0};
   glm::dvec3 up{0.0, 1.0, 0.0};
-  double fov_y_deg = 45.0;     ///< perspective: full vertical field of view
-  double ortho_height = 2.0;   ///< orthographic: full height of the view volume
+  double fov_y_deg = 45.0;    ///< perspective: full vertical field of view
+  double ortho_height = 2.0;  ///< orthographic: full height of the view volume
   double near = 0.1;
   double far = 100.0;
 };
@@ -93,10 +93,10 @@ struct PlaneMesh {
 
 /// Torus around the z axis (it lies in the xy plane, facing the default camera).
 struct TorusMesh {
-  double major_radius = 1.0;  ///< centre of the tube to the centre of the torus
-  double minor_radius = 0.25; ///< radius of the tube
-  int slices = 48;            ///< around the z axis, >= 3
-  int stacks = 24;            ///< around the tube, >= 3
+  double major_radius = 1.0;   ///< centre of the tube to the centre of the torus
+  double minor_radius = 0.25;  ///< radius of the tube
+  int slices = 48;             ///< around the z axis, >= 3
+  int stacks = 24;             ///< around the tube, >= 3
 };
 
 /// A mesh given as arrays. Triangles; indices optional (then every 3 positions form one).
@@ -111,8 +111,8 @@ using MeshSource = std::variant<SphereMesh, CubeMesh, PlaneMesh, TorusMesh, Inli
 struct Object {
   std::string name;
   MeshSource mesh = SphereMesh{};
-  std::string material = "default";  ///< key into Scene::materials
-  glm::dmat4 model{1.0};              ///< object to world, composed in double
+  std::string material = "default";         ///< key into Scene::materials
+  glm::dmat4 model{1.0};                    ///< object to world, composed in double
   std::optional<PolygonMode> polygon_mode;  ///< overrides Scene::polygon_mode
   std::optional<Shading> shading;           ///< overrides Scene::shading
   std::optional<CustomShaders> shaders;     ///< overrides Scene::shaders

@@ -3,8 +3,8 @@
 namespace shadepipe::gl {
 
 std::string Api::load(ProcLoader loader) {
-#define SHADEPIPE_GL_LOAD(type, name)                                \
-  name = reinterpret_cast<type>(loader("gl" #name));                 \
+#define SHADEPIPE_GL_LOAD(type, name)                \
+  name = reinterpret_cast<type>(loader("gl" #name)); \
   if (name == nullptr) return "gl" #name;
   SHADEPIPE_GL_FUNCTIONS(SHADEPIPE_GL_LOAD)
 #undef SHADEPIPE_GL_LOAD
@@ -17,12 +17,18 @@ std::string Api::load(ProcLoader loader) {
 namespace {
 const char* error_name(GLenum e) {
   switch (e) {
-    case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
-    case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
-    case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
-    case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
-    case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
-    default: return "GL error";
+    case GL_INVALID_ENUM:
+      return "GL_INVALID_ENUM";
+    case GL_INVALID_VALUE:
+      return "GL_INVALID_VALUE";
+    case GL_INVALID_OPERATION:
+      return "GL_INVALID_OPERATION";
+    case GL_INVALID_FRAMEBUFFER_OPERATION:
+      return "GL_INVALID_FRAMEBUFFER_OPERATION";
+    case GL_OUT_OF_MEMORY:
+      return "GL_OUT_OF_MEMORY";
+    default:
+      return "GL error";
   }
 }
 }  // namespace
