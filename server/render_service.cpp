@@ -98,6 +98,19 @@ Result<Renderer*> RenderService::renderer_for(const Scene& scene, std::string& p
   return renderer;
 }
 
+Status RenderService::prepare(GlProfile profile) {
+  if (profile == GlProfile::core || !renderer_) return Ok{};
+  // A scene whose only object has shaders without #version needs the compatibility context.
+  Scene scene;
+  CustomShaders legacy;
+  legacy.vertex = legacy.fragment = "void main() {}";
+  scene.shaders = legacy;
+  std::string name;
+  auto renderer = renderer_for(scene, name);
+  if (!renderer) return renderer.error();
+  return Ok{};
+}
+
 Result<Image> RenderService::draw(const Scene& scene, const std::string& backend,
                                   RenderResult& result) {
   if (backend == "reference") {

@@ -57,6 +57,10 @@ class RenderService {
   /// configurations render images of different sizes.
   Result<CompareOutcome> compare(const Request& request);
 
+  /// Creates the context of `profile` now rather than on first need (the compatibility one;
+  /// the core one always exists). Fails as a request needing it would.
+  Status prepare(GlProfile profile);
+
   /// The GL context, or nullptr when created without one.
   Context* context() { return context_.get(); }
 

@@ -56,6 +56,10 @@ Service:
                       down rather than refused
   --max-header-bytes N  longest header line; a longer one gets header_too_large and is
                       skipped up to its end of line (default 1048576)
+  --worker-memory-mb N  cap each worker's address space at N MiB (RLIMIT_AS, set once its
+                      contexts exist; never below the idle worker's own size plus 64 MiB):
+                      a shader whose compilation eats memory then fails or kills its
+                      worker (worker_crashed) instead of the host. 0: no cap (default)
   -q, --quiet         log nothing on stderr but the listening addresses
   -h, --help          this text
 )";
@@ -108,6 +112,8 @@ int run_serve(std::span<char*> args) {
       number(options.max_requests, 0);
     } else if (a == "--max-queue") {
       number(options.max_queue, 1);
+    } else if (a == "--worker-memory-mb") {
+      number(options.worker_memory_mb, 0);
     } else if (a == "--max-header-bytes") {
       int n = 0;
       number(n, 1);

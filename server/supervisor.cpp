@@ -438,7 +438,8 @@ struct Supervisor::State {
                         {"max_json_depth", options.common.json.max_depth},
                         {"max_queue", options.max_queue},
                         {"timeout_ms", options.timeout_ms},
-                        {"max_requests", options.max_requests}};
+                        {"max_requests", options.max_requests},
+                        {"worker_memory_mb", options.worker_memory_mb}};
     ojson list = ojson::array();
     for (const auto& [worker_pid, w] : workers) {
       if (w.phase == Worker::Phase::stopping) continue;
@@ -962,8 +963,12 @@ Result<std::unique_ptr<Supervisor>> Supervisor::create(const ServeOptions& optio
   auto state = std::make_unique<State>();
   state->options = options;
   state->client_frame = {options.max_header_bytes, options.common.json.max_bytes};
-  state->worker_config = {options.common.context, options.common.limits, options.common.json,
-                          options.asset_root, FrameLimits{options.max_header_bytes, UINT64_MAX}};
+  state->worker_config = {options.common.context,
+                          options.common.limits,
+                          options.common.json,
+                          options.asset_root,
+                          FrameLimits{options.max_header_bytes, UINT64_MAX},
+                          std::uint64_t(options.worker_memory_mb) << 20};
 
   // A client that goes away mid-reply must cost a failed write (EPIPE), not the process.
   struct sigaction ignore {};

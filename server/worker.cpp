@@ -1,9 +1,12 @@
 #include "worker.hpp"
 
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -112,6 +115,24 @@ std::pair<ojson, std::vector<ReplyImage>> serve_one(RenderService& service,
                         worker_stats_json({&result.value()}, parse_ms, pid), std::move(images));
 }
 
+/// The address space this process maps now, in bytes (the first field of /proc/self/statm).
+std::uint64_t mapped_bytes() {
+  unsigned long long pages = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%llu", &pages) != 1) pages = 0;
+    std::fclose(f);
+  }
+  return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
+}
+
+/// RLIMIT_AS at `bytes`, raised to what is mapped now plus 64 MiB if it is below that.
+void cap_address_space(std::uint64_t bytes) {
+  const std::uint64_t floor = mapped_bytes() + (std::uint64_t{64} << 20);
+  rlimit limit{};
+  limit.rlim_cur = limit.rlim_max = static_cast<rlim_t>(std::max(bytes, floor));
+  (void)::setrlimit(RLIMIT_AS, &limit);
+}
+
 }  // namespace
 
 int run_worker(int fd, const WorkerConfig& config) {
@@ -122,6 +143,11 @@ int run_worker(int fd, const WorkerConfig& config) {
                     {"pid", ::getpid()},
                     {"error", to_json(reply_error(service.error()))}});
     return kExitBackend;
+  }
+  if (config.memory_limit > 0) {
+    // Under the cap a compatibility context might not fit any more: make it first.
+    (void)service.value()->prepare(GlProfile::compatibility);
+    cap_address_space(config.memory_limit);
   }
   Context& c = *service.value()->context();
   if (!send(fd, {{"kind", "hello"},

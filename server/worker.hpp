@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include <cstdint>
+
 #include <shadepipe/context.hpp>
 
 #include "framing.hpp"
@@ -38,6 +40,10 @@ struct WorkerConfig {
   JsonLimits json;
   std::string asset_root;  ///< where glTF file references resolve; empty refuses them
   FrameLimits frame;       ///< for requests on the channel (the supervisor's limits, already met)
+  /// Address-space cap (RLIMIT_AS) in bytes, applied once the worker's contexts exist (the
+  /// compatibility one is then created up front); 0: none. Never set below what the idle
+  /// worker already maps plus 64 MiB.
+  std::uint64_t memory_limit = 0;
 };
 
 /// The body of a forked worker process: creates the context, says hello on `fd`, and serves

@@ -103,18 +103,14 @@ def test_warnings_and_profile_reach_the_reply(serve):
 
 @pytest.mark.parametrize("memory_mb", [512])
 def test_a_worker_memory_cap_bounds_a_linker_bomb(serve, shadepipe_bin, memory_mb):
-    import subprocess
-    help_text = subprocess.run([shadepipe_bin, "serve", "--help"], capture_output=True, text=True).stdout
-    if "--worker-memory-mb" not in help_text:
-        pytest.skip("this build's serve has no --worker-memory-mb")
     s = serve("--timeout-ms", "30000", "--worker-memory-mb", str(memory_mb))
     warm(s)
     t0 = time.monotonic()
     r = s.call(wire.request("bomb", dict(wire.SMALL, shaders={"vertex": VERTEX,
                                                                "fragment": linker_bomb(16)})))
     # Out of address space the compiler either fails (an error reply) or the worker dies
-    # (worker_crashed); either way before the 30 s deadline, and the service goes on.
+    # (worker_crashed); either way well before the 30 s deadline, and the service goes on.
     assert not r.ok
-    assert r.code in ("worker_crashed", "shader_compile", "gl_error", "timeout")
+    assert r.code in ("worker_crashed", "shader_compile", "gl_error"), r.header
     assert s.call(wire.request("next", wire.SMALL)).ok
     assert time.monotonic() - t0 < 31
