@@ -11,6 +11,10 @@ const char* const kCommonOptionsHelp =
                       them in that order and reports which one served. `reference`
                       renders with the float64 CPU reference renderer instead (no GL)
   --device N          EGL device index for egl-device (default 0; see `shadepipe info`)
+Assets:
+  --asset-root DIR    glTF file references ({"gltf": {"file": PATH}} and the external
+                      URIs of glTF assets) resolve beneath DIR only (no `..`, absolute
+                      paths or symlinks leading out); without it they get asset_denied
 Limits (a request past one gets a limit_exceeded error naming the field):
   --max-width N       largest image width (default 8192)
   --max-height N      largest image height (default 8192)
@@ -19,6 +23,8 @@ Limits (a request past one gets a limit_exceeded error naming the field):
   --max-lights N      most lights in one scene (default 64)
   --max-objects N     most objects in one scene (default 4096)
   --max-shader-bytes N  longest custom shader source, per stage (default 65536)
+  --max-asset-bytes N  largest glTF asset, and largest file an asset reads (default
+                      268435456)
   --max-request-bytes N  largest request text (default 67108864)
   --max-json-depth N  deepest JSON nesting (default 64)
 )";
@@ -78,6 +84,15 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
       options.context.device = n;
     return true;
   }
+  if (name == "--asset-root") {
+    auto v = value();
+    if (!v) return true;
+    if (v->empty())
+      error = "--asset-root needs a directory";
+    else
+      options.asset_root = std::string(*v);
+    return true;
+  }
   if (name == "--max-width") return positive(options.limits.max_width);
   if (name == "--max-height") return positive(options.limits.max_height);
   if (name == "--max-msaa") return positive(options.limits.max_msaa);
@@ -85,6 +100,7 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
   if (name == "--max-lights") return positive(options.limits.max_lights);
   if (name == "--max-objects") return positive(options.limits.max_objects);
   if (name == "--max-shader-bytes") return positive(options.limits.max_shader_bytes);
+  if (name == "--max-asset-bytes") return positive(options.limits.max_asset_bytes);
   if (name == "--max-request-bytes") return positive(options.json.max_bytes);
   if (name == "--max-json-depth") return positive(options.json.max_depth);
   return false;

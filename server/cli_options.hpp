@@ -20,6 +20,8 @@ struct CommonOptions {
   bool reference = false;
   RequestLimits limits;
   JsonLimits json;
+  /// --asset-root: where glTF file references resolve; empty refuses them (asset_denied).
+  std::string asset_root;
 };
 
 /// Help text for the options CommonOptions understands.

@@ -235,7 +235,7 @@ int run_compare(std::span<char*> args) {
   auto doc = parse_json_text(text.value(), common.json);
   if (!doc) return fail(doc.error());
   if (doc->is_object() && !doc->contains("op")) (*doc)["op"] = "compare";
-  auto request = parse_request(doc.value(), common.limits);
+  auto request = parse_request(doc.value(), common.limits, {}, ParseContext{common.asset_root});
   if (!request) return fail(request.error());
   if (request->op != Op::compare)
     return fail(make_error(ErrorCode::invalid_request,

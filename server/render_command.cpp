@@ -100,7 +100,7 @@ int run_render(std::span<char*> args) {
   }
   auto json = parse_json_text(text, common.json);
   if (!json) return fail(json.error(), source);
-  auto request = parse_request(json.value(), common.limits);
+  auto request = parse_request(json.value(), common.limits, {}, ParseContext{common.asset_root});
   if (!request) return fail(request.error(), source);
   if (request->op != Op::render)
     return fail(make_error(ErrorCode::invalid_request,

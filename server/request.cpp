@@ -776,7 +776,14 @@ std::shared_ptr<const GltfScene> load_asset(const Field& mesh, const RequestLimi
   }
   if (!loaded) {
     const Error& e = loaded.error();
-    fail(e.code, "the glTF asset of " + at.path + ": " + e.message, at.path);
+    std::string message = "the glTF asset of " + at.path + ": " + e.message;
+    if (e.code == ErrorCode::limit_exceeded) {
+      message += " (the server's limits: --max-asset-bytes " +
+                 std::to_string(limits.max_asset_bytes) + " per asset or file, --max-triangles " +
+                 std::to_string(limits.max_triangles) + ", --max-objects " +
+                 std::to_string(limits.max_objects) + ")";
+    }
+    fail(e.code, message, at.path);
   }
   return std::move(loaded.value());
 }

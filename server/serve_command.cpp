@@ -38,11 +38,6 @@ Transports:
                       file removed at exit) or tcp:HOST:PORT (port 0 picks a free port);
                       each address is printed on stderr as "listening on ADDR"
   --stdio             serve stdin/stdout too when --listen is given
-Assets:
-  --asset-root DIR    glTF files named by {"gltf": {"file": PATH}} (and the external URIs
-                      of glTF assets) resolve beneath DIR; no "..", absolute paths or
-                      symlinks out of it. Without it, file references are refused
-                      (asset_denied) and glTF comes only as blobs
 Service:
   --workers N         render worker processes (default 1)
   --timeout-ms N      render deadline of one request, from the moment a worker takes it;
@@ -100,8 +95,6 @@ int run_serve(std::span<char*> args) {
       return kExitOk;
     } else if (a == "--listen") {
       if (const char* v = value()) options.listen.emplace_back(v);
-    } else if (a == "--asset-root") {
-      if (const char* v = value()) options.asset_root = v;
     } else if (a == "--stdio") {
       options.stdio = true;
     } else if (a == "--workers") {

@@ -178,7 +178,7 @@ struct Worker {
   Phase phase = Phase::starting;
   std::optional<Job> job;
   bool started = false;        ///< the worker said it has read `job`
-  Clock::time_point deadline;  ///< when `job` times out
+  Clock::time_point deadline;  ///< when `job` times out; while starting, when its hello is due
   int served = 0;
   bool stopped_by_us = false;   ///< killed for a timeout, or retired: no crash
   std::optional<ojson> header;  ///< a message header whose blobs are still arriving
@@ -364,7 +364,7 @@ struct Supervisor::State {
     // glTF assets are checked here too (CPU only; images are never decoded), so a broken
     // asset costs no worker time. A small cache spares re-parsing a model sent many times.
     auto request = parse_request(p.doc, options.common.limits, blob_views(blobs),
-                                 ParseContext{options.asset_root, &gltf_cache});
+                                 ParseContext{options.common.asset_root, &gltf_cache});
     p.parse_ms += ms_between(t0, Clock::now());
     if (!request) {
       deliver(c.id, p.seq, error_reply(p.id, reply_error(request.error())));
@@ -541,6 +541,9 @@ struct Supervisor::State {
     w.pid = child;
     w.channel.reset(sv[0]);
     w.reader = FrameReader(FrameLimits{std::size_t{64} << 20, UINT64_MAX});
+    // A worker that hangs while it starts (a driver stuck creating its context) would hold
+    // every queued request for ever: it gets --timeout-ms to say hello, like a render.
+    w.deadline = Clock::now() + std::chrono::milliseconds(options.timeout_ms);
     workers.emplace(child, std::move(w));
     log("started render worker %d", static_cast<int>(child));
     return true;
@@ -692,6 +695,14 @@ struct Supervisor::State {
 
   void check_deadlines(Clock::time_point now) {
     for (auto& [worker_pid, w] : workers) {
+      if (w.phase == Worker::Phase::starting && now >= w.deadline) {
+        // Killed as a crash (the reap counts it and backs off), not as one of ours.
+        log("render worker %d did not start within --timeout-ms %d; killed it",
+            static_cast<int>(worker_pid), options.timeout_ms);
+        ::kill(worker_pid, SIGKILL);
+        w.phase = Worker::Phase::stopping;
+        continue;
+      }
       if (!w.job || now < w.deadline) continue;
       ::kill(worker_pid, SIGKILL);
       Job job = std::move(*w.job);
@@ -833,7 +844,7 @@ struct Supervisor::State {
     std::optional<Clock::time_point> wake;
     auto earliest = [&](Clock::time_point t) { wake = wake ? std::min(*wake, t) : t; };
     for (const auto& [worker_pid, w] : workers)
-      if (w.job) earliest(w.deadline);
+      if (w.job || w.phase == Worker::Phase::starting) earliest(w.deadline);
     const bool want_spawn = (!draining || !queue.empty()) && live_workers() < options.workers;
     if (want_spawn) earliest(next_spawn);
     if (!wake) return -1;
@@ -966,7 +977,7 @@ Result<std::unique_ptr<Supervisor>> Supervisor::create(const ServeOptions& optio
   state->worker_config = {options.common.context,
                           options.common.limits,
                           options.common.json,
-                          options.asset_root,
+                          options.common.asset_root,
                           FrameLimits{options.max_header_bytes, UINT64_MAX},
                           std::uint64_t(options.worker_memory_mb) << 20};
 

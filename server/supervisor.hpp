@@ -30,7 +30,6 @@ namespace shadepipe::server {
 struct ServeOptions {
   CommonOptions common;             ///< backend and request limits, as for `render`
   std::vector<std::string> listen;  ///< "unix:PATH" / "tcp:HOST:PORT"
-  std::string asset_root;           ///< where glTF file references resolve; empty: refused
   bool stdio = false;               ///< also serve stdin/stdout (implied without --listen)
   int workers = 1;                  ///< render worker processes
   int timeout_ms = 10000;           ///< per-request render deadline

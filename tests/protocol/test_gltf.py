@@ -1,0 +1,225 @@
+"""glTF through the service: assets as blobs and as files beneath --asset-root render like the
+same scene given inline, and the hostile vectors of the glTF issue are answered with typed
+errors while the same worker goes on serving.
+
+The assets are built here, byte by byte (nothing is downloaded)."""
+
+import json
+import struct
+
+import wire
+
+# A unit cube, 24 vertices (4 per face, so each face has its own normal), 36 indices.
+_FACES = [((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 1, 0), (0, 0, 1)),
+          ((0, -1, 0), (0, 0, 1)), ((0, 0, 1), (0, 1, 0)), ((0, 0, -1), (0, 1, 0))]
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def cube_arrays():
+    positions, normals, indices = [], [], []
+    for n, up in _FACES:
+        side = _cross(up, n)
+        base = len(positions) // 3
+        for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            positions += [0.5 * (n[k] + su * side[k] + sv * up[k]) for k in range(3)]
+            normals += list(n)
+        indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+    return positions, normals, indices
+
+
+def cube_document(buffer_uri=None):
+    """(glTF JSON dict, BIN bytes) of the cube; buffer 0 is the GLB's BIN chunk unless a URI
+    is given."""
+    positions, normals, indices = cube_arrays()
+    pos = struct.pack(f"<{len(positions)}f", *positions)
+    nor = struct.pack(f"<{len(normals)}f", *normals)
+    idx = struct.pack(f"<{len(indices)}H", *indices)
+    binary = pos + nor + idx
+    buffer = {"byteLength": len(binary)}
+    if buffer_uri is not None:
+        buffer["uri"] = buffer_uri
+    doc = {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0, "name": "box"}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2,
+                                    "material": 0}]}],
+        "materials": [{"name": "grey", "pbrMetallicRoughness": {
+            "baseColorFactor": [0.8, 0.3, 0.2, 1], "metallicFactor": 0, "roughnessFactor": 0.5}}],
+        "buffers": [buffer],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": len(pos), "target": 34962},
+            {"buffer": 0, "byteOffset": len(pos), "byteLength": len(nor), "target": 34962},
+            {"buffer": 0, "byteOffset": len(pos) + len(nor), "byteLength": len(idx),
+             "target": 34963}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 24, "type": "VEC3",
+             "min": [-0.5, -0.5, -0.5], "max": [0.5, 0.5, 0.5]},
+            {"bufferView": 1, "componentType": 5126, "count": 24, "type": "VEC3"},
+            {"bufferView": 2, "componentType": 5123, "count": 36, "type": "SCALAR"}],
+    }
+    return doc, binary
+
+
+def glb(doc, binary=b""):
+    def padded(data, pad):
+        return data + pad * (-len(data) % 4)
+
+    text = padded(json.dumps(doc).encode(), b" ")
+    chunks = struct.pack("<II", len(text), 0x4E4F534A) + text
+    if binary:
+        binary = padded(binary, b"\0")
+        chunks += struct.pack("<II", len(binary), 0x004E4942) + binary
+    return b"glTF" + struct.pack("<II", 2, 12 + len(chunks)) + chunks
+
+
+SCENE = {"width": 96, "height": 96,
+         "camera": {"eye": [1.6, 1.3, 2.4], "target": [0, 0, 0]},
+         "lights": [{"position": [2, 3, 4, 1]}]}
+
+# The material the glTF one maps onto (api/REQUEST.md, glTF materials), given inline.
+INLINE = dict(SCENE, materials={"grey": {
+    "diffuse": [0.8, 0.3, 0.2, 1], "ambient": [0.8, 0.3, 0.2], "specular": [0.04, 0.04, 0.04],
+    "shininess": 30}})
+
+
+def gltf_request(id_, mesh, blobs=()):
+    body = dict(SCENE, id=id_, objects=[{"name": "cube", "mesh": {"gltf": mesh}}])
+    if blobs:
+        body["blobs"] = [len(b) for b in blobs]
+    return wire.frame(body, blobs)
+
+
+def worker_pid(reply):
+    return reply.header["stats"]["worker_pid"]
+
+
+def test_blob_and_file_assets_render_like_the_inline_cube(serve, tmp_path):
+    doc, binary = cube_document()
+    asset = glb(doc, binary)
+    root = tmp_path / "assets"
+    (root / "models").mkdir(parents=True)
+    (root / "models" / "cube.glb").write_bytes(asset)
+    gdoc, gbin = cube_document("cube.bin")
+    (root / "models" / "cube.gltf").write_text(json.dumps(gdoc))
+    (root / "models" / "cube.bin").write_bytes(gbin)
+
+    s = serve("--asset-root", str(root))
+    from_blob = s.call(gltf_request("blob", {"blob": 0}, [asset]))
+    from_glb = s.call(gltf_request("glb", {"file": "models/cube.glb"}))
+    from_gltf = s.call(gltf_request("gltf", {"file": "models/cube.gltf"}))
+    for r in (from_blob, from_glb, from_gltf):
+        assert r.ok, r.header
+
+    positions, normals, indices = cube_arrays()
+    grey = {"name": "cube", "material": "grey",
+            "mesh": {"positions": positions, "normals": normals, "indices": indices}}
+    inline = s.call(wire.frame(dict(INLINE, id="inline", objects=[grey])))
+    assert inline.ok, inline.header
+    # The same triangles, the same material: the same pixels, hence the same PNG bytes.
+    expected = wire.image_of(inline)
+    for r in (from_blob, from_glb, from_gltf):
+        assert wire.image_of(r) == expected, r.id
+
+
+def test_render_command_takes_an_asset_root(shadepipe_bin, tmp_path):
+    import subprocess
+
+    doc, binary = cube_document()
+    (tmp_path / "cube.glb").write_bytes(glb(doc, binary))
+    request = tmp_path / "r.json"
+    request.write_text(json.dumps(dict(SCENE, objects=[{"mesh": {"gltf": {"file": "cube.glb"}}}])))
+    out = tmp_path / "out.png"
+    ok = subprocess.run([shadepipe_bin, "render", str(request), "-o", str(out), "--asset-root",
+                         str(tmp_path)], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert wire.png_size(out.read_bytes()) == (96, 96)
+    denied = subprocess.run([shadepipe_bin, "render", str(request), "-o", str(out)],
+                            capture_output=True, text=True)
+    assert denied.returncode == 1, denied.stderr  # an invalid request
+    assert "asset_denied" in denied.stderr
+
+
+def _hostile_blobs():
+    """(name, asset bytes, expected code, expected glTF pointer in the message or None)."""
+    doc, binary = cube_document()
+
+    def edited(edit):
+        d = json.loads(json.dumps(doc))
+        edit(d)
+        return glb(d, binary)
+
+    def escaping(uri):
+        d, b = cube_document(uri)
+        return json.dumps(d).encode()
+
+    deep = b'{"asset": {"version": "2.0", "extras": ' + b"[" * 20000 + b"]" * 20000 + b"}}"
+    cases = [
+        ("dotdot", escaping("../secret.bin"), "asset_denied", "/buffers/0/uri"),
+        ("percent", escaping("%2e%2e/secret.bin"), "asset_denied", "/buffers/0/uri"),
+        ("deep_dotdot", escaping("../../../../etc/hostname"), "asset_denied", "/buffers/0/uri"),
+        ("absolute", escaping("/etc/hostname"), "asset_denied", "/buffers/0/uri"),
+        ("file_scheme", escaping("file:///etc/hostname"), "asset_denied", "/buffers/0/uri"),
+        ("image_offset", edited(lambda d: (
+            d["bufferViews"].append({"buffer": 0, "byteOffset": 1000000000, "byteLength": 16}),
+            d.__setitem__("images", [{"bufferView": 3, "mimeType": "image/png"}]))),
+         "invalid_gltf", "/bufferViews/3/byteOffset"),
+        ("accessor_past_buffer", edited(lambda d: d["accessors"][0].__setitem__("count", 1000)),
+         "invalid_gltf", "/accessors/0"),
+        ("index_past_vertices", edited(lambda d: d["accessors"][1].__setitem__("count", 2)),
+         "invalid_gltf", None),
+        ("deep_extras", deep, "invalid_gltf", None),
+        ("truncated_glb", glb(doc, binary)[:-7], "invalid_gltf", None),
+        ("not_gltf", b"\x89PNG\r\n\x1a\n" + b"\0" * 64, "invalid_gltf", None),
+    ]
+    return cases
+
+
+def test_hostile_assets_get_typed_errors_and_the_worker_goes_on(serve, tmp_path):
+    root = tmp_path / "root"
+    root.mkdir()
+    (tmp_path / "secret.bin").write_bytes(b"\1" * 4096)
+    s = serve("--asset-root", str(root))
+    first = s.call(wire.request("warm"))
+    assert first.ok
+    pid = worker_pid(first)
+    for name, asset, code, pointer in _hostile_blobs():
+        r = s.call(gltf_request(name, {"blob": 0}, [asset]))
+        assert r.code == code, (name, r.header)
+        assert r.header["error"]["path"] == "/objects/0/mesh/gltf/blob", name
+        if pointer:
+            assert pointer in r.header["error"]["message"], (name, r.header)
+        after = s.call(wire.request(name + "_next"))
+        assert after.ok and worker_pid(after) == pid, name
+    # Images are never decoded: "." (tinygltf read the directory and threw bad_alloc) renders.
+    doc, binary = cube_document()
+    doc["images"] = [{"uri": "."}]
+    r = s.call(gltf_request("image_dot", {"blob": 0}, [glb(doc, binary)]))
+    assert r.ok, r.header
+    # File references leaving the root, and no root at all.
+    for path in ("../secret.bin", "sub/../../secret.bin", "/etc/hostname", "."):
+        r = s.call(gltf_request("file", {"file": path}))
+        assert r.code == "asset_denied", (path, r.header)
+        assert r.header["error"]["path"] == "/objects/0/mesh/gltf/file"
+    rootless = serve()
+    r = rootless.call(gltf_request("rootless", {"file": "cube.glb"}))
+    assert r.code == "asset_denied"
+    assert s.call(wire.request("last")).ok
+
+
+def test_max_asset_bytes_flag_bounds_blobs_and_files(serve, tmp_path):
+    doc, binary = cube_document()
+    asset = glb(doc, binary)
+    (tmp_path / "cube.glb").write_bytes(asset)
+    s = serve("--asset-root", str(tmp_path), "--max-asset-bytes", str(len(asset) - 1))
+    for mesh, blobs in (({"blob": 0}, [asset]), ({"file": "cube.glb"}, [])):
+        r = s.call(gltf_request("big", mesh, blobs))
+        assert r.code == "limit_exceeded", r.header
+        assert "--max-asset-bytes" in r.header["error"]["message"]
+    roomy = serve("--asset-root", str(tmp_path), "--max-asset-bytes", str(len(asset)))
+    assert roomy.call(gltf_request("fits", {"file": "cube.glb"})).ok
+    assert roomy.info()["limits"]["max_asset_bytes"] == len(asset)
