@@ -1,14 +1,19 @@
 #!/usr/bin/env python3
-"""shadepipe against the floor, through its real pipe (issue: performance).
+"""shadepipe against the floor, through its real pipe (the performance issue).
 
-Drives `shadepipe serve` with the canonical scenes S1 and S2 and reports warm latency (median,
-p95), throughput with one client and with two, cold `shadepipe render` time, peak RSS of the
-supervisor and the worker, bytes per image and the per-phase split — next to the floor program
-(bench/floor_egl.cpp) measured in the same run, as ratios. Optional peers (moderngl + Pillow,
-VTK) run when Debian's python3-moderngl / python3-vtk9 are installed. Then the scaling tables:
-time against triangles, pixels and lights.
+Drives `shadepipe serve` with the canonical scenes S1 and S2 and reports warm latency
+(median, p95), throughput with one client and with two, the cold process time of
+`shadepipe render` (with an empty and a warm --shader-cache, and without one), peak RSS of
+the worker and the supervisor, bytes per image and the per-phase split from the replies'
+stats, next to the floor program (bench/floor_egl.cpp) measured in the same run, as ratios
+against the targets. moderngl + Pillow runs as a peer when Debian's python3-moderngl is
+installed; VTK when python3-vtk9 is (skipped with a message otherwise). Then the scaling
+tables: time against triangles, pixels and lights, with a plot.
 
-Nothing here is a test: it prints and writes Markdown/CSV, it asserts nothing.
+On a machine that other work also loads, absolute times drift during a run, so the floor
+and shadepipe are measured in interleaved rounds and every ratio compares figures taken
+side by side. Nothing here is a test: it prints and writes Markdown and JSON, it asserts
+nothing.
 """
 
 from __future__ import annotations
@@ -17,6 +22,9 @@ import argparse
 import copy
 import json
 import os
+import platform
+import re
+import shutil
 import socket
 import statistics
 import subprocess
@@ -26,8 +34,11 @@ import threading
 import time
 from pathlib import Path
 
+HERE = Path(__file__).resolve().parent
+
 
 def median(xs):
+    xs = [x for x in xs if x is not None]
     return statistics.median(xs) if xs else float("nan")
 
 
@@ -38,12 +49,16 @@ def p95(xs):
     return s[min(len(s) - 1, int(round(0.95 * (len(s) - 1))))]
 
 
+def log(*a):
+    print(*a, file=sys.stderr, flush=True)
+
+
 def frame(header: dict) -> bytes:
     return json.dumps(header, separators=(",", ":")).encode() + b"\n"
 
 
 class Stream:
-    """One framed stream (pipes of a child, or a socket file)."""
+    """One framed stream (the pipes of a child, or a socket)."""
 
     def __init__(self, reader, writer):
         self.r, self.w = reader, writer
@@ -55,16 +70,15 @@ class Stream:
     def recv(self):
         line = self.r.readline()
         if not line:
-            raise EOFError("service closed the stream")
+            raise EOFError("the service closed the stream")
         header = json.loads(line)
-        blobs = []
-        for b in header.get("blobs", []):
-            n = b["bytes"] if isinstance(b, dict) else b
-            blobs.append(self.r.read(n))
+        blobs = [self.r.read(b["bytes"]) for b in header.get("blobs", [])]
         return header, blobs
 
 
 class Service:
+    """A `shadepipe serve` child on stdin/stdout, optionally also on a Unix socket."""
+
     def __init__(self, binary, workers=1, listen=None, extra=()):
         args = [binary, "serve", "--quiet", "--workers", str(workers), *extra]
         if listen:
@@ -72,7 +86,7 @@ class Service:
         self.listen = listen
         self.proc = subprocess.Popen(args, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE if listen else subprocess.DEVNULL)
-        if listen:  # wait for "listening on ..." so connects cannot race the bind
+        if listen:  # "listening on ..." comes before the service accepts: no connect race
             self.proc.stderr.readline()
         self.stream = Stream(self.proc.stdout, self.proc.stdin)
 
@@ -84,44 +98,141 @@ class Service:
         h, _ = self.request({"op": "info", "id": "info"})
         return h
 
+    def worker_pids(self):
+        return [w["pid"] for w in self.info().get("workers", []) if "pid" in w]
+
     def close(self):
         self.proc.stdin.close()
         if self.listen:  # a listening service runs until SIGTERM
             self.proc.terminate()
-        self.proc.wait(timeout=60)
+        self.proc.wait(timeout=120)
 
 
-def vm_hwm_kib(pid):
+def vm_hwm_mib(pid):
     try:
         for line in Path(f"/proc/{pid}/status").read_text().splitlines():
             if line.startswith("VmHWM:"):
-                return int(line.split()[1])
+                return int(line.split()[1]) / 1024
     except OSError:
         pass
     return None
 
 
-def run_floor(floor, scene, frames):
-    out = {}
-    cold = []
-    for _ in range(3):
-        t0 = time.perf_counter()
-        p = subprocess.Popen([floor, "--scene", scene, "--frames", str(frames)],
-                             stdout=subprocess.PIPE)
-        stdout, _ = p.communicate()
-        cold.append((time.perf_counter() - t0) * 1000)
-        out = json.loads(stdout)
-    out["cold_process_ms"] = median(cold)
-    # Peak RSS of one more run, as the kernel accounts it for a waited child.
-    p = subprocess.Popen([floor, "--scene", scene, "--frames", "3"], stdout=subprocess.DEVNULL)
-    _, _, usage = os.wait4(p.pid, 0)
-    out["peak_rss_mib"] = usage.ru_maxrss / 1024
+def timed_process(args, env=None):
+    """Wall ms from spawn to exit, the child's peak RSS (MiB), its stdout and stderr."""
+    t0 = time.perf_counter()
+    p = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    out, err = p.stdout.read(), p.stderr.read()
+    _, status, usage = os.wait4(p.pid, 0)
+    ms = (time.perf_counter() - t0) * 1000
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        raise RuntimeError(f"{args[0]} failed ({p.returncode}): {err.decode(errors='replace')}")
+    return ms, usage.ru_maxrss / 1024, out, err
+
+
+def render_stats(stderr: bytes):
+    """The --stats line of `shadepipe render`, as numbers."""
+    text = stderr.decode(errors="replace")
+    m = re.search(r"compile ([\d.]+) ms.*draw ([\d.]+) ms.*shader cache (\d+) hit / (\d+) miss",
+                  text)
+    if not m:
+        return {}
+    return {"compile_ms": float(m[1]), "draw_ms": float(m[2]), "cache_hits": int(m[3]),
+            "cache_misses": int(m[4])}
+
+
+def peer_modules():
+    have = {}
+    for name, module, package in (("moderngl + Pillow", "moderngl", "python3-moderngl"),
+                                  ("VTK offscreen", "vtk", "python3-vtk9")):
+        try:
+            __import__(module)
+            have[name] = None
+        except ImportError:
+            have[name] = f"skipped: {package} is not installed"
+    if have["VTK offscreen"] is None:
+        have["VTK offscreen"] = ("skipped: VTK's offscreen rendering on Debian needs Xvfb; "
+                                 "no VTK peer is scripted here")
+    return have
+
+
+# ---- the measurements of one scene --------------------------------------------------------
+
+def cold_starts(a, scene, path, rounds, tmp):
+    """Interleaved rounds of cold processes: the floor (Mesa's cache warm, as it is after
+    any earlier run), the floor with an empty Mesa cache, and `shadepipe render` without a
+    shader cache, with an empty one, and with a warm one."""
+    warm_dir = tmp / f"cache-warm-{scene}"
+    timed_process([a.bin, "render", "--quiet", str(path), "-o", os.devnull,
+                   "--shader-cache", str(warm_dir)])  # fills it
+    timed_process([a.floor, "--scene", scene, "--frames", "0"])  # warms Mesa's default cache
+    rows = {k: [] for k in ("floor", "floor_empty", "render", "render_empty", "render_warm")}
+    stats = {"render_empty": [], "render_warm": [], "render": []}
+    for r in range(rounds):
+        empty_mesa = tmp / f"mesa-empty-{scene}-{r}"
+        env = dict(os.environ, MESA_SHADER_CACHE_DIR=str(empty_mesa))
+        rows["floor"].append(timed_process([a.floor, "--scene", scene, "--frames", "0"])[0])
+        rows["floor_empty"].append(
+            timed_process([a.floor, "--scene", scene, "--frames", "0"], env=env)[0])
+        for key, extra in (("render", []),
+                           ("render_empty", ["--shader-cache", str(tmp / f"cache-{scene}-{r}")]),
+                           ("render_warm", ["--shader-cache", str(warm_dir)])):
+            ms, _, _, err = timed_process([a.bin, "render", "--quiet", "--stats", str(path),
+                                           "-o", os.devnull, *extra])
+            rows[key].append(ms)
+            stats[key].append(render_stats(err))
+    out = {k: median(v) for k, v in rows.items()}
+    for key, runs in stats.items():
+        out[key + "_compile_ms"] = median([s.get("compile_ms") for s in runs])
+        out[key + "_first_draw_ms"] = median([s.get("draw_ms") for s in runs])
+        out[key + "_cache_hits"] = sum(s.get("cache_hits", 0) for s in runs)
+        out[key + "_cache_misses"] = sum(s.get("cache_misses", 0) for s in runs)
+    out["runs"] = rounds
     return out
 
 
-def warm_latency(svc, request, n):
-    for _ in range(3):
-        svc.request(request)
+def floor_warm(a, scene, frames):
+    ms, rss, out, _ = timed_process([a.floor, "--scene", scene, "--frames", str(frames)])
+    j = json.loads(out)
+    j["peak_rss_mib"] = rss
+    return j
+
+
+def peer_warm(scene, frames):
+    ms, rss, out, _ = timed_process([sys.executable, str(HERE / "peer_moderngl.py"),
+                                     "--scene", scene, "--frames", str(frames)])
+    j = json.loads(out)
+    j["cold_process_ms"] = ms
+    j["peak_rss_mib"] = rss
+    return j
+
+
+def with_floor_shaders(request, scene):
+    """The request drawn with the floor's own hard-wired shaders (bench/floor_egl.cpp) as
+    custom shaders: what the pipeline costs apart from the built-in lighting code."""
+    src = (HERE / "floor_egl.cpp").read_text()
+
+    def literal(name):
+        m = re.search(name + r' = R"\((.*?)\)";', src, re.S)
+        if not m:
+            raise RuntimeError(f"bench/floor_egl.cpp has no {name} raw string")
+        return m.group(1)
+
+    vs = (literal("kVertex")
+          .replace("layout(location = 0) in vec3 aPos;", "in vec4 aPosition;")
+          .replace("uniform mat4 uMV, uP;", "uniform mat4 uModelView, uProjection;")
+          .replace("uMV * vec4(aPos, 1.0)", "uModelView * aPosition")
+          .replace("mat3(uMV) * aPos", "mat3(uModelView) * aPosition.xyz")
+          .replace("uP * e", "uProjection * e"))
+    out = dict(request)
+    out["shaders"] = {"vertex": vs, "fragment": literal("kFragmentS2" if scene == "s2"
+                                                        else "kFragmentS1")}
+    out["id"] = f"{scene}-floor-shaders"
+    return out
+
+
+def warm_requests(svc, request, n):
     lat, stats, size = [], [], 0
     for _ in range(n):
         t0 = time.perf_counter()
@@ -135,6 +246,7 @@ def warm_latency(svc, request, n):
 
 
 def pipelined(stream, request, n):
+    """Requests/s of n requests sent back to back on one stream, replies read as they come."""
     t0 = time.perf_counter()
     sender = threading.Thread(target=lambda: [stream.send(request) for _ in range(n)])
     sender.start()
@@ -143,210 +255,374 @@ def pipelined(stream, request, n):
         if not h.get("ok"):
             raise RuntimeError(f"request failed: {h}")
     sender.join()
-    return time.perf_counter() - t0
+    return n / (time.perf_counter() - t0)
 
 
-def throughput_two_clients(binary, request, n):
-    path = tempfile.mktemp(prefix="shadepipe-bench-", suffix=".sock")
+def sequential(stream, request, n):
+    """Requests/s of one client that sends a request, waits for its reply, and so on."""
+    t0 = time.perf_counter()
+    for _ in range(n):
+        stream.send(request)
+        h, _ = stream.recv()
+        if not h.get("ok"):
+            raise RuntimeError(f"request failed: {h}")
+    return n / (time.perf_counter() - t0)
+
+
+def clients(binary, request, n, tmp):
+    """Throughput of one and of two clients against one service with two workers (one per
+    core), each client on its own Unix socket: {"one": req/s of a client waiting for each
+    reply, "two": two such clients at once, "two_pipelined": two clients sending all n
+    requests back to back}."""
+    path = str(tmp / f"bench-{os.getpid()}.sock")
     svc = Service(binary, workers=2, listen=f"unix:{path}")
+    socks = []
     try:
-        for _ in range(4):
-            svc.request(request)
-        socks = []
         for _ in range(2):
             s = socket.socket(socket.AF_UNIX)
             s.connect(path)
             socks.append(s)
         streams = [Stream(s.makefile("rb"), s.makefile("wb")) for s in socks]
-        for st in streams:  # warm both workers
-            st.send(request)
-            st.recv()
-        times = [0.0, 0.0]
+        # Warm both workers: two requests in flight at once land on both.
+        for _ in range(2):
+            for st in streams:
+                st.send(request)
+            for st in streams:
+                st.recv()
 
-        def client(i):
-            times[i] = pipelined(streams[i], request, n)
+        def both(fn):
+            rates = [0.0, 0.0]
 
-        t0 = time.perf_counter()
-        threads = [threading.Thread(target=client, args=(i,)) for i in range(2)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        wall = time.perf_counter() - t0
+            def run(i):
+                rates[i] = fn(streams[i], request, n)
+
+            t0 = time.perf_counter()
+            threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+            return 2 * n / (time.perf_counter() - t0)
+
+        return {"one": sequential(streams[0], request, n), "two": both(sequential),
+                "two_pipelined": both(pipelined)}
+    finally:
         for s in socks:
             s.close()
-        return 2 * n / wall
-    finally:
         svc.close()
 
 
-def cold_render(binary, scene_path, runs=5):
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        subprocess.run([binary, "render", "--quiet", str(scene_path), "-o", os.devnull],
-                       check=True)
-        times.append((time.perf_counter() - t0) * 1000)
-    return median(times)
-
-
-def peers(scene):
-    """moderngl and VTK, when Debian packages them on this machine."""
-    rows = {}
-    for name, module in (("moderngl + Pillow", "moderngl"), ("VTK offscreen", "vtk")):
-        try:
-            __import__(module)
-        except ImportError:
-            rows[name] = f"skipped: python3-{'moderngl' if module == 'moderngl' else 'vtk9'} is not installed"
-    return rows
-
-
-PHASES = ["parse_ms", "scene_ms", "compile_ms", "upload_ms", "draw_ms", "readback_ms", "encode_ms"]
+PHASES = ["parse_ms", "queue_ms", "scene_ms", "compile_ms", "upload_ms", "draw_ms",
+          "readback_ms", "encode_ms", "total_ms"]
 
 
 def phase_split(stats):
-    out = {}
-    for k in PHASES:
-        vals = [s.get(k) for s in stats if isinstance(s.get(k), (int, float))]
-        if vals:
-            out[k] = median(vals)
+    return {k: median([s.get(k) for s in stats]) for k in PHASES}
+
+
+def measure_scene(a, scene, tmp, peers):
+    path = Path(a.scenes) / f"{scene}.json"
+    request = json.loads(path.read_text())
+    request["id"] = scene
+    s1 = scene == "s1"
+    q = a.quick
+    rounds = (2 if q else 5) if s1 else (2 if q else 3)
+    per_round = (5 if q else 10) if s1 else (2 if q else 3)
+    floor_frames = (10 if q else 20) if s1 else (3 if q else 5)
+
+    log(f"{scene}: cold processes ({'3' if q else '7'} interleaved rounds)")
+    cold = cold_starts(a, scene, path, 3 if q else 7, tmp)
+
+    log(f"{scene}: warm, floor and service in {rounds} interleaved rounds")
+    svc = Service(a.bin)
+    floor_runs, peer_runs, lat, stats, size = [], [], [], [], 0
+    custom = with_floor_shaders(request, scene)
+    custom_lat, custom_stats = [], []
+    try:
+        warm_requests(svc, request, 3)
+        warm_requests(svc, custom, 2)
+        for _ in range(rounds):
+            floor_runs.append(floor_warm(a, scene, floor_frames))
+            if peers.get("moderngl + Pillow") is None:
+                peer_runs.append(peer_warm(scene, max(2, floor_frames // 2)))
+            l, s, size = warm_requests(svc, request, per_round)
+            lat += l
+            stats += s
+            l, s, _ = warm_requests(svc, custom, max(1, per_round // 2))
+            custom_lat += l
+            custom_stats += s
+        log(f"{scene}: throughput, one client pipelining, one worker")
+        one = pipelined(svc.stream, request, (20 if q else 40) if s1 else (3 if q else 6))
+        pids = svc.worker_pids()
+        worker_rss = max((vm_hwm_mib(p) or 0) for p in pids) if pids else None
+        supervisor_rss = vm_hwm_mib(svc.proc.pid)
+    finally:
+        svc.close()
+    log(f"{scene}: throughput, one and two clients, two workers")
+    rates = clients(a.bin, request, (10 if q else 30) if s1 else (2 if q else 4), tmp)
+
+    def fmed(key):
+        return median([f[key] for f in floor_runs])
+
+    out = {
+        "floor": {
+            "cold_process_ms": cold["floor"],
+            "cold_process_empty_mesa_cache_ms": cold["floor_empty"],
+            "warm_render_readback_ms": fmed("warm_render_readback_ms"),
+            "warm_encode_ms": fmed("warm_encode_ms"),
+            "png_bytes": floor_runs[-1]["png_bytes"],
+            "peak_rss_mib": max(f["peak_rss_mib"] for f in floor_runs),
+        },
+        "cold": cold,
+        "warm_median_ms": median(lat),
+        "warm_p95_ms": p95(lat),
+        "requests": len(lat),
+        "throughput_pipelined_one_worker": one,
+        "throughput_one_client": rates["one"],
+        "throughput_two_clients": rates["two"],
+        "throughput_two_clients_pipelined": rates["two_pipelined"],
+        "worker_peak_rss_mib": worker_rss,
+        "supervisor_peak_rss_mib": supervisor_rss,
+        "png_bytes": size,
+        "split_ms": phase_split(stats),
+        "floor_shaders_warm_median_ms": median(custom_lat),
+        "floor_shaders_draw_ms": median([s.get("draw_ms") for s in custom_stats]),
+    }
+    if peer_runs:
+        out["moderngl"] = {
+            "cold_process_ms": median([p["cold_process_ms"] for p in peer_runs]),
+            "warm_render_readback_ms": median([p["warm_render_readback_ms"] for p in peer_runs]),
+            "warm_encode_ms": median([p["warm_encode_ms"] for p in peer_runs]),
+            "png_bytes": peer_runs[-1]["png_bytes"],
+            "peak_rss_mib": max(p["peak_rss_mib"] for p in peer_runs),
+        }
     return out
 
 
-def scaling(svc, base, label, values, mutate, reps):
+# ---- scaling --------------------------------------------------------------------------------
+
+def scaling(a):
+    base = json.loads((Path(a.scenes) / "s1.json").read_text())
+    reps = 3 if a.quick else 7
+
+    def tri(req, slices):
+        req["objects"][0]["mesh"].update(slices=slices, stacks=slices // 2)
+        return req
+
+    def px(req, side):
+        req["width"] = req["height"] = side
+        return req
+
+    def lights(req, n):
+        light = req["lights"][0]
+        req["lights"] = []
+        for i in range(n):
+            l = copy.deepcopy(light)
+            l["position"] = [2 * ((i % 4) - 1.5), 2 * ((i // 4) - 1.5), 2, 1]
+            l["diffuse"] = l["specular"] = [1 / n] * 3
+            req["lights"].append(l)
+        return req
+
+    axes = {
+        # slices x slices/2 spheres: 2 * slices * (stacks - 1) triangles, 4k to 1M
+        "triangles": (tri, [64, 128, 256, 512, 1024] if a.quick else [64, 128, 256, 362, 512,
+                                                                        724, 1024]),
+        "pixels": (px, [256, 512, 1024, 2048, 4096] if a.quick else [256, 512, 1024, 1448,
+                                                                      2048, 2896, 4096]),
+        "lights": (lights, [1, 2, 4, 8, 16]),
+    }
+    svc = Service(a.bin)
+    out = {}
+    try:
+        for axis, (mutate, values) in axes.items():
+            reqs = []
+            for v in values:
+                req = mutate(copy.deepcopy(base), v)
+                req["id"] = f"{axis}-{v}"
+                reqs.append(req)
+            lat = [[] for _ in values]
+            stats = [[] for _ in values]
+            sizes = [0 for _ in values]
+            if axis == "pixels":
+                # One size after the other: a new size means a new framebuffer, whose first
+                # render pays for fresh memory; that is not what a warm render costs.
+                for k, req in enumerate(reqs):
+                    warm_requests(svc, req, 1)
+                    lat[k], stats[k], sizes[k] = warm_requests(svc, req, reps)
+            else:
+                # Interleaved rounds, so that a burst of load from elsewhere is spread over
+                # every value rather than skewing one.
+                for req in reqs:
+                    warm_requests(svc, req, 1)
+                for _ in range(reps):
+                    for k, req in enumerate(reqs):
+                        l, st, sizes[k] = warm_requests(svc, req, 1)
+                        lat[k] += l
+                        stats[k] += st
+            rows = []
+            for k, v in enumerate(values):
+                split = phase_split(stats[k])
+                rows.append({"value": v, "total_ms": median(lat[k]),
+                             "triangles": stats[k][0].get("triangles"),
+                             "pixels": reqs[k]["width"] * reqs[k]["height"],
+                             "draw_ms": split["draw_ms"], "readback_ms": split["readback_ms"],
+                             "encode_ms": split["encode_ms"], "png_bytes": sizes[k]})
+                log(f"  scaling {axis}={v}: {median(lat[k]):.1f} ms")
+            out[axis] = rows
+    finally:
+        svc.close()
+    return out
+
+
+# ---- the report -----------------------------------------------------------------------------
+
+def machine(a):
+    cpu = "?"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    svc = Service(a.bin)
+    try:
+        info = svc.info()
+    finally:
+        svc.close()
+    return {"cores": os.cpu_count(), "cpu": cpu, "kernel": platform.release(),
+            "gl_renderer": info.get("gl_renderer"), "gl_version": info.get("gl_version"),
+            "backend": info.get("backend")}
+
+
+def fmt(v, digits=1, unit=""):
+    if v is None or v != v:
+        return "n/a"
+    return f"{v:.{digits}f}{unit}"
+
+
+def targets(r):
+    s1, s2 = r["s1"], r["s2"]
     rows = []
-    for v in values:
-        req = mutate(copy.deepcopy(base), v)
-        req["id"] = f"{label}-{v}"
-        lat, stats, _ = warm_latency(svc, req, reps)
-        split = phase_split(stats)
-        rows.append((v, median(lat), split.get("draw_ms", float("nan")),
-                     split.get("encode_ms", float("nan"))))
-        print(f"  scaling {label}={v}: {median(lat):.1f} ms", file=sys.stderr)
+
+    def add(name, value, limit, better, detail, unit="x"):
+        ok = None if value is None or value != value else (value <= limit if better == "<="
+                                                           else value >= limit)
+        rows.append((name, value, f"{better} {limit}", ok, detail, unit))
+
+    f1 = s1["floor"]["warm_render_readback_ms"]
+    add("S1 warm end to end through the pipe / floor render+readback",
+        s1["warm_median_ms"] / f1, 2.0, "<=",
+        f"{fmt(s1['warm_median_ms'])} / {fmt(f1)} ms")
+    for s, name in ((s1, "S1"), (s2, "S2")):
+        add(f"{name} PNG bytes, default settings / floor zlib-6", s["png_bytes"] /
+            s["floor"]["png_bytes"], 1.5, "<=", f"{s['png_bytes']} / {s['floor']['png_bytes']} B")
+    if "moderngl" in s1:
+        m = s1["moderngl"]
+        mg = m["warm_render_readback_ms"] + m["warm_encode_ms"]
+        add("S1 moderngl + Pillow warm / shadepipe warm", mg / s1["warm_median_ms"], 4.0, ">=",
+            f"{fmt(mg)} / {fmt(s1['warm_median_ms'])} ms")
+    f2 = s2["floor"]["warm_render_readback_ms"]
+    add("S2 warm end to end through the pipe / floor render+readback",
+        s2["warm_median_ms"] / f2, 1.1, "<=", f"{fmt(s2['warm_median_ms'])} / {fmt(f2)} ms")
+    for s, name in ((s1, "S1"), (s2, "S2")):
+        c = s["cold"]
+        add(f"{name} cold `shadepipe render` (warm --shader-cache) / floor cold process",
+            c["render_warm"] / c["floor"], 1.1, "<=",
+            f"{fmt(c['render_warm'], 0)} / {fmt(c['floor'], 0)} ms")
+    for s, name in ((s1, "S1"), (s2, "S2")):
+        add(f"{name} two clients / one client (each waiting for its replies; 2 workers), req/s",
+            s["throughput_two_clients"] / s["throughput_one_client"], 1.5, ">=",
+            f"{fmt(s['throughput_two_clients'])} / {fmt(s['throughput_one_client'])} req/s")
+    add("S1 warm worker peak RSS / floor peak RSS",
+        (s1["worker_peak_rss_mib"] or float("nan")) / s1["floor"]["peak_rss_mib"], 1.2, "<=",
+        f"{fmt(s1['worker_peak_rss_mib'], 0)} / {fmt(s1['floor']['peak_rss_mib'], 0)} MiB")
+    add("supervisor peak RSS (MiB)", s1["supervisor_peak_rss_mib"], 20, "<=", "", " MiB")
     return rows
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--bin", required=True)
-    ap.add_argument("--floor", required=True)
-    ap.add_argument("--scenes", required=True, help="folder with s1.json and s2.json")
-    ap.add_argument("--out", required=True, help="folder for results.json, .md, plots")
-    ap.add_argument("--quick", action="store_true", help="fewer repetitions")
-    args = ap.parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    n_warm = 10 if args.quick else 30
-    n_pipe = 20 if args.quick else 60
-    results = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
-
-    for scene in ("s1", "s2"):
-        path = Path(args.scenes) / f"{scene}.json"
-        request = json.loads(path.read_text())
-        request["id"] = scene
-        print(f"{scene}: floor", file=sys.stderr)
-        floor = run_floor(args.floor, scene, 10 if scene == "s2" else 30)
-        print(f"{scene}: cold shadepipe render", file=sys.stderr)
-        cold = cold_render(args.bin, path)
-        print(f"{scene}: warm latency through the pipe", file=sys.stderr)
-        svc = Service(args.bin)
-        try:
-            lat, stats, size = warm_latency(svc, request, n_warm if scene == "s1" else 10)
-            one = (n_pipe if scene == "s1" else 10) / pipelined(svc.stream, request,
-                                                                 n_pipe if scene == "s1" else 10)
-            info = svc.info()
-            worker_pids = [w["pid"] for w in info.get("workers", []) if "pid" in w]
-            sup_rss = vm_hwm_kib(svc.proc.pid)
-            worker_rss = max((vm_hwm_kib(p) or 0) for p in worker_pids) if worker_pids else None
-        finally:
-            svc.close()
-        print(f"{scene}: two clients", file=sys.stderr)
-        two = throughput_two_clients(args.bin, request, n_pipe // 2 if scene == "s1" else 6)
-        results[scene] = {
-            "floor": floor,
-            "cold_render_ms": cold,
-            "warm_median_ms": median(lat),
-            "warm_p95_ms": p95(lat),
-            "throughput_one_client": one,
-            "throughput_two_clients": two,
-            "supervisor_peak_rss_mib": sup_rss / 1024 if sup_rss else None,
-            "worker_peak_rss_mib": worker_rss / 1024 if worker_rss else None,
-            "png_bytes": size,
-            "split_ms": phase_split(stats),
-            "peers": peers(scene),
-        }
-
-    print("scaling", file=sys.stderr)
-    s1 = json.loads((Path(args.scenes) / "s1.json").read_text())
-    svc = Service(args.bin)
-    reps = 3 if args.quick else 7
-    try:
-        def tri(req, slices):
-            req["objects"][0]["mesh"].update(slices=slices, stacks=slices // 2)
-            return req
-
-        def px(req, side):
-            req["width"] = req["height"] = side
-            return req
-
-        def lights(req, n):
-            base = req["lights"][0]
-            req["lights"] = []
-            for i in range(n):
-                light = copy.deepcopy(base)
-                light["position"] = [2 * ((i % 4) - 1.5), 2 * ((i // 4) - 1.5), 2, 1]
-                light["diffuse"] = light["specular"] = [1 / n] * 3
-                req["lights"].append(light)
-            return req
-
-        results["scaling"] = {
-            "triangles": scaling(svc, s1, "slices", [64, 128, 256, 512, 724], tri, reps),
-            "pixels": scaling(svc, s1, "side", [256, 512, 1024, 2048, 4096], px, reps),
-            "lights": scaling(svc, s1, "lights", [1, 2, 4, 8, 16], lights, reps),
-        }
-    finally:
-        svc.close()
-
-    (out / "results.json").write_text(json.dumps(results, indent=2))
-    md = report(results)
-    (out / "results.md").write_text(md)
-    print(md)
-    plot(results, out)
-
-
 def report(r):
-    lines = [f"Measured {r['date']}.", ""]
-    lines += ["| | S1 | S2 |", "|---|---|---|"]
+    m = r["machine"]
+    L = [f"- Date: {r['date']}",
+         f"- Machine: {m['cores']} cores, {m['cpu']}, kernel {m['kernel']}",
+         f"- GL: {m['gl_renderer']}, {m['gl_version']}, backend {m['backend']}",
+         f"- Load average (1 min) at start / end: {r['load_start']} / {r['load_end']}",
+         f"- Command: `{r['command']}` ({r['elapsed_s']:.0f} s)", ""]
+    L += ["| target | measured | limit | met |", "| --- | ---: | --- | --- |"]
+    for name, value, limit, ok, detail, unit in targets(r):
+        mark = "n/a" if ok is None else ("yes" if ok else "**no**")
+        shown = f"{fmt(value, 2)}x ({detail})" if unit == "x" else f"{fmt(value, 1)}{unit}"
+        L.append(f"| {name} | {shown} | {limit} | {mark} |")
+
+    L += ["", "| | S1 | S2 |", "| --- | ---: | ---: |"]
 
     def row(label, f):
-        lines.append(f"| {label} | {f(r['s1'])} | {f(r['s2'])} |")
+        L.append(f"| {label} | {f(r['s1'])} | {f(r['s2'])} |")
 
-    row("floor: cold process (start to PNG)", lambda s: f"{s['floor']['cold_process_ms']:.0f} ms")
-    row("floor: warm render + readback", lambda s: f"{s['floor']['warm_render_readback_ms']:.1f} ms")
-    row("floor: warm + PNG zlib-6", lambda s: f"{s['floor']['warm_render_readback_ms'] + s['floor']['warm_encode_ms']:.1f} ms")
-    row("shadepipe serve: warm median through the pipe", lambda s: f"{s['warm_median_ms']:.1f} ms")
-    row("shadepipe serve: warm p95", lambda s: f"{s['warm_p95_ms']:.1f} ms")
-    row("**ratio: serve warm / floor render+readback**", lambda s: f"**{s['warm_median_ms'] / s['floor']['warm_render_readback_ms']:.2f}x**")
-    row("**ratio: serve warm / floor render+readback+zlib-6**", lambda s: f"**{s['warm_median_ms'] / (s['floor']['warm_render_readback_ms'] + s['floor']['warm_encode_ms']):.2f}x**")
-    row("shadepipe render: cold process", lambda s: f"{s['cold_render_ms']:.0f} ms")
-    row("**ratio: cold render / floor cold**", lambda s: f"**{s['cold_render_ms'] / s['floor']['cold_process_ms']:.2f}x**")
-    row("throughput, one client", lambda s: f"{s['throughput_one_client']:.1f} req/s")
-    row("throughput, two clients (2 workers)", lambda s: f"{s['throughput_two_clients']:.1f} req/s")
-    row("**ratio: two clients / one**", lambda s: f"**{s['throughput_two_clients'] / s['throughput_one_client']:.2f}x**")
-    row("peak RSS: worker / floor", lambda s: f"{s['worker_peak_rss_mib'] or float('nan'):.0f} / {s['floor']['peak_rss_mib']:.0f} MiB")
-    row("peak RSS: supervisor", lambda s: f"{s['supervisor_peak_rss_mib'] or float('nan'):.0f} MiB")
-    row("PNG bytes: shadepipe default / floor zlib-6", lambda s: f"{s['png_bytes']} / {s['floor']['png_bytes']} ({s['png_bytes'] / s['floor']['png_bytes']:.2f}x)")
-    row("split (median ms)", lambda s: ", ".join(f"{k[:-3]} {v:.2f}" for k, v in s["split_ms"].items()))
-    for peer in r["s1"]["peers"]:
-        row(peer, lambda s, p=peer: s["peers"][p])
+    row("floor: warm render + readback (ms)", lambda s: fmt(s["floor"]["warm_render_readback_ms"], 2))
+    row("floor: PNG zlib-6 (ms)", lambda s: fmt(s["floor"]["warm_encode_ms"], 1))
+    row("shadepipe serve: warm end to end, median (ms)", lambda s: fmt(s["warm_median_ms"], 2))
+    row("shadepipe serve: warm end to end, p95 (ms)", lambda s: fmt(s["warm_p95_ms"], 2))
+    if "moderngl" in r["s1"]:
+        row("moderngl + Pillow: warm render + readback + PNG zlib-6 (ms)",
+            lambda s: fmt(s["moderngl"]["warm_render_readback_ms"] +
+                          s["moderngl"]["warm_encode_ms"], 1))
+    row("throughput, 1 client waiting for each reply, 2 workers (req/s)",
+        lambda s: fmt(s["throughput_one_client"], 1))
+    row("throughput, 2 clients waiting for each reply, 2 workers (req/s)",
+        lambda s: fmt(s["throughput_two_clients"], 1))
+    row("throughput, 2 clients pipelining, 2 workers (req/s)",
+        lambda s: fmt(s["throughput_two_clients_pipelined"], 1))
+    row("throughput, 1 client pipelining, 1 worker (the default) (req/s)",
+        lambda s: fmt(s["throughput_pipelined_one_worker"], 1))
+    row("floor: cold process, Mesa cache warm (ms)", lambda s: fmt(s["cold"]["floor"], 0))
+    row("floor: cold process, Mesa cache empty (ms)", lambda s: fmt(s["cold"]["floor_empty"], 0))
+    row("`shadepipe render`: cold, no --shader-cache (ms)", lambda s: fmt(s["cold"]["render"], 0))
+    row("`shadepipe render`: cold, empty --shader-cache (ms)",
+        lambda s: fmt(s["cold"]["render_empty"], 0))
+    row("`shadepipe render`: cold, warm --shader-cache (ms)",
+        lambda s: fmt(s["cold"]["render_warm"], 0))
+    row("... compile ms, empty / warm cache (shader cache hits)",
+        lambda s: f"{fmt(s['cold']['render_empty_compile_ms'])} / "
+                  f"{fmt(s['cold']['render_warm_compile_ms'])} "
+                  f"({s['cold']['render_warm_cache_hits']}/{s['cold']['runs']})")
+    row("... first draw ms, empty / warm cache",
+        lambda s: f"{fmt(s['cold']['render_empty_first_draw_ms'])} / "
+                  f"{fmt(s['cold']['render_warm_first_draw_ms'])}")
+    if "moderngl" in r["s1"]:
+        row("moderngl + Pillow: cold process (ms)", lambda s: fmt(s["moderngl"]["cold_process_ms"], 0))
+    row("peak RSS: worker / floor (MiB)",
+        lambda s: f"{fmt(s['worker_peak_rss_mib'], 0)} / {fmt(s['floor']['peak_rss_mib'], 0)}")
+    row("peak RSS: supervisor (MiB)", lambda s: fmt(s["supervisor_peak_rss_mib"], 1))
+    row("PNG bytes: shadepipe default / floor zlib-6",
+        lambda s: f"{s['png_bytes']} / {s['floor']['png_bytes']}")
+    for k in PHASES:
+        row(f"split: {k[:-3]} (ms, median)", lambda s, k=k: fmt(s["split_ms"][k], 2))
+    row("split: transport and client (ms; end to end - total)",
+        lambda s: fmt(s["warm_median_ms"] - s["split_ms"]["total_ms"], 2))
+    row("diagnostic: the floor's own shaders through the pipe, end to end / draw (ms)",
+        lambda s: f"{fmt(s['floor_shaders_warm_median_ms'], 2)} / "
+                  f"{fmt(s['floor_shaders_draw_ms'], 2)}")
+    row("diagnostic: built-in draw / the floor's shaders' draw",
+        lambda s: fmt(s["split_ms"]["draw_ms"] / s["floor_shaders_draw_ms"], 2) + "x")
+    for name, why in r["peers"].items():
+        if why:
+            L.append(f"| {name} | {why} | |")
+
     if "scaling" in r:
-        for key, unit in (("triangles", "slices (triangles = slices^2 - slices)"),
-                          ("pixels", "image side (px)"), ("lights", "point lights")):
-            lines += ["", f"Scaling with {key} (S1 otherwise; warm median through the pipe):", "",
-                      f"| {unit} | total ms | draw ms | encode ms |", "|---|---|---|---|"]
-            for v, total, draw, enc in r["scaling"][key]:
-                lines.append(f"| {v} | {total:.1f} | {draw:.1f} | {enc:.1f} |")
-    return "\n".join(lines) + "\n"
+        titles = {"triangles": "triangles (S1 with a slices x slices/2 sphere)",
+                  "pixels": "pixels (S1 at side x side)", "lights": "point lights (S1)"}
+        for axis, rows in r["scaling"].items():
+            L += ["", f"Scaling with {titles[axis]}, warm, through the pipe:", "",
+                  f"| {axis} | end to end ms | draw ms | readback ms | encode ms | PNG bytes |",
+                  "| ---: | ---: | ---: | ---: | ---: | ---: |"]
+            for row_ in rows:
+                x = {"triangles": row_["triangles"], "pixels": f"{row_['value']}^2",
+                     "lights": row_["value"]}[axis]
+                L.append(f"| {x} | {fmt(row_['total_ms'])} | {fmt(row_['draw_ms'])} | "
+                         f"{fmt(row_['readback_ms'])} | {fmt(row_['encode_ms'])} | "
+                         f"{row_['png_bytes']} |")
+    return "\n".join(L) + "\n"
 
 
 def plot(r, out):
@@ -355,28 +631,75 @@ def plot(r, out):
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        print("matplotlib missing: no scaling plot", file=sys.stderr)
-        return
+        log("matplotlib is missing: no scaling plot (apt-get install python3-matplotlib)")
+        return None
     if "scaling" not in r:
-        return
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
-    specs = (("triangles", "triangles", lambda v: v * v - v), ("pixels", "pixels", lambda v: v * v),
-             ("lights", "lights", lambda v: v))
-    for ax, (key, xlabel, xf) in zip(axes, specs):
-        rows = r["scaling"][key]
-        xs = [xf(v) for v, *_ in rows]
-        ax.plot(xs, [t for _, t, _, _ in rows], "o-", label="total")
-        ax.plot(xs, [d for _, _, d, _ in rows], "s--", label="draw")
-        ax.plot(xs, [e for _, _, _, e in rows], "^:", label="encode")
-        ax.set_xscale("log")
+        return None
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    specs = (("triangles", "triangles", "triangles", True),
+             ("pixels", "pixels", "pixels", True), ("lights", "point lights", "value", False))
+    for ax, (axis, label, xkey, logx) in zip(axes, specs):
+        rows = r["scaling"][axis]
+        xs = [row[xkey] for row in rows]
+        for key, style, name in (("total_ms", "o-", "end to end"), ("draw_ms", "s--", "draw"),
+                                 ("readback_ms", "v-.", "readback"),
+                                 ("encode_ms", "^:", "encode")):
+            ax.plot(xs, [row[key] for row in rows], style, label=name)
+        if logx:
+            ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel(xlabel)
+        ax.set_xlabel(label)
         ax.set_ylabel("ms")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend()
-    fig.suptitle("shadepipe serve, warm, S1 varied (llvmpipe)")
+    fig.suptitle(f"shadepipe serve, warm, S1 varied ({r['machine']['gl_renderer']}, "
+                 f"{r['machine']['cores']} cores)")
     fig.tight_layout()
-    fig.savefig(out / "scaling.png", dpi=80)
+    path = out / "scaling.png"
+    fig.savefig(path, dpi=80)
+    return path
+
+
+def load1():
+    try:
+        return Path("/proc/loadavg").read_text().split()[0]
+    except OSError:
+        return "?"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bin", required=True, help="the shadepipe executable")
+    ap.add_argument("--floor", required=True, help="the shadepipe_floor executable")
+    ap.add_argument("--scenes", required=True, help="folder with s1.json and s2.json")
+    ap.add_argument("--out", required=True, help="folder for results.json, results.md, scaling.png")
+    ap.add_argument("--quick", action="store_true", help="fewer rounds and repetitions")
+    ap.add_argument("--no-scaling", action="store_true", help="leave out the scaling tables")
+    ap.add_argument("--command", default=" ".join(sys.argv), help="shown in the report")
+    a = ap.parse_args()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.time()
+    r = {"date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "load_start": load1(),
+         "command": a.command, "machine": machine(a)}
+    r["peers"] = peer_modules()
+    tmp = Path(tempfile.mkdtemp(prefix="shadepipe-bench-"))
+    try:
+        for scene in ("s1", "s2"):
+            r[scene] = measure_scene(a, scene, tmp, r["peers"])
+        if not a.no_scaling:
+            log("scaling")
+            r["scaling"] = scaling(a)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    r["load_end"] = load1()
+    r["elapsed_s"] = time.time() - t0
+    (out / "results.json").write_text(json.dumps(r, indent=2))
+    md = report(r)
+    (out / "results.md").write_text(md)
+    print(md)
+    if path := plot(r, out):
+        log(f"wrote {out / 'results.md'}, {out / 'results.json'} and {path}")
 
 
 if __name__ == "__main__":

@@ -19,10 +19,13 @@ add_library(shadepipe_render_obj OBJECT ${render_sources} ${embedded})
 target_include_directories(shadepipe_render_obj
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# zlib and a thread: the PNG encoder's parallel mode (src/png.cpp).
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
 target_link_libraries(shadepipe_render_obj
   PUBLIC glm::glm
   PRIVATE shadepipe_warnings shadepipe_sanitizers PkgConfig::EGL PkgConfig::DEFLATE PNG::PNG
-          nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+          ZLIB::ZLIB Threads::Threads nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 
 # glTF: Debian's header-only tinygltf (libtinygltf-dev), compiled once in
 # src/tinygltf_impl.cpp with image decoding and its own file access compiled out
@@ -35,7 +38,10 @@ target_include_directories(shadepipe_render_obj SYSTEM PRIVATE ${TINYGLTF_INCLUD
 if(OSMESA_FOUND)
   target_sources(shadepipe_render_obj PRIVATE src/context/osmesa_context.cpp)
   target_compile_definitions(shadepipe_render_obj PRIVATE SHADEPIPE_HAVE_OSMESA=1)
-  target_link_libraries(shadepipe_render_obj PRIVATE PkgConfig::OSMESA)
+  # Headers only: libOSMesa is dlopen()ed when an osmesa context is first asked for
+  # (src/context/osmesa_context.cpp), so that processes that never use it (the service's
+  # supervisor, EGL workers) do not map it and the LLVM it pulls in.
+  target_include_directories(shadepipe_render_obj SYSTEM PRIVATE ${OSMESA_INCLUDE_DIRS})
   message(STATUS "shadepipe: OSMesa backend enabled")
 else()
   message(STATUS "shadepipe: libOSMesa not found, the osmesa backend is left out")

@@ -2,6 +2,9 @@
 
 #include <charconv>
 #include <cstdint>
+#include <cstdlib>
+
+#include "mesa_disk_cache.hpp"
 
 namespace shadepipe::server {
 
@@ -11,6 +14,12 @@ const char* const kCommonOptionsHelp =
                       them in that order and reports which one served. `reference`
                       renders with the float64 CPU reference renderer instead (no GL)
   --device N          EGL device index for egl-device (default 0; see `shadepipe info`)
+  --shader-cache DIR  keep linked shader programs in DIR/programs (GL program binaries)
+                      and Mesa's own shader cache in DIR/mesa, so that the next process
+                      skips GLSL compilation; processes may share DIR. Created if
+                      missing; a DIR that cannot be written costs a warning, not a render.
+                      The driver loads what it finds there: keep DIR private
+  --shader-cache-max-mb N  bound of each of the two caches (default 64)
 Assets:
   --asset-root DIR    glTF file references ({"gltf": {"file": PATH}} and the external
                       URIs of glTF assets) resolve beneath DIR only (no `..`, absolute
@@ -93,6 +102,23 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
       options.asset_root = std::string(*v);
     return true;
   }
+  if (name == "--shader-cache") {
+    auto v = value();
+    if (!v) return true;
+    if (v->empty()) {
+      error = "--shader-cache needs a directory";
+    } else {
+      options.shader_cache = std::string(*v);
+      options.renderer.shader_cache_dir = options.shader_cache + "/programs";
+    }
+    return true;
+  }
+  if (name == "--shader-cache-max-mb") {
+    int mb = 0;
+    positive(mb);
+    if (error.empty()) options.renderer.shader_cache_max_bytes = std::uint64_t(mb) << 20;
+    return true;
+  }
   if (name == "--max-width") return positive(options.limits.max_width);
   if (name == "--max-height") return positive(options.limits.max_height);
   if (name == "--max-msaa") return positive(options.limits.max_msaa);
@@ -104,6 +130,24 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
   if (name == "--max-request-bytes") return positive(options.json.max_bytes);
   if (name == "--max-json-depth") return positive(options.json.max_depth);
   return false;
+}
+
+void apply_shader_cache_environment(const CommonOptions& options) {
+  if (!options.shader_cache.empty()) {
+    const std::string mesa = options.shader_cache + "/mesa";
+    const std::string size = std::to_string(options.renderer.shader_cache_max_bytes >> 20) + "M";
+    // The process environment is Mesa's only configuration; 0: a value already set wins.
+    ::setenv("MESA_SHADER_CACHE_DIR", mesa.c_str(), 0);
+    ::setenv("MESA_SHADER_CACHE_MAX_SIZE", size.c_str(), 0);
+  }
+  // With or without --shader-cache: a full disk under Mesa's cache must not cost a SIGBUS.
+  make_mesa_disk_cache_safe();
+}
+
+std::vector<std::string> shader_cache_arguments(const CommonOptions& options) {
+  if (options.shader_cache.empty()) return {};
+  return {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
+          std::to_string(options.renderer.shader_cache_max_bytes >> 20)};
 }
 
 }  // namespace shadepipe::server

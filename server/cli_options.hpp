@@ -6,8 +6,10 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <shadepipe/context.hpp>
+#include <shadepipe/renderer.hpp>
 
 #include "json_text.hpp"
 #include "request.hpp"
@@ -22,6 +24,9 @@ struct CommonOptions {
   JsonLimits json;
   /// --asset-root: where glTF file references resolve; empty refuses them (asset_denied).
   std::string asset_root;
+  /// --shader-cache DIR (its programs/ subdirectory) and --shader-cache-max-mb.
+  RendererOptions renderer;
+  std::string shader_cache;  ///< DIR as given; empty: no shader cache
 };
 
 /// Help text for the options CommonOptions understands.
@@ -31,5 +36,14 @@ extern const char* const kCommonOptionsHelp;
 /// returns true. On a malformed value returns true and sets `error`.
 bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& options,
                          std::string& error);
+
+/// With --shader-cache DIR: points Mesa's own disk cache at DIR/mesa (MESA_SHADER_CACHE_DIR,
+/// and MESA_SHADER_CACHE_MAX_SIZE at the same bound), unless the environment already sets
+/// them. Call once, before any GL context of the process (or of its children) exists: Mesa
+/// reads them when it first initialises.
+void apply_shader_cache_environment(const CommonOptions& options);
+
+/// The command-line arguments that pass the shader cache options on to a child process.
+std::vector<std::string> shader_cache_arguments(const CommonOptions& options);
 
 }  // namespace shadepipe::server

@@ -247,7 +247,8 @@ int run_compare(std::span<char*> args) {
   if (diff_scale > 0.0) request->compare->heatmap_scale = diff_scale;
   request->compare->reference_image = !reference_path.empty();
   if (common.reference) request->backend = "reference";
-  auto service = RenderService::create(common.context);
+  apply_shader_cache_environment(common);
+  auto service = RenderService::create(common.context, true, common.renderer);
   if (!service) return fail(service.error());
   auto outcome = service.value()->compare(request.value());
   if (!outcome) return fail(outcome.error());

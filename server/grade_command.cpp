@@ -341,7 +341,8 @@ int run_grade(std::span<char*> args) {
   std::unique_ptr<ServeChild> child;
   std::unique_ptr<RenderService> service;
   if (in_process_mode) {
-    auto created = RenderService::create(common.context);
+    apply_shader_cache_environment(common);
+    auto created = RenderService::create(common.context, true, common.renderer);
     if (!created) {
       std::fprintf(stderr, "shadepipe grade: %s\n", created.error().message.c_str());
       return kExitBackend;
@@ -365,6 +366,7 @@ int run_grade(std::span<char*> args) {
     }
     serve_args.push_back("--max-shader-bytes");
     serve_args.push_back(std::to_string(common.limits.max_shader_bytes));
+    for (std::string& arg : shader_cache_arguments(common)) serve_args.push_back(std::move(arg));
     auto started = ServeChild::start(serve_args);
     if (!started) {
       std::fprintf(stderr, "shadepipe grade: %s\n", started.error().message.c_str());

@@ -7,6 +7,7 @@
 #include "cli_options.hpp"
 #include "commands.hpp"
 #include "exit_codes.hpp"
+#include "mesa_disk_cache.hpp"
 
 namespace shadepipe::server {
 
@@ -42,6 +43,7 @@ int run_info(std::span<char*> args) {
       return kExitUsage;
     }
   }
+  make_mesa_disk_cache_safe();  // before anything GL (mesa_disk_cache.hpp)
   nlohmann::json out;
   out["version"] = version();
   out["osmesa_compiled"] = osmesa_compiled();

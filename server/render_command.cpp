@@ -111,7 +111,8 @@ int run_render(std::span<char*> args) {
 
   if (common.reference) request->backend = "reference";
   const bool needs_gl = request->backend != "reference";
-  auto service = RenderService::create(common.context, needs_gl);
+  apply_shader_cache_environment(common);
+  auto service = RenderService::create(common.context, needs_gl, common.renderer);
   if (!service) return fail(service.error(), source);
   auto result = service.value()->render(request.value());
   if (!result) return fail(result.error(), source);
@@ -139,11 +140,11 @@ int run_render(std::span<char*> args) {
     const RenderStats& s = result->stats;
     std::fprintf(stderr,
                  "stats: scene %.2f ms, compile %.2f ms, upload %.2f ms, draw %.2f ms, readback "
-                 "%.2f ms, encode %.2f ms; shaders %d hit / %d miss, meshes %d hit / %d miss, "
-                 "%llu triangles\n",
+                 "%.2f ms, encode %.2f ms; shaders %d hit / %d miss, shader cache %d hit / %d "
+                 "miss, meshes %d hit / %d miss, %llu triangles\n",
                  s.scene_ms, s.compile_ms, s.upload_ms, s.draw_ms, s.readback_ms, result->encode_ms,
-                 s.shader_hits, s.shader_misses, s.mesh_hits, s.mesh_misses,
-                 static_cast<unsigned long long>(s.triangles));
+                 s.shader_hits, s.shader_misses, s.shader_cache_hits, s.shader_cache_misses,
+                 s.mesh_hits, s.mesh_misses, static_cast<unsigned long long>(s.triangles));
   }
   return kExitOk;
 }

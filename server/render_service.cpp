@@ -32,19 +32,24 @@ Error as_reference_error(Error e) {
 }  // namespace
 
 Result<std::unique_ptr<RenderService>> RenderService::create(const ContextOptions& options,
-                                                             bool with_context) {
-  if (!with_context) return std::unique_ptr<RenderService>(new RenderService(nullptr, options));
+                                                             bool with_context,
+                                                             const RendererOptions& renderer) {
+  if (!with_context)
+    return std::unique_ptr<RenderService>(new RenderService(nullptr, options, renderer));
   ContextOptions core = options;
   core.profile = GlProfile::core;
   auto context = Context::create(core);
   if (!context) return context.error();
-  return std::unique_ptr<RenderService>(new RenderService(std::move(context.value()), options));
+  return std::unique_ptr<RenderService>(
+      new RenderService(std::move(context.value()), options, renderer));
 }
 
-RenderService::RenderService(std::unique_ptr<Context> context, const ContextOptions& options)
+RenderService::RenderService(std::unique_ptr<Context> context, const ContextOptions& options,
+                             const RendererOptions& renderer)
     : options_(options),
+      renderer_options_(renderer),
       context_(std::move(context)),
-      renderer_(context_ ? std::make_unique<Renderer>(*context_) : nullptr),
+      renderer_(context_ ? std::make_unique<Renderer>(*context_, renderer_options_) : nullptr),
       current_(context_.get()) {}
 
 RenderService::~RenderService() {
@@ -84,7 +89,7 @@ Result<Renderer*> RenderService::renderer_for(const Scene& scene, std::string& p
         return e;
       }
       compat_context_ = std::move(created.value());
-      compat_renderer_ = std::make_unique<Renderer>(*compat_context_);
+      compat_renderer_ = std::make_unique<Renderer>(*compat_context_, renderer_options_);
       current_ = compat_context_.get();
     }
     context = compat_context_.get();
@@ -111,8 +116,9 @@ Status RenderService::prepare(GlProfile profile) {
   return Ok{};
 }
 
-Result<Image> RenderService::draw(const Scene& scene, const std::string& backend,
-                                  RenderResult& result) {
+Result<const Image*> RenderService::draw(const Scene& scene, const std::string& backend,
+                                         RenderResult& result, int slot) {
+  RenderOutput& out = outputs_[slot];
   if (backend == "reference") {
     if (has_custom_shaders(scene))
       return make_error(ErrorCode::invalid_request,
@@ -124,22 +130,24 @@ Result<Image> RenderService::draw(const Scene& scene, const std::string& backend
     if (!ref) return ref.error();
     result.stats.draw_ms = ms_since(t0);
     result.backend = "reference";
-    return quantize(ref.value());
+    out.image = quantize(ref.value());
+    return &out.image;
   }
   auto renderer = renderer_for(scene, result.profile);
   if (!renderer) return renderer.error();
-  auto out = renderer.value()->render(scene);
-  if (!out) return out.error();
-  result.stats = out->stats;
-  result.warnings = std::move(out->warnings);
+  if (auto s = renderer.value()->render(scene, out); !s) return s.error();
+  result.stats = out.stats;
+  result.warnings = std::move(out.warnings);
   result.backend = std::string(to_string(current_->backend()));
-  return std::move(out->image);
+  return &out.image;
 }
 
 Status RenderService::encode(const Image& image, const OutputOptions& output,
                              RenderResult& result) {
   const auto t0 = Clock::now();
-  auto png = encoder_.encode(image, png_options(output));
+  PngOptions options = png_options(output);
+  options.parallel = parallel_encode_;
+  auto png = encoder_.encode(image, options);
   if (!png) return png.error();
   result.encode_ms = ms_since(t0);
   result.png = std::move(png.value());
@@ -148,11 +156,11 @@ Status RenderService::encode(const Image& image, const OutputOptions& output,
 
 Result<RenderResult> RenderService::render(const Request& request) {
   RenderResult result;
-  auto image = draw(request.scene, request.backend, result);
+  auto image = draw(request.scene, request.backend, result, 0);
   if (!image) return image.error();
-  if (auto s = encode(image.value(), request.output, result); !s) return s.error();
-  result.width = image->width;
-  result.height = image->height;
+  if (auto s = encode(*image.value(), request.output, result); !s) return s.error();
+  result.width = image.value()->width;
+  result.height = image.value()->height;
   return result;
 }
 
@@ -161,11 +169,13 @@ Result<CompareOutcome> RenderService::compare(const Request& request) {
     return make_error(ErrorCode::internal, "compare() needs a compare request", "/op");
   const CompareSpec& spec = *request.compare;
   CompareOutcome out;
-  auto candidate = draw(request.scene, request.backend, out.candidate);
-  if (!candidate) return candidate.error();
-  auto reference = draw(spec.reference, spec.reference_backend, out.reference);
-  if (!reference) return as_reference_error(reference.error());
-  auto metrics = compare_images(candidate.value(), reference.value(), spec.tolerance);
+  auto candidate_image = draw(request.scene, request.backend, out.candidate, 0);
+  if (!candidate_image) return candidate_image.error();
+  auto reference_image = draw(spec.reference, spec.reference_backend, out.reference, 1);
+  if (!reference_image) return as_reference_error(reference_image.error());
+  const Image& candidate = *candidate_image.value();
+  const Image& reference = *reference_image.value();
+  auto metrics = compare_images(candidate, reference, spec.tolerance);
   if (!metrics) {
     Error e = metrics.error();
     e.message = "the candidate and the reference cannot be compared: " + e.message;
@@ -173,13 +183,13 @@ Result<CompareOutcome> RenderService::compare(const Request& request) {
     return e;
   }
   out.metrics = std::move(metrics.value());
-  if (auto s = encode(candidate.value(), request.output, out.candidate); !s) return s.error();
-  out.candidate.width = out.reference.width = candidate->width;
-  out.candidate.height = out.reference.height = candidate->height;
+  if (auto s = encode(candidate, request.output, out.candidate); !s) return s.error();
+  out.candidate.width = out.reference.width = candidate.width;
+  out.candidate.height = out.reference.height = candidate.height;
   if (spec.reference_image)
-    if (auto s = encode(reference.value(), request.output, out.reference); !s) return s.error();
+    if (auto s = encode(reference, request.output, out.reference); !s) return s.error();
   if (spec.heatmap) {
-    const Image heat = diff_heatmap(out.metrics, reference.value(), spec.heatmap_scale);
+    const Image heat = diff_heatmap(out.metrics, reference, spec.heatmap_scale);
     RenderResult scratch;
     if (auto s = encode(heat, request.output, scratch); !s) return s.error();
     out.heatmap = std::move(scratch.png);

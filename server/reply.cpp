@@ -115,6 +115,8 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
     sum.readback_ms += s.readback_ms;
     sum.shader_hits += s.shader_hits;
     sum.shader_misses += s.shader_misses;
+    sum.shader_cache_hits += s.shader_cache_hits;
+    sum.shader_cache_misses += s.shader_cache_misses;
     sum.mesh_hits += s.mesh_hits;
     sum.mesh_misses += s.mesh_misses;
     sum.triangles += s.triangles;
@@ -129,6 +131,8 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
           {"encode_ms", encode_ms},
           {"shader_hits", sum.shader_hits},
           {"shader_misses", sum.shader_misses},
+          {"shader_cache_hits", sum.shader_cache_hits},
+          {"shader_cache_misses", sum.shader_cache_misses},
           {"mesh_hits", sum.mesh_hits},
           {"mesh_misses", sum.mesh_misses},
           {"triangles", sum.triangles},
@@ -151,7 +155,8 @@ Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage
   }
   stats["total_ms"] = ms(timings.total_ms);
   for (const char* key :
-       {"shader_hits", "shader_misses", "mesh_hits", "mesh_misses", "triangles", "worker_pid"}) {
+       {"shader_hits", "shader_misses", "shader_cache_hits", "shader_cache_misses", "mesh_hits",
+        "mesh_misses", "triangles", "worker_pid"}) {
     stats[key] = worker.value(key, 0);
   }
 

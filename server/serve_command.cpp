@@ -39,7 +39,8 @@ Transports:
                       each address is printed on stderr as "listening on ADDR"
   --stdio             serve stdin/stdout too when --listen is given
 Service:
-  --workers N         render worker processes (default 1)
+  --workers N         render worker processes (default 1). With fewer workers than
+                      cores, each worker compresses a large PNG on two threads
   --timeout-ms N      render deadline of one request, from the moment a worker takes it;
                       past it the worker is killed and the request gets a timeout error
                       (default 10000)

@@ -1,6 +1,7 @@
 #include "supervisor.hpp"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -22,6 +23,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -979,7 +981,19 @@ Result<std::unique_ptr<Supervisor>> Supervisor::create(const ServeOptions& optio
                           options.common.json,
                           options.common.asset_root,
                           FrameLimits{options.max_header_bytes, UINT64_MAX},
-                          std::uint64_t(options.worker_memory_mb) << 20};
+                          std::uint64_t(options.worker_memory_mb) << 20,
+                          options.common.renderer,
+                          options.workers < static_cast<int>(std::thread::hardware_concurrency())};
+  // Before any worker exists: they inherit the environment, and read it at their first GL.
+  apply_shader_cache_environment(options.common);
+  // Every request allocates and frees image-sized buffers (readback, PNG, the reply). By
+  // default glibc hands a freed heap top back to the kernel and takes it again on the next
+  // request, which then pays a page fault per 4 KiB: about 20 us each on some virtual
+  // machines (this project's benchmark machine), 5 ms per MiB, as much as a whole S1 render.
+  // Keep freed memory for reuse instead (the peak is what it is either way). glibc's malloc
+  // settings are per process and survive fork(), so the workers keep them too.
+  ::mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  ::mallopt(M_MMAP_THRESHOLD, 32 << 20);
 
   // A client that goes away mid-reply must cost a failed write (EPIPE), not the process.
   struct sigaction ignore {};

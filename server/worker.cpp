@@ -136,7 +136,7 @@ void cap_address_space(std::uint64_t bytes) {
 }  // namespace
 
 int run_worker(int fd, const WorkerConfig& config) {
-  auto service = RenderService::create(config.context);
+  auto service = RenderService::create(config.context, true, config.renderer);
   if (!service) {
     (void)send(fd, {{"kind", "hello"},
                     {"ok", false},
@@ -144,6 +144,7 @@ int run_worker(int fd, const WorkerConfig& config) {
                     {"error", to_json(reply_error(service.error()))}});
     return kExitBackend;
   }
+  service.value()->set_parallel_encode(config.parallel_encode);
   if (config.memory_limit > 0) {
     // Under the cap a compatibility context might not fit any more: make it first.
     (void)service.value()->prepare(GlProfile::compatibility);

@@ -26,6 +26,7 @@
 #include <cstdint>
 
 #include <shadepipe/context.hpp>
+#include <shadepipe/renderer.hpp>
 
 #include "framing.hpp"
 #include "json_text.hpp"
@@ -44,6 +45,10 @@ struct WorkerConfig {
   /// compatibility one is then created up front); 0: none. Never set below what the idle
   /// worker already maps plus 64 MiB.
   std::uint64_t memory_limit = 0;
+  RendererOptions renderer;  ///< the shader cache
+  /// PNG encoding on a helper thread (PngOptions::parallel): only while the workers leave
+  /// a core free, else the helper would take it from another worker's render.
+  bool parallel_encode = true;
 };
 
 /// The body of a forked worker process: creates the context, says hello on `fd`, and serves

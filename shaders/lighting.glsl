@@ -71,7 +71,7 @@ vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
   if (ndotl > 0.0) {
 #if SP_REFLECTION_BLINN
     vec3 h = L + V;
-    float hlen = sp_length(h);
+    float hlen = length(h);  // L and V are unit: |h| <= 2, nothing to rescale (sp_length)
     if (hlen > 1e-6)  // L = -V leaves H undefined: the documented limit is no highlight
       c += uMaterial.specular * Ls * sp_powz(max(dot(N, h / hlen), 0.0), uMaterial.shininess);
 #else

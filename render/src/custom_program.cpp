@@ -95,10 +95,9 @@ std::string capped(const std::string& source, int newest, const std::string& sta
   return out;
 }
 
-Result<gl::Shader> compile_stage(const gl::Api& gl, GLenum type, const std::string& original,
-                                 const std::string& stage, const std::string& path, int newest_glsl,
+Result<gl::Shader> compile_stage(const gl::Api& gl, GLenum type, const std::string& source,
+                                 const std::string& stage, const std::string& path,
                                  std::vector<std::string>& warnings) {
-  const std::string source = capped(original, newest_glsl, stage, warnings);
   gl::Shader shader(gl, gl.CreateShader(type));
   const char* text = source.c_str();
   const GLint length = static_cast<GLint>(source.size());
@@ -213,33 +212,84 @@ std::string display_name(const DeclaredUniform& u) {
   return u.name + (u.array ? "[" + std::to_string(u.size) + "]" : "");
 }
 
-}  // namespace
-
-Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShaders& shaders,
-                                           int newest_glsl) {
-  CustomProgram out;
-  auto vs = compile_stage(gl, GL_VERTEX_SHADER, shaders.vertex, "vertex", shaders.path + "/vertex",
-                          newest_glsl, out.warnings);
+/// Compiles and links; appends the compile and link warnings to `warnings`.
+Result<gl::Program> compile_and_link(const gl::Api& gl, const CustomShaders& shaders,
+                                     const std::string& vertex, const std::string& fragment,
+                                     const ProgramBinaryCache& cache,
+                                     std::vector<std::string>& warnings) {
+  auto vs =
+      compile_stage(gl, GL_VERTEX_SHADER, vertex, "vertex", shaders.path + "/vertex", warnings);
   if (!vs) return vs.error();
-  auto fs = compile_stage(gl, GL_FRAGMENT_SHADER, shaders.fragment, "fragment",
-                          shaders.path + "/fragment", newest_glsl, out.warnings);
+  auto fs = compile_stage(gl, GL_FRAGMENT_SHADER, fragment, "fragment", shaders.path + "/fragment",
+                          warnings);
   if (!fs) return fs.error();
-  out.program = gl::Program::create(gl);
-  const GLuint p = out.program.get();
+  gl::Program program = gl::Program::create(gl);
+  const GLuint p = program.get();
   gl.AttachShader(p, vs->get());
   gl.AttachShader(p, fs->get());
-  const std::string position_name = shaders.attribute(VertexSemantic::position);
-  const std::string normal_name = shaders.attribute(VertexSemantic::normal);
-  gl.BindAttribLocation(p, 0, position_name.c_str());
-  gl.BindAttribLocation(p, 1, normal_name.c_str());
+  gl.BindAttribLocation(p, 0, shaders.attribute(VertexSemantic::position).c_str());
+  gl.BindAttribLocation(p, 1, shaders.attribute(VertexSemantic::normal).c_str());
+  cache.prepare_for_link(p);
   gl.LinkProgram(p);
   GLint ok = GL_FALSE;
   gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
   const std::string log = info_log(gl, p, true);
   if (ok != GL_TRUE) return compile_failure("link", log, shaders.path);
-  collect_warnings("link", log, out.warnings);
+  collect_warnings("link", log, warnings);
   gl.DetachShader(p, vs->get());
   gl.DetachShader(p, fs->get());
+  return program;
+}
+
+std::string joined(const std::vector<std::string>& lines, std::size_t from) {
+  std::string out;
+  for (std::size_t i = from; i < lines.size(); ++i) {
+    if (i > from) out += '\n';
+    out += lines[i];
+  }
+  return out;
+}
+
+void append_lines(const std::string& text, std::vector<std::string>& out) {
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = std::min(text.find('\n', at), text.size());
+    out.push_back(text.substr(at, end - at));
+    at = end + 1;
+  }
+}
+
+}  // namespace
+
+Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShaders& shaders,
+                                           int newest_glsl, ProgramBinaryCache& cache,
+                                           CacheUse& use) {
+  CustomProgram out;
+  const std::string vertex = capped(shaders.vertex, newest_glsl, "vertex", out.warnings);
+  const std::string fragment = capped(shaders.fragment, newest_glsl, "fragment", out.warnings);
+  const std::string position_name = shaders.attribute(VertexSemantic::position);
+  const std::string normal_name = shaders.attribute(VertexSemantic::normal);
+  // Warnings from here on are the driver's: what a cached binary has to say again.
+  const std::size_t first_driver_warning = out.warnings.size();
+  Sha256Digest key{};
+  if (cache.enabled()) {
+    key = cache.key({"custom", vertex, fragment, position_name, normal_name});
+    if (auto cached = cache.load(key, use.earlier_errors)) {
+      use.hit = true;
+      out.program = std::move(cached->program);
+      append_lines(cached->notes, out.warnings);
+    } else {
+      use.miss = true;
+    }
+  }
+  if (!out.program) {
+    auto linked = compile_and_link(gl, shaders, vertex, fragment, cache, out.warnings);
+    if (!linked) return linked.error();
+    out.program = std::move(linked.value());
+    if (cache.enabled())
+      use.warning = cache.store(key, out.program.get(), joined(out.warnings, first_driver_warning));
+  }
+  const GLuint p = out.program.get();
 
   // Attributes: the two the renderer feeds, and a warning for any other.
   GLint count = 0, max_length = 0;

@@ -17,13 +17,18 @@
 
 #include <libdeflate.h>
 #include <png.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <array>
+#include <condition_variable>
 #include <cstdlib>
 #include <cstring>
+#include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 
 namespace shadepipe {
 namespace {
@@ -255,6 +260,121 @@ Status check(const Image& image, const PngOptions& options) {
   return Ok{};
 }
 
+/// One background thread that runs one job at a time: the helper of PngOptions::parallel.
+/// Started with the first parallel encode, joined by the encoder's destructor.
+class Helper {
+ public:
+  Helper() : thread_([this] { loop(); }) {}
+  ~Helper() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
+  }
+  Helper(const Helper&) = delete;
+  Helper& operator=(const Helper&) = delete;
+
+  void start(std::function<void()> job) {
+    {
+      std::lock_guard lock(mutex_);
+      job_ = std::move(job);
+      done_ = false;
+    }
+    wake_.notify_one();
+  }
+  void wait() {
+    std::unique_lock lock(mutex_);
+    finished_.wait(lock, [this] { return done_; });
+  }
+
+ private:
+  void loop() {
+    std::unique_lock lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return stop_ || job_; });
+      if (stop_) return;
+      std::function<void()> job = std::move(job_);
+      job_ = nullptr;
+      lock.unlock();
+      job();
+      lock.lock();
+      done_ = true;
+      finished_.notify_one();
+    }
+  }
+
+  std::mutex mutex_;
+  std::condition_variable wake_, finished_;
+  std::function<void()> job_;
+  bool done_ = true;
+  bool stop_ = false;
+  std::thread thread_;  // last: starts once everything above exists
+};
+
+struct ZStreamDeleter {
+  void operator()(z_stream* z) const {
+    deflateEnd(z);
+    delete z;
+  }
+};
+
+/// Rows [y0, y1) of the image, filtered into `filtered` (each led by its filter-type byte).
+/// `rows` holds the zero row and this range's scratch rows: two RGB rows, four adaptive
+/// candidates, each row_bytes long.
+struct RowFilter {
+  const Image* image;
+  PngFilter filter;
+  bool rgb;
+  std::size_t row_bytes, bpp;
+
+  void run(std::size_t y0, std::size_t y1, std::uint8_t* filtered, std::uint8_t* rows) const {
+    const auto pixels_per_row = static_cast<std::size_t>(image->width);
+    const std::size_t stride = row_bytes + 1;
+    const std::uint8_t* zero_row = rows;
+    std::uint8_t* rgb_rows = rows + row_bytes;
+    std::uint8_t* candidates = rgb_rows + 2 * row_bytes;
+    auto source = [&](std::size_t y) { return image->rgba.data() + y * pixels_per_row * 4; };
+    const std::uint8_t* prev = zero_row;
+    if (y0 > 0) {  // the row above this range, as the filters see it
+      prev = source(y0 - 1);
+      if (rgb) {
+        std::uint8_t* dst = rgb_rows + ((y0 - 1) % 2) * row_bytes;
+        rgba_to_rgb(source(y0 - 1), pixels_per_row, dst);
+        prev = dst;
+      }
+    }
+    for (std::size_t y = y0; y < y1; ++y) {
+      const std::uint8_t* cur = source(y);
+      if (rgb) {
+        std::uint8_t* dst = rgb_rows + (y % 2) * row_bytes;
+        rgba_to_rgb(cur, pixels_per_row, dst);
+        cur = dst;
+      }
+      filter_row(filter, cur, prev, row_bytes, bpp, filtered + y * stride, candidates);
+      prev = cur;
+    }
+  }
+};
+
+/// The zlib header libdeflate writes for a level (RFC 1950: CM 8, 32 KiB window, FLEVEL).
+void put_zlib_header(std::uint8_t* p, int level) {
+  const unsigned flevel = level < 2 ? 0 : level < 6 ? 1 : level == 6 ? 2 : 3;
+  unsigned header = (0x78u << 8) | (flevel << 6);
+  header += 31 - header % 31;
+  p[0] = static_cast<std::uint8_t>(header >> 8);
+  p[1] = static_cast<std::uint8_t>(header);
+}
+
+/// Smallest scanline data a parallel encode is worth its synchronisation for.
+constexpr std::size_t kParallelMinBytes = std::size_t{256} << 10;
+/// The helper's share of the rows: zlib's level 1 is about 1.5x slower per byte than
+/// libdeflate's fastest levels, so 2/5 of the rows finish at about the same time. (Not
+/// zlib's run-length strategy, though it is as fast on renders: it finds distance-1
+/// matches only, and a pattern that repeats from row to row then costs it 20x the bytes.)
+constexpr std::size_t kHelperShareNum = 2, kHelperShareDen = 5;
+
 }  // namespace
 
 struct PngEncoder::State {
@@ -262,7 +382,11 @@ struct PngEncoder::State {
   int level = -1;
   Scratch filtered;  // filtered scanlines, each led by its filter-type byte: the zlib input
   Scratch zlib;      // the compressed stream
-  std::vector<std::uint8_t> rows;  // zero row, RGB rows, adaptive candidates
+  Scratch tail;      // parallel: the libdeflate part, before it joins the helper's
+  std::vector<std::uint8_t> rows;                     // zero row, RGB rows, adaptive candidates
+  std::vector<std::uint8_t> helper_rows;              // the same, for the helper's rows
+  std::unique_ptr<z_stream, ZStreamDeleter> zstream;  // the helper's compressor
+  std::unique_ptr<Helper> helper;                     // last: joined before the rest goes
 };
 
 PngEncoder::PngEncoder() : state_(std::make_unique<State>()) {}
@@ -283,40 +407,80 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
   const std::size_t row_bytes = pixels_per_row * bpp;
   const std::size_t stride = row_bytes + 1;
   const std::size_t filtered_size = stride * rows;
-
-  // Row 0's "previous row" is all zeros; RGB rows are converted into a pair of rows;
-  // adaptive filtering tries its four filtered candidates in four more.
-  const std::size_t extra_rows = (rgb ? 2 : 0) + (options.filter == PngFilter::adaptive ? 4 : 0);
-  s.rows.assign(row_bytes, 0);
-  s.rows.resize(row_bytes * (1 + extra_rows));
-  const std::uint8_t* zero_row = s.rows.data();
-  std::uint8_t* rgb_rows = s.rows.data() + row_bytes;
-  std::uint8_t* candidates = rgb_rows + (rgb ? 2 * row_bytes : 0);
-
-  std::uint8_t* filtered = s.filtered.get(filtered_size);
-  const std::uint8_t* prev = zero_row;
-  for (std::size_t y = 0; y < rows; ++y) {
-    const std::uint8_t* src = image.rgba.data() + y * pixels_per_row * 4;
-    const std::uint8_t* cur = src;
-    if (rgb) {
-      std::uint8_t* dst = rgb_rows + (y % 2) * row_bytes;
-      rgba_to_rgb(src, pixels_per_row, dst);
-      cur = dst;
-    }
-    filter_row(options.filter, cur, prev, row_bytes, bpp, filtered + y * stride, candidates);
-    prev = cur;
-  }
+  const RowFilter filter{&image, options.filter, rgb, row_bytes, bpp};
+  // Zero row, two RGB rows, four adaptive candidates.
+  const auto scratch_rows = [&](std::vector<std::uint8_t>& v) {
+    v.assign(row_bytes * 7, 0);
+    return v.data();
+  };
 
   if (!s.compressor || s.level != options.compression) {
     s.compressor.reset(libdeflate_alloc_compressor(options.compression));
     s.level = s.compressor ? options.compression : -1;
     if (!s.compressor) return encode_error("out of memory allocating the PNG compressor");
   }
-  const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);
-  std::uint8_t* zlib = s.zlib.get(bound);
-  const std::size_t zlen =
-      libdeflate_zlib_compress(s.compressor.get(), filtered, filtered_size, zlib, bound);
-  if (zlen == 0) return encode_error("libdeflate could not compress the image");
+  std::uint8_t* filtered = s.filtered.get(filtered_size);
+  const bool parallel = options.parallel && options.compression >= 1 && options.compression <= 3 &&
+                        filtered_size >= kParallelMinBytes && rows >= 2 &&
+                        filtered_size < (std::size_t{1} << 31) &&
+                        std::thread::hardware_concurrency() > 1;
+  std::uint8_t* zlib = nullptr;
+  std::size_t zlen = 0;
+  if (!parallel) {
+    filter.run(0, rows, filtered, scratch_rows(s.rows));
+    const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);
+    zlib = s.zlib.get(bound);
+    zlen = libdeflate_zlib_compress(s.compressor.get(), filtered, filtered_size, zlib, bound);
+    if (zlen == 0) return encode_error("libdeflate could not compress the image");
+  } else {
+    // One zlib stream from two deflate streams: the helper's ends in a sync flush (an empty
+    // stored block, so it stops on a byte boundary and is not final); libdeflate's, raw and
+    // final, follows it byte-aligned. The Adler-32 runs over both in order.
+    if (!s.zstream) {
+      auto z = std::unique_ptr<z_stream, ZStreamDeleter>(new z_stream{});
+      if (deflateInit2(z.get(), 1, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+        z.release();  // deflateInit2 failed: nothing for deflateEnd to free
+        return encode_error("out of memory allocating the PNG compressor");
+      }
+      s.zstream = std::move(z);
+    }
+    if (!s.helper) s.helper = std::make_unique<Helper>();
+    const std::size_t split = rows * kHelperShareNum / kHelperShareDen;
+    const std::size_t head_size = split * stride;
+    z_stream& z = *s.zstream;
+    const std::size_t head_bound = deflateBound(&z, static_cast<uLong>(head_size)) + 16;
+    const std::size_t tail_bound =
+        libdeflate_deflate_compress_bound(s.compressor.get(), filtered_size - head_size);
+    zlib = s.zlib.get(2 + head_bound + tail_bound + 4);
+    std::uint8_t* helper_rows = scratch_rows(s.helper_rows);
+    std::uint8_t* main_rows = scratch_rows(s.rows);
+    std::uint8_t* tail = s.tail.get(tail_bound);  // everything allocated before the helper runs
+    std::size_t head_len = 0;
+    std::uint32_t head_adler = 1;
+    bool head_ok = false;
+    s.helper->start([&] {
+      filter.run(0, split, filtered, helper_rows);
+      deflateReset(&z);
+      z.next_in = filtered;
+      z.avail_in = static_cast<uInt>(head_size);
+      z.next_out = zlib + 2;
+      z.avail_out = static_cast<uInt>(head_bound);
+      head_ok = deflate(&z, Z_SYNC_FLUSH) == Z_OK && z.avail_in == 0 && z.avail_out > 0;
+      head_len = head_bound - z.avail_out;
+      head_adler = libdeflate_adler32(1, filtered, head_size);
+    });
+    filter.run(split, rows, filtered, main_rows);
+    const std::size_t tail_len = libdeflate_deflate_compress(
+        s.compressor.get(), filtered + head_size, filtered_size - head_size, tail, tail_bound);
+    s.helper->wait();
+    if (!head_ok || tail_len == 0) return encode_error("the PNG compressor failed");
+    put_zlib_header(zlib, options.compression);
+    std::memcpy(zlib + 2 + head_len, tail, tail_len);
+    const std::uint32_t adler =
+        libdeflate_adler32(head_adler, filtered + head_size, filtered_size - head_size);
+    zlen = 2 + head_len + tail_len;
+    for (int i = 0; i < 4; ++i) zlib[zlen++] = static_cast<std::uint8_t>(adler >> (24 - 8 * i));
+  }
 
   // A chunk holds at most 2^31 - 1 bytes: a larger stream goes over consecutive IDATs.
   const std::size_t idat_chunks = (zlen + kMaxChunk - 1) / kMaxChunk;

@@ -21,6 +21,7 @@
 #include "frame.hpp"
 #include "gl/gl_api.hpp"
 #include "gl/handles.hpp"
+#include "program_cache.hpp"
 #include "shader_sources.hpp"
 #include "shader_variant.hpp"
 
@@ -63,6 +64,9 @@ struct Target {
   gl::Renderbuffer resolve_color;
 };
 
+/// GL_PACK_INVERT_MESA (GL_MESA_pack_invert, in glext.h rather than glcorearb.h).
+constexpr GLenum kPackInvertMesa = 0x8758;
+
 constexpr std::size_t kMaxCachedMeshes = 256;
 /// Custom programs are keyed by their whole sources; a grader sends many different ones.
 constexpr std::size_t kMaxCachedCustomPrograms = 64;
@@ -91,15 +95,31 @@ struct Renderer::Impl {
   Target target;
   GLuint current_program = 0;
   std::vector<std::string> warnings;  ///< of the render in progress
+  detail::ProgramBinaryCache binary_cache;
 
   int newest_glsl = 0;  ///< the context's GLSL version, e.g. 450
+  /// GL_MESA_pack_invert: glReadPixels can deliver rows top-down, straight into the Image.
+  bool pack_invert = false;
+  /// Bottom-up rows when the driver cannot invert; kept, since fresh memory costs a page
+  /// fault per 4 KiB on first touch (tens of microseconds each on some virtual machines).
+  std::vector<std::uint8_t> readback;
 
-  explicit Impl(Context& c) : context(&c), gl(c.impl().gl) {
+  Impl(Context& c, const RendererOptions& options)
+      : context(&c),
+        gl(c.impl().gl),
+        binary_cache(c.impl().gl, options.shader_cache_dir, options.shader_cache_max_bytes) {
     if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir = dir;
     // "4.50", "4.50 (Compatibility Profile) Mesa ...": the leading major.minor.
     const std::string v = c.glsl_version();
     if (v.size() >= 4 && std::isdigit(static_cast<unsigned char>(v[0])) && v[1] == '.')
       newest_glsl = (v[0] - '0') * 100 + std::atoi(v.c_str() + 2);
+    GLint extensions = 0;
+    gl.GetIntegerv(GL_NUM_EXTENSIONS, &extensions);
+    for (GLint i = 0; i < extensions && !pack_invert; ++i) {
+      const GLubyte* name = gl.GetStringi(GL_EXTENSIONS, static_cast<GLuint>(i));
+      pack_invert = name != nullptr &&
+                    std::strcmp(reinterpret_cast<const char*>(name), "GL_MESA_pack_invert") == 0;
+    }
   }
 
   Error gl_failure(const std::string& what) { return make_error(ErrorCode::gl_error, what); }
@@ -187,14 +207,32 @@ struct Renderer::Impl {
     const std::string head =
         std::string(key.exact_sphere ? "#version 400 core\n" : "#version 330 core\n") +
         key.preamble() + "#line 1 1\n" + lighting.value() + "\n#line 1 2\n";
-    auto vs = compile(GL_VERTEX_SHADER, head + vert.value());
-    if (!vs) return vs.error();
-    auto fs = compile(GL_FRAGMENT_SHADER, head + frag.value());
-    if (!fs) return fs.error();
+    const std::string vertex_source = head + vert.value();
+    const std::string fragment_source = head + frag.value();
     ProgramEntry entry;
+    detail::Sha256Digest cache_key{};
+    if (binary_cache.enabled()) {
+      cache_key = binary_cache.key({"built-in", vertex_source, fragment_source});
+      std::string earlier;
+      auto cached = binary_cache.load(cache_key, earlier);
+      if (!earlier.empty())
+        return gl_failure("GL errors were pending before a program was loaded: " + earlier);
+      if (cached) {
+        ++stats.shader_cache_hits;
+        entry.program = std::move(cached->program);
+        stats.compile_ms += ms_since(t0);
+        return &programs.emplace(key, std::move(entry)).first->second;
+      }
+      ++stats.shader_cache_misses;
+    }
+    auto vs = compile(GL_VERTEX_SHADER, vertex_source);
+    if (!vs) return vs.error();
+    auto fs = compile(GL_FRAGMENT_SHADER, fragment_source);
+    if (!fs) return fs.error();
     entry.program = gl::Program::create(gl);
     gl.AttachShader(entry.program.get(), vs->get());
     gl.AttachShader(entry.program.get(), fs->get());
+    binary_cache.prepare_for_link(entry.program.get());
     gl.LinkProgram(entry.program.get());
     GLint ok = GL_FALSE;
     gl.GetProgramiv(entry.program.get(), GL_LINK_STATUS, &ok);
@@ -206,6 +244,9 @@ struct Renderer::Impl {
     }
     gl.DetachShader(entry.program.get(), vs->get());
     gl.DetachShader(entry.program.get(), fs->get());
+    if (binary_cache.enabled())
+      if (std::string w = binary_cache.store(cache_key, entry.program.get(), {}); !w.empty())
+        warnings.push_back(std::move(w));
     stats.compile_ms += ms_since(t0);
     return &programs.emplace(key, std::move(entry)).first->second;
   }
@@ -226,7 +267,6 @@ struct Renderer::Impl {
 
     const auto t0 = Clock::now();
     std::vector<float> vertices;
-    std::vector<std::uint32_t> indices;
     if (layout == MeshLayout::custom) {
       vertices.reserve(m.positions.size() * 8);
       for (std::size_t i = 0; i < m.positions.size(); ++i) {
@@ -235,14 +275,12 @@ struct Renderer::Impl {
         for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.normals[i][k]));
         vertices.push_back(0.0f);
       }
-      indices = m.indices;
     } else if (!flat) {
       vertices.reserve(m.positions.size() * 6);
       for (std::size_t i = 0; i < m.positions.size(); ++i) {
         for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.positions[i][k]));
         for (int k = 0; k < 3; ++k) vertices.push_back(static_cast<float>(m.normals[i][k]));
       }
-      indices = m.indices;
     } else {
       // De-indexed: every vertex of a triangle carries the triangle's face normal and
       // centroid, so the vertex stage computes one intensity per triangle.
@@ -281,13 +319,13 @@ struct Renderer::Impl {
       gl.VertexAttribPointer(attr, 3, GL_FLOAT, GL_FALSE, stride,
                              reinterpret_cast<const void*>(attr * 3 * sizeof(float)));
     }
-    if (!flat) {
+    if (!flat) {  // straight from the mesh: no copy (fresh memory costs page faults)
       g.indices = gl::Buffer::create(gl);
       gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices.get());
       gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
-                    static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data(),
-                    GL_STATIC_DRAW);
-      g.count = static_cast<GLsizei>(indices.size());
+                    static_cast<GLsizeiptr>(m.indices.size() * sizeof(std::uint32_t)),
+                    m.indices.data(), GL_STATIC_DRAW);
+      g.count = static_cast<GLsizei>(m.indices.size());
     } else {
       g.count = static_cast<GLsizei>(vertices.size() / 9);
     }
@@ -392,8 +430,15 @@ struct Renderer::Impl {
     }
     ++stats.shader_misses;
     const auto t0 = Clock::now();
-    auto built = detail::build_custom_program(gl, shaders, newest_glsl);
+    detail::CacheUse cache_use;
+    auto built = detail::build_custom_program(gl, shaders, newest_glsl, binary_cache, cache_use);
     stats.compile_ms += ms_since(t0);
+    if (!cache_use.earlier_errors.empty())
+      return gl_failure("GL errors were pending before a program was loaded: " +
+                        cache_use.earlier_errors);
+    if (!cache_use.warning.empty()) warnings.push_back(std::move(cache_use.warning));
+    stats.shader_cache_hits += cache_use.hit ? 1 : 0;
+    stats.shader_cache_misses += cache_use.miss ? 1 : 0;
     if (!built) return built.error();
     if (custom_programs.size() >= kMaxCachedCustomPrograms) {
       custom_programs.clear();
@@ -539,10 +584,12 @@ struct Renderer::Impl {
     }
   }
 
-  Result<RenderOutput> render(const Scene& scene, const RenderOptions& options) {
-    RenderOutput out;
+  Status render(const Scene& scene, const RenderOptions& options, RenderOutput& out) {
+    out.stats = RenderStats{};
+    out.warnings.clear();
     RenderStats& stats = out.stats;
     warnings.clear();
+    if (std::string w = binary_cache.take_setup_warning(); !w.empty()) warnings.push_back(w);
     const auto t_scene = Clock::now();
     auto frame = detail::prepare_frame(scene);
     if (!frame) return frame.error();
@@ -608,7 +655,7 @@ struct Renderer::Impl {
     const std::size_t h = static_cast<std::size_t>(scene.height);
     out.image.width = scene.width;
     out.image.height = scene.height;
-    out.image.rgba.resize(w * h * 4);
+    out.image.rgba.resize(w * h * 4);  // reuses the storage of an earlier render
     if (options.float_output) {
       std::vector<float> raw(w * h * 4);
       gl.ReadPixels(0, 0, scene.width, scene.height, GL_RGBA, GL_FLOAT, raw.data());
@@ -619,11 +666,16 @@ struct Renderer::Impl {
         for (std::size_t i = 0; i < w * 4; ++i)
           out.float_image.rgba[y * w * 4 + i] = raw[(h - 1 - y) * w * 4 + i];
       out.image = quantize(out.float_image);
+    } else if (pack_invert) {
+      gl.PixelStorei(kPackInvertMesa, GL_TRUE);
+      gl.ReadPixels(0, 0, scene.width, scene.height, GL_RGBA, GL_UNSIGNED_BYTE,
+                    out.image.rgba.data());
+      gl.PixelStorei(kPackInvertMesa, GL_FALSE);
     } else {
-      std::vector<std::uint8_t> raw(w * h * 4);
-      gl.ReadPixels(0, 0, scene.width, scene.height, GL_RGBA, GL_UNSIGNED_BYTE, raw.data());
+      readback.resize(w * h * 4);
+      gl.ReadPixels(0, 0, scene.width, scene.height, GL_RGBA, GL_UNSIGNED_BYTE, readback.data());
       for (std::size_t y = 0; y < h; ++y)
-        std::memcpy(&out.image.rgba[y * w * 4], &raw[(h - 1 - y) * w * 4], w * 4);
+        std::memcpy(&out.image.rgba[y * w * 4], &readback[(h - 1 - y) * w * 4], w * 4);
     }
     gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
     stats.readback_ms = ms_since(t_read);
@@ -633,17 +685,24 @@ struct Renderer::Impl {
     for (std::string& warning : warnings)
       if (seen.insert(warning).second) out.warnings.push_back(std::move(warning));
     warnings.clear();
-    return out;
+    return Ok{};
   }
 };
 
-Renderer::Renderer(Context& context) : impl_(std::make_unique<Impl>(context)) {}
+Renderer::Renderer(Context& context, const RendererOptions& options)
+    : impl_(std::make_unique<Impl>(context, options)) {}
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;
 Renderer& Renderer::operator=(Renderer&&) noexcept = default;
 
 Result<RenderOutput> Renderer::render(const Scene& scene, const RenderOptions& options) {
-  return impl_->render(scene, options);
+  RenderOutput out;
+  if (auto s = impl_->render(scene, options, out); !s) return s.error();
+  return out;
+}
+
+Status Renderer::render(const Scene& scene, RenderOutput& out, const RenderOptions& options) {
+  return impl_->render(scene, options, out);
 }
 std::size_t Renderer::cached_programs() const {
   return impl_->programs.size() + impl_->custom_programs.size();

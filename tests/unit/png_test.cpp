@@ -132,6 +132,58 @@ TEST(Png, ReusedEncoderGivesTheSameBytesAsEncodePng) {
   EXPECT_TRUE(encoder.encode(random_image(5, 5, 1)).ok());
 }
 
+TEST(Png, ParallelEncodeDecodesToTheSameImageAsTheSerialOne) {
+  // Large enough for the helper thread (256 KiB of scanlines): RGB and RGBA, an odd height
+  // (the split row), every filter, each fast level, random and smooth content. A reused
+  // encoder switches between the two paths and sizes without carrying state over.
+  PngEncoder encoder;
+  std::uint32_t seed = 7;
+  for (const auto& [w, h] : {std::pair{512, 512}, std::pair{333, 257}, std::pair{1024, 300}}) {
+    for (bool opaque : {true, false}) {
+      for (bool noise : {false, true}) {
+        const Image image = noise ? random_image(w, h, seed++) : gradient_image(w, h, opaque);
+        for (PngFilter filter :
+             {PngFilter::none, PngFilter::up, PngFilter::paeth, PngFilter::adaptive}) {
+          for (int level : {1, 2, 3}) {
+            SCOPED_TRACE(std::to_string(w) + "x" + std::to_string(h) + " filter " +
+                         filter_name(filter) + " level " + std::to_string(level) +
+                         (noise ? " noise" : " gradient") + (opaque ? " opaque" : ""));
+            PngOptions options{level, filter, true};
+            options.parallel = true;
+            auto parallel = encoder.encode(image, options);
+            options.parallel = false;
+            auto serial = encoder.encode(image, options);
+            ASSERT_TRUE(parallel.ok() && serial.ok());
+            auto decoded = decode_png(*parallel);
+            ASSERT_TRUE(decoded.ok()) << decoded.error().message;
+            EXPECT_EQ(decoded->rgba, image.rgba);
+            EXPECT_EQ(colour_type(*parallel), colour_type(*serial));
+            // Deterministic: the same input gives the same bytes, whatever the timing.
+            options.parallel = true;
+            auto again = encoder.encode(image, options);
+            ASSERT_TRUE(again.ok());
+            EXPECT_EQ(*again, *parallel);
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Png, ParallelEncodeNeverDoublesTheSerialSize) {
+  // The helper's zlib part compresses less than libdeflate: about 13% more bytes on the
+  // canonical S1 render (BENCHMARKS.md), most on content whose rows repeat an exact
+  // pattern (long-distance matches), as here, where it is about 1.7x.
+  const Image image = gradient_image(800, 600, true);
+  PngOptions options;
+  options.parallel = false;
+  auto serial = encode_png(image, options);
+  options.parallel = true;
+  auto parallel = encode_png(image, options);
+  ASSERT_TRUE(serial.ok() && parallel.ok());
+  EXPECT_LT(parallel->size(), serial->size() * 2);
+}
+
 TEST(Png, HalfTransparentPixelIsNotPremultiplied) {
   Image image{1, 1, {200, 100, 50, 128}};
   auto png = encode_png(image);

@@ -24,6 +24,13 @@ struct PngOptions {
   int compression = 1;  ///< libdeflate level 0 (stored) .. 12 (smallest)
   PngFilter filter = PngFilter::up;
   bool allow_rgb = true;  ///< write colour type RGB when every alpha is 255
+  /// At the fast levels (1 to 3), for images of 256 KiB of scanlines or more, and with a
+  /// second core: filter and compress the top 2/5 of the rows on a helper thread (zlib at
+  /// level 1, ended by a sync flush) while this thread does the rest (libdeflate),
+  /// both halves forming one valid zlib stream. About 1.6x faster on an idle second core,
+  /// files about 10% larger. The output depends only on the image and the options, never
+  /// on timing. Turn it off where every core is already busy (several render workers).
+  bool parallel = true;
 };
 
 /// Encodes an image as an 8-bit RGBA PNG (RGB when options.allow_rgb and every alpha is 255),
@@ -33,7 +40,8 @@ Result<std::vector<std::uint8_t>> encode_png(const Image& image, const PngOption
 
 /// An encoder that keeps its compressor and buffers from one call to the next, so that a
 /// worker encoding an image per render allocates (and page-faults fresh memory) once rather
-/// than per image. Same output and errors as encode_png. Not thread-safe: one per thread.
+/// than per image, and keeps the helper thread of PngOptions::parallel (started on first
+/// use). Same output and errors as encode_png. Not thread-safe: one per thread.
 class PngEncoder {
  public:
   PngEncoder();

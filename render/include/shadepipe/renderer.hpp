@@ -23,8 +23,27 @@ struct RenderStats {
   double draw_ms = 0;      ///< clear, draw calls, MSAA resolve, up to glFinish
   double readback_ms = 0;  ///< glReadPixels and row flip
   int shader_hits = 0, shader_misses = 0;
+  /// Programs the shader cache (RendererOptions::shader_cache_dir) supplied from disk
+  /// instead of compiling them, and programs it did not have (compiled, then stored).
+  /// Both stay 0 without a shader cache, and on in-memory hits.
+  int shader_cache_hits = 0, shader_cache_misses = 0;
   int mesh_hits = 0, mesh_misses = 0;
   std::uint64_t triangles = 0;
+};
+
+/// How a Renderer is set up; fixed for its life.
+struct RendererOptions {
+  /// Where linked programs are kept between processes (glGetProgramBinary), so that a
+  /// second cold start skips GLSL compilation; empty: no disk cache. Created when missing.
+  /// Files are named by a SHA-256 of the driver and the program's sources; they are
+  /// written atomically, so processes may share the directory. A corrupt, truncated or
+  /// foreign file is recompiled and replaced; a directory that cannot be written costs one
+  /// warning (RenderOutput::warnings), never a render. A no-op on contexts without program
+  /// binary formats (Mesa has none when its own disk cache is disabled).
+  std::string shader_cache_dir;
+  /// The directory's bound: when a store takes it past this, the oldest files go until it
+  /// holds 3/4 of it. A single program larger than half of it is not stored.
+  std::uint64_t shader_cache_max_bytes = std::uint64_t{64} << 20;
 };
 
 struct RenderOptions {
@@ -45,7 +64,7 @@ struct RenderOutput {
 class Renderer {
  public:
   /// The renderer uses (and must outlive neither) the given current context.
-  explicit Renderer(Context& context);
+  explicit Renderer(Context& context, const RendererOptions& options = {});
   ~Renderer();
   Renderer(const Renderer&) = delete;
   Renderer& operator=(const Renderer&) = delete;
@@ -60,6 +79,12 @@ class Renderer {
   /// a request value that does not fit a uniform's declared type fails with
   /// invalid_request naming it ("/shaders/uniforms/NAME").
   Result<RenderOutput> render(const Scene& scene, const RenderOptions& options = {});
+
+  /// Renders like render() above into `out`, reusing the storage its image (and float
+  /// image) had from an earlier call: a caller rendering many images of one size touches no
+  /// fresh memory, which costs a page fault per 4 KiB (about 20 microseconds each on some
+  /// virtual machines: 5 ms per MiB). Fails as above; `out` then holds no usable image.
+  Status render(const Scene& scene, RenderOutput& out, const RenderOptions& options = {});
 
   /// Number of cached shader programs and meshes (for tests and `info`).
   std::size_t cached_programs() const;

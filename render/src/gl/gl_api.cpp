@@ -2,7 +2,7 @@
 
 namespace shadepipe::gl {
 
-std::string Api::load(ProcLoader loader) {
+std::string Api::load(const ProcLoader& loader) {
 #define SHADEPIPE_GL_LOAD(type, name)                \
   name = reinterpret_cast<type>(loader("gl" #name)); \
   if (name == nullptr) return "gl" #name;

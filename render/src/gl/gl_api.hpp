@@ -6,6 +6,7 @@
 
 #include <GL/glcorearb.h>
 
+#include <functional>
 #include <string>
 
 namespace shadepipe::gl {
@@ -13,6 +14,7 @@ namespace shadepipe::gl {
 // X(type, member): member is the GL name without its "gl" prefix.
 #define SHADEPIPE_GL_FUNCTIONS(X)                                            \
   X(PFNGLGETSTRINGPROC, GetString)                                           \
+  X(PFNGLGETSTRINGIPROC, GetStringi)                                         \
   X(PFNGLGETINTEGERVPROC, GetIntegerv)                                       \
   X(PFNGLGETERRORPROC, GetError)                                             \
   X(PFNGLVIEWPORTPROC, Viewport)                                             \
@@ -104,8 +106,12 @@ namespace shadepipe::gl {
   X(PFNGLDRAWARRAYSPROC, DrawArrays)
 
 // Entry points a context may lack (GL 4.0 double-precision uniforms, for custom shaders that
-// declare dvec or dmat uniforms); missing ones stay nullptr and load() still succeeds.
+// declare dvec or dmat uniforms; GL 4.1 / ARB_get_program_binary, for the program binary
+// cache); missing ones stay nullptr and load() still succeeds.
 #define SHADEPIPE_GL_OPTIONAL_FUNCTIONS(X)           \
+  X(PFNGLGETPROGRAMBINARYPROC, GetProgramBinary)     \
+  X(PFNGLPROGRAMBINARYPROC, ProgramBinary)           \
+  X(PFNGLPROGRAMPARAMETERIPROC, ProgramParameteri)   \
   X(PFNGLUNIFORM1DVPROC, Uniform1dv)                 \
   X(PFNGLUNIFORM2DVPROC, Uniform2dv)                 \
   X(PFNGLUNIFORM3DVPROC, Uniform3dv)                 \
@@ -129,9 +135,10 @@ struct Api {
   SHADEPIPE_GL_OPTIONAL_FUNCTIONS(SHADEPIPE_GL_MEMBER)
 #undef SHADEPIPE_GL_MEMBER
 
-  using ProcLoader = void* (*)(const char* name);
+  /// Resolves one entry point ("glDrawArrays"); nullptr when the context lacks it.
+  using ProcLoader = std::function<void*(const char* name)>;
   /// Loads every entry point; returns the name of the first one missing, or "" on success.
-  std::string load(ProcLoader loader);
+  std::string load(const ProcLoader& loader);
 };
 
 /// Reads and clears every pending GL error; returns "" when there was none, else the names
