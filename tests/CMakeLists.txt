@@ -1,5 +1,5 @@
 # Test tiers, visible as CTest labels: unit (no GL), gl (needs a context; skips cleanly
-# without one), golden, protocol, stability, fault.
+# without one), golden, protocol, stability, fault, reliability.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -42,3 +42,4 @@ set_tests_properties(schema_requests PROPERTIES LABELS "unit")
 add_subdirectory(stability)
 add_subdirectory(protocol)
 add_subdirectory(grading)
+add_subdirectory(reliability)
