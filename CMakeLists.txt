@@ -15,6 +15,19 @@ option(SHADEPIPE_BUILD_BENCH "Build the benchmarks" ON)
 option(SHADEPIPE_WERROR "Treat warnings as errors" ON)
 option(SHADEPIPE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SHADEPIPE_WITH_OSMESA "Build the OSMesa backend when libOSMesa is found" ON)
+option(SHADEPIPE_FUZZ "Build the libFuzzer targets in fuzz/ (clang, with SHADEPIPE_SANITIZE)" OFF)
+if(SHADEPIPE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SHADEPIPE_FUZZ needs clang's libFuzzer, but the C++ compiler is "
+                        "${CMAKE_CXX_COMPILER_ID}: configure with CC=clang CXX=clang++ "
+                        "(Debian: apt-get install clang libclang-rt-dev)")
+  endif()
+  if(NOT SHADEPIPE_SANITIZE)
+    message(FATAL_ERROR "SHADEPIPE_FUZZ needs -DSHADEPIPE_SANITIZE=ON: the fuzzers run under "
+                        "ASan + UBSan, and the coverage instrumentation of the libraries "
+                        "links only with a sanitizer runtime")
+  endif()
+endif()
 
 include(GNUInstallDirs)
 include(cmake/Warnings.cmake)
@@ -38,6 +51,9 @@ if(SHADEPIPE_BUILD_TESTS)
 endif()
 if(SHADEPIPE_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SHADEPIPE_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 include(CMakePackageConfigHelpers)

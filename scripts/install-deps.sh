@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git
-  clang clang-format
+  clang clang-format libclang-rt-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev
   libglm-dev nlohmann-json3-dev libtinygltf-dev
   libdeflate-dev libpng-dev zlib1g-dev

@@ -74,6 +74,24 @@ std::optional<FrameReader::Event> FrameReader::next() {
         state_ = State::header;
         break;
       }
+      case State::skipping_blank: {
+        const char* begin = buffer_.data() + pos_;
+        const std::size_t avail = buffer_.size() - pos_;
+        std::size_t i = 0;
+        while (i < avail && (begin[i] == ' ' || begin[i] == '\t' || begin[i] == '\r')) ++i;
+        pos_ += i;
+        if (i == avail) {
+          if (finished_) end_reported_ = true;  // trailing whitespace is not a message
+          return std::nullopt;
+        }
+        if (begin[i] == '\n') {
+          ++pos_;
+          state_ = State::header;
+          break;
+        }
+        state_ = State::skipping_header;
+        return header_too_large();
+      }
       case State::awaiting_lengths:
         return std::nullopt;
       case State::failed_pending: {
@@ -100,6 +118,15 @@ std::optional<FrameReader::Event> FrameReader::next() {
   }
 }
 
+FrameReader::Failure FrameReader::header_too_large() const {
+  return Failure{FrameErrorCode::header_too_large,
+                 "the header line is longer than the limit of " +
+                     std::to_string(limits_.max_header_bytes) +
+                     " bytes (the server's --max-header-bytes); it was skipped up to its end "
+                     "of line",
+                 false};
+}
+
 std::optional<FrameReader::Event> FrameReader::next_header() {
   for (;;) {
     const std::size_t avail = buffer_.size() - pos_;
@@ -107,16 +134,20 @@ std::optional<FrameReader::Event> FrameReader::next_header() {
     const void* nl = std::memchr(begin + scanned_, '\n', avail - scanned_);
     if (!nl) {
       scanned_ = avail;
-      if (avail > limits_.max_header_bytes && !all_whitespace({begin, avail})) {
+      // A "\r" at the end may begin the line's "\r\n", which is not part of the header: a
+      // line is over the limit only by what cannot be its terminator.
+      const std::size_t so_far = avail > 0 && begin[avail - 1] == '\r' ? avail - 1 : avail;
+      if (so_far > limits_.max_header_bytes) {
         pos_ = buffer_.size();
         scanned_ = 0;
+        if (all_whitespace({begin, avail})) {
+          // Blank so far, so nothing worth keeping: drop it as it comes, and decide when the
+          // line ends (blank: skipped) or shows a header byte (over the limit).
+          state_ = State::skipping_blank;
+          return std::nullopt;
+        }
         state_ = State::skipping_header;
-        return Failure{FrameErrorCode::header_too_large,
-                       "the header line is longer than the limit of " +
-                           std::to_string(limits_.max_header_bytes) +
-                           " bytes (the server's --max-header-bytes); it was skipped up to its "
-                           "end of line",
-                       false};
+        return header_too_large();
       }
       if (finished_ && !end_reported_) {
         end_reported_ = true;

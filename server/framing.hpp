@@ -91,6 +91,7 @@ class FrameReader {
   enum class State {
     header,            ///< looking for the end of a header line
     skipping_header,   ///< discarding an oversized header up to its "\n"
+    skipping_blank,    ///< discarding a blank line past the header limit (it may not stay blank)
     awaiting_lengths,  ///< a Header was returned; waiting for expect_blobs
     blobs,             ///< collecting blob bytes
     skipping_blobs,    ///< discarding the declared bytes of a refused message
@@ -99,6 +100,7 @@ class FrameReader {
 
   std::optional<Event> next_header();
   std::optional<Event> next_blobs();
+  Failure header_too_large() const;  ///< for a line found over the limit before its "\n"
   void compact();
 
   FrameLimits limits_;

@@ -13,6 +13,29 @@
 #define TINYGLTF_NO_EXTERNAL_IMAGE
 #define TINYGLTF_NO_FS
 
+// Every header tiny_gltf.h includes comes first, outside the hidden region: a libc function
+// first declared under push(hidden) (__assert_fail, when NDEBUG is not set) would be bound
+// as a hidden symbol, which no shared library can resolve, and the link fails.
+#include <array>
+#include <cassert>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <map>
+#include <string>
+#include <vector>
+#ifdef TINYGLTF_IMPLEMENTATION
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#endif
+
 #pragma GCC visibility push(hidden)
 #include <tiny_gltf.h>
 #pragma GCC visibility pop

@@ -102,6 +102,30 @@ TEST(Framing, HeaderAtTheLimitPassesOneByteMoreIsSkipped) {
                    {"H:abcdefgh", "M:", "F:header_too_large", "H:ok", "M:"}, limits);
 }
 
+TEST(Framing, CrOfACrlfSplitFromItsLfDoesNotCountAgainstTheLimit) {
+  // Found by fuzz/fuzz_framing: a header of exactly the limit, whose "\r" arrived without
+  // its "\n", was refused in pieces but accepted whole (fuzz/regressions/framing).
+  const FrameLimits limits{8, 1 << 20};
+  expect_both_ways("abcdefgh\r\nok\n", {"H:abcdefgh", "M:", "H:ok", "M:"}, limits);
+}
+
+TEST(Framing, BlankLinePastTheLimitIsDroppedAsItComes) {
+  // Found by fuzz/fuzz_framing: whitespace without a "\n" was buffered without bound.
+  const FrameLimits limits{8, 1 << 20};
+  FrameReader reader(limits);
+  for (int i = 0; i < 1000; ++i) {
+    reader.feed("  \t \r ");
+    EXPECT_FALSE(reader.next());
+    ASSERT_LE(reader.buffered(), limits.max_header_bytes + 1);
+  }
+  reader.feed("\nok\n");
+  ASSERT_TRUE(std::holds_alternative<FrameReader::Header>(*reader.next()));
+  // Blank, then a header byte on the same line: the line is over the limit, in any split.
+  const std::string blank(20, ' ');
+  expect_both_ways(blank + "\n" + blank + "x\nok\n" + blank, {"F:header_too_large", "H:ok", "M:"},
+                   limits);
+}
+
 TEST(Framing, OversizedHeaderIsReportedOnceAndSkippedToItsNewline) {
   const FrameLimits limits{16, 1 << 20};
   const std::string huge(1000, 'x');
