@@ -4,7 +4,7 @@
 # out-of-memory. Builds build-asan first when needed (clang, ASan + UBSan, -DSHADEPIPE_FUZZ=ON;
 # $SHADEPIPE_ASAN_DIR overrides the directory).
 #
-#   bash scripts/fuzz.sh            # 60 s per target (scripts/test.sh runs it with 45)
+#   bash scripts/fuzz.sh            # 60 s per target ($SHADEPIPE_FUZZ_JOBS at a time, default 2)
 #   bash scripts/fuzz.sh 3600       # an hour per target
 #   SHADEPIPE_FUZZ_TARGETS="gltf request" bash scripts/fuzz.sh 600
 #

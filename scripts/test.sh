@@ -6,8 +6,9 @@
 #  2. build-asan/ (clang, ASan + UBSan with -fno-sanitize-recover, asserts on): the unit,
 #     protocol (grading included) and stability tiers, the replay of the fuzzers' seeds and
 #     regression inputs (label fuzz), then every libFuzzer target for
-#     $SHADEPIPE_FUZZ_SECONDS seconds each, two at a time (default here 45, so that the whole
-#     script stays within about 18 minutes on 2 cores; scripts/fuzz.sh, fuzz/README.md).
+#     $SHADEPIPE_FUZZ_SECONDS seconds each (default 60), all five at once, so the fuzzing costs
+#     about 65 s of wall time and the whole script about 15 minutes on 2 cores
+#     (scripts/fuzz.sh, fuzz/README.md).
 #     Leak checking is on for the unit tier and the fuzzers, and off where a GL driver is
 #     loaded (protocol, stability): Mesa's drivers leak a few allocations per context, from
 #     a module that is unloaded before LeakSanitizer can name it, so no suppression can
@@ -37,4 +38,4 @@ export UBSAN_OPTIONS=print_stacktrace=1
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -L 'unit|fuzz'
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 \
   -L 'protocol|stability'
-bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-45}"
+SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-5}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-60}"
