@@ -2,7 +2,6 @@
 through tests/protocol/wire.py (killed at the end of each test), and the worked example."""
 
 import json
-import os
 import pathlib
 import sys
 
@@ -12,31 +11,10 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "protocol"))
 
-import wire  # noqa: E402
+import wire  # noqa: E402,F401
+from fixtures import serve, shadepipe_bin  # noqa: E402,F401
 
 EXAMPLE = ROOT / "examples" / "grading"
-
-
-@pytest.fixture(scope="session")
-def shadepipe_bin():
-    path = os.environ.get("SHADEPIPE_BIN")
-    if not path or not os.access(path, os.X_OK):
-        pytest.fail("SHADEPIPE_BIN must name the built shadepipe executable")
-    return path
-
-
-@pytest.fixture
-def serve(shadepipe_bin):
-    started = []
-
-    def start(*args):
-        s = wire.Serve(*args)
-        started.append(s)
-        return s
-
-    yield start
-    for s in started:
-        s.kill()
 
 
 @pytest.fixture(scope="session")

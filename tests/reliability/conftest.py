@@ -6,42 +6,14 @@ also share bench/soak.py's helpers (the PNG decoder, the supervisor's children a
 import os
 import pathlib
 import sys
-from unittest import mock
-
-import pytest
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "protocol"))
 sys.path.insert(0, str(ROOT / "bench"))
 
-import wire  # noqa: E402
-
-
-@pytest.fixture(scope="session", autouse=True)
-def shadepipe_bin():
-    path = os.environ.get("SHADEPIPE_BIN")
-    if not path or not os.access(path, os.X_OK):
-        pytest.fail("SHADEPIPE_BIN must name the built shadepipe executable")
-    return path
-
-
-@pytest.fixture
-def serve():
-    """serve(*args, env=None) -> wire.Serve; every process is killed at the end of the test."""
-    started = []
-
-    def start(*args, env=None):
-        # wire.Serve starts the child with this process's environment (SHADEPIPE_BIN
-        # included), so an env is applied around the start only.
-        with mock.patch.dict(os.environ, env or {}):
-            s = wire.Serve(*args)
-        started.append(s)
-        return s
-
-    yield start
-    for s in started:
-        s.kill()
+import wire  # noqa: E402,F401
+from fixtures import serve, shadepipe_bin  # noqa: E402,F401
 
 
 def rounds(name, default):
