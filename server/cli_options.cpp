@@ -20,6 +20,10 @@ const char* const kCommonOptionsHelp =
                       missing; a DIR that cannot be written costs a warning, not a render.
                       The driver loads what it finds there: keep DIR private
   --shader-cache-max-mb N  bound of each of the two caches (default 64)
+  --inline-lighting WHEN  compile the material and lights of built-in shaders in as
+                      constants: auto (default: per-fragment draws with width x height x
+                      lights >= 2^21), always, or never. Compiled in, a many-light phong
+                      draw costs about half; each new set of values costs a compile
 Assets:
   --asset-root DIR    glTF file references ({"gltf": {"file": PATH}} and the external
                       URIs of glTF assets) resolve beneath DIR only (no `..`, absolute
@@ -113,6 +117,19 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
     }
     return true;
   }
+  if (name == "--inline-lighting") {
+    auto v = value();
+    if (!v) return true;
+    if (*v == "auto")
+      options.renderer.inline_lighting = InlineLighting::automatic;
+    else if (*v == "always")
+      options.renderer.inline_lighting = InlineLighting::always;
+    else if (*v == "never")
+      options.renderer.inline_lighting = InlineLighting::never;
+    else
+      error = "--inline-lighting needs auto, always or never, got \"" + std::string(*v) + "\"";
+    return true;
+  }
   if (name == "--shader-cache-max-mb") {
     int mb = 0;
     positive(mb);
@@ -144,10 +161,22 @@ void apply_shader_cache_environment(const CommonOptions& options) {
   make_mesa_disk_cache_safe();
 }
 
-std::vector<std::string> shader_cache_arguments(const CommonOptions& options) {
-  if (options.shader_cache.empty()) return {};
-  return {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
-          std::to_string(options.renderer.shader_cache_max_bytes >> 20)};
+std::vector<std::string> renderer_arguments(const CommonOptions& options) {
+  std::vector<std::string> args;
+  if (!options.shader_cache.empty())
+    args = {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
+            std::to_string(options.renderer.shader_cache_max_bytes >> 20)};
+  switch (options.renderer.inline_lighting) {
+    case InlineLighting::automatic:
+      break;
+    case InlineLighting::always:
+      args.insert(args.end(), {"--inline-lighting", "always"});
+      break;
+    case InlineLighting::never:
+      args.insert(args.end(), {"--inline-lighting", "never"});
+      break;
+  }
+  return args;
 }
 
 }  // namespace shadepipe::server

@@ -24,7 +24,8 @@ struct CommonOptions {
   JsonLimits json;
   /// --asset-root: where glTF file references resolve; empty refuses them (asset_denied).
   std::string asset_root;
-  /// --shader-cache DIR (its programs/ subdirectory) and --shader-cache-max-mb.
+  /// --shader-cache DIR (its programs/ subdirectory), --shader-cache-max-mb and
+  /// --inline-lighting.
   RendererOptions renderer;
   std::string shader_cache;  ///< DIR as given; empty: no shader cache
 };
@@ -43,7 +44,8 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
 /// reads them when it first initialises.
 void apply_shader_cache_environment(const CommonOptions& options);
 
-/// The command-line arguments that pass the shader cache options on to a child process.
-std::vector<std::string> shader_cache_arguments(const CommonOptions& options);
+/// The command-line arguments that pass the renderer's options (--shader-cache,
+/// --shader-cache-max-mb, --inline-lighting) on to a child process.
+std::vector<std::string> renderer_arguments(const CommonOptions& options);
 
 }  // namespace shadepipe::server

@@ -119,9 +119,12 @@ RenderResult combined_stats(const CompareOutcome& o) {
   a.readback_ms += b.readback_ms;
   a.shader_hits += b.shader_hits;
   a.shader_misses += b.shader_misses;
+  a.shader_cache_hits += b.shader_cache_hits;
+  a.shader_cache_misses += b.shader_cache_misses;
   a.mesh_hits += b.mesh_hits;
   a.mesh_misses += b.mesh_misses;
   a.triangles += b.triangles;
+  a.inlined_draws += b.inlined_draws;
   r.encode_ms += o.reference.encode_ms;
   return r;
 }

@@ -366,7 +366,7 @@ int run_grade(std::span<char*> args) {
     }
     serve_args.push_back("--max-shader-bytes");
     serve_args.push_back(std::to_string(common.limits.max_shader_bytes));
-    for (std::string& arg : shader_cache_arguments(common)) serve_args.push_back(std::move(arg));
+    for (std::string& arg : renderer_arguments(common)) serve_args.push_back(std::move(arg));
     auto started = ServeChild::start(serve_args);
     if (!started) {
       std::fprintf(stderr, "shadepipe grade: %s\n", started.error().message.c_str());

@@ -120,6 +120,7 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
     sum.mesh_hits += s.mesh_hits;
     sum.mesh_misses += s.mesh_misses;
     sum.triangles += s.triangles;
+    sum.inlined_draws += s.inlined_draws;
     encode_ms += r->encode_ms;
   }
   return {{"parse_ms", parse_ms},
@@ -136,6 +137,7 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
           {"mesh_hits", sum.mesh_hits},
           {"mesh_misses", sum.mesh_misses},
           {"triangles", sum.triangles},
+          {"inlined_draws", sum.inlined_draws},
           {"worker_pid", worker_pid}};
 }
 
@@ -156,7 +158,7 @@ Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage
   stats["total_ms"] = ms(timings.total_ms);
   for (const char* key :
        {"shader_hits", "shader_misses", "shader_cache_hits", "shader_cache_misses", "mesh_hits",
-        "mesh_misses", "triangles", "worker_pid"}) {
+        "mesh_misses", "triangles", "inlined_draws", "worker_pid"}) {
     stats[key] = worker.value(key, 0);
   }
 

@@ -9,8 +9,6 @@ struct SpMaterial {
   float shininess;
   vec3 emission;
 };
-uniform SpMaterial uMaterial;
-uniform vec3 uGlobalAmbient;
 
 #if SP_NUM_POINT > 0
 struct SpPointLight {
@@ -20,7 +18,6 @@ struct SpPointLight {
   vec3 specular;
   vec3 attenuation;
 };
-uniform SpPointLight uPoint[SP_NUM_POINT];
 #endif
 
 #if SP_NUM_PARALLEL > 0
@@ -30,7 +27,6 @@ struct SpParallelLight {
   vec3 diffuse;
   vec3 specular;
 };
-uniform SpParallelLight uParallel[SP_NUM_PARALLEL];
 #endif
 
 #if SP_NUM_SPOT > 0
@@ -44,7 +40,25 @@ struct SpSpotLight {
   vec3 specular;
   vec3 attenuation;
 };
+#endif
+
+#if SP_CONST_LIGHTING
+// The material and the lights compiled in: SP_CONSTANTS declares uMaterial, uGlobalAmbient,
+// uPoint, uParallel and uSpot as constants of these types, so the compiler folds every
+// product and test of them (render/src/inline_lighting.cpp).
+SP_CONSTANTS
+#else
+uniform SpMaterial uMaterial;
+uniform vec3 uGlobalAmbient;
+#if SP_NUM_POINT > 0
+uniform SpPointLight uPoint[SP_NUM_POINT];
+#endif
+#if SP_NUM_PARALLEL > 0
+uniform SpParallelLight uParallel[SP_NUM_PARALLEL];
+#endif
+#if SP_NUM_SPOT > 0
 uniform SpSpotLight uSpot[SP_NUM_SPOT];
+#endif
 #endif
 
 // x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time

@@ -8,6 +8,7 @@
 #include <shadepipe/context.hpp>
 #include <shadepipe/image.hpp>
 #include <shadepipe/png.hpp>
+#include <shadepipe/renderer.hpp>
 
 #include <cstdlib>
 #include <fstream>
@@ -19,6 +20,19 @@ namespace shadepipe::testing {
 inline bool require_gl() {
   const char* v = std::getenv("SHADEPIPE_REQUIRE_GL");
   return v != nullptr && std::string(v) == "1";
+}
+
+/// Renderer options of a test tier: SHADEPIPE_TEST_INLINE_LIGHTING=always or never runs it
+/// with that InlineLighting (CTest runs the stability tier once more with `always`);
+/// unset, the default.
+inline RendererOptions test_renderer_options() {
+  RendererOptions o;
+  if (const char* v = std::getenv("SHADEPIPE_TEST_INLINE_LIGHTING")) {
+    const std::string s = v;
+    if (s == "always") o.inline_lighting = InlineLighting::always;
+    if (s == "never") o.inline_lighting = InlineLighting::never;
+  }
+  return o;
 }
 
 /// A context of the backend, or nullptr after GTEST_SKIP / ADD_FAILURE explaining why.

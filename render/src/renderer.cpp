@@ -21,6 +21,7 @@
 #include "frame.hpp"
 #include "gl/gl_api.hpp"
 #include "gl/handles.hpp"
+#include "inline_lighting.hpp"
 #include "program_cache.hpp"
 #include "shader_sources.hpp"
 #include "shader_variant.hpp"
@@ -68,6 +69,12 @@ struct Target {
 constexpr GLenum kPackInvertMesa = 0x8758;
 
 constexpr std::size_t kMaxCachedMeshes = 256;
+/// Programs with compiled-in lighting are keyed by their values; a service with changing
+/// lights makes many. Past this bound they are dropped (the uniform variants stay).
+constexpr std::size_t kMaxInlinedPrograms = 64;
+/// InlineLighting::automatic: the least width x height x lights of a per-fragment draw
+/// whose lighting is compiled in.
+constexpr std::uint64_t kInlineWork = std::uint64_t{1} << 21;
 /// Custom programs are keyed by their whole sources; a grader sends many different ones.
 constexpr std::size_t kMaxCachedCustomPrograms = 64;
 
@@ -90,6 +97,8 @@ struct Renderer::Impl {
   const gl::Api& gl;
   std::string shader_dir;
   std::map<detail::FeatureKey, ProgramEntry> programs;
+  std::size_t inlined_programs = 0;  ///< of `programs`, those with compiled-in lighting
+  InlineLighting inline_lighting;
   std::map<std::string, detail::CustomProgram> custom_programs;
   std::map<std::pair<std::uint64_t, MeshLayout>, GpuMesh> meshes;
   Target target;
@@ -107,6 +116,7 @@ struct Renderer::Impl {
   Impl(Context& c, const RendererOptions& options)
       : context(&c),
         gl(c.impl().gl),
+        inline_lighting(options.inline_lighting),
         binary_cache(c.impl().gl, options.shader_cache_dir, options.shader_cache_max_bytes) {
     if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir = dir;
     // "4.50", "4.50 (Compatibility Profile) Mesa ...": the leading major.minor.
@@ -221,7 +231,7 @@ struct Renderer::Impl {
         ++stats.shader_cache_hits;
         entry.program = std::move(cached->program);
         stats.compile_ms += ms_since(t0);
-        return &programs.emplace(key, std::move(entry)).first->second;
+        return &insert_program(key, std::move(entry));
       }
       ++stats.shader_cache_misses;
     }
@@ -248,7 +258,19 @@ struct Renderer::Impl {
       if (std::string w = binary_cache.store(cache_key, entry.program.get(), {}); !w.empty())
         warnings.push_back(std::move(w));
     stats.compile_ms += ms_since(t0);
-    return &programs.emplace(key, std::move(entry)).first->second;
+    return &insert_program(key, std::move(entry));
+  }
+
+  ProgramEntry& insert_program(const detail::FeatureKey& key, ProgramEntry entry) {
+    if (!key.constants.empty()) {
+      if (inlined_programs >= kMaxInlinedPrograms) {
+        std::erase_if(programs, [](const auto& kv) { return !kv.first.constants.empty(); });
+        inlined_programs = 0;
+        current_program = 0;  // a new program may reuse a deleted one's name
+      }
+      ++inlined_programs;
+    }
+    return programs.emplace(key, std::move(entry)).first->second;
   }
 
   Result<GpuMesh*> mesh_for(const MeshSource& source, MeshLayout layout, RenderStats& stats) {
@@ -370,6 +392,17 @@ struct Renderer::Impl {
     gl.Uniform1f(location(p, gl, name), static_cast<GLfloat>(v));
   }
 
+  void set_material(ProgramEntry& p, const Material& mat) {
+    set_vec3(p, "uMaterial.ambient", mat.ambient);
+    const GLfloat diffuse[4] = {
+        static_cast<GLfloat>(mat.diffuse.r), static_cast<GLfloat>(mat.diffuse.g),
+        static_cast<GLfloat>(mat.diffuse.b), static_cast<GLfloat>(mat.diffuse.a)};
+    gl.Uniform4fv(location(p, gl, "uMaterial.diffuse"), 1, diffuse);
+    set_vec3(p, "uMaterial.specular", mat.specular);
+    set_float(p, "uMaterial.shininess", mat.shininess);
+    set_vec3(p, "uMaterial.emission", mat.emission);
+  }
+
   void set_lights(ProgramEntry& p, const detail::Frame& frame, const Scene& scene) {
     set_vec3(p, "uGlobalAmbient", scene.global_ambient);
     int np = 0, nd = 0, ns = 0;
@@ -418,6 +451,16 @@ struct Renderer::Impl {
       key.exact_sphere = true;
       key.shading = Shading::phong;
     }
+    bool inline_values = inline_lighting == InlineLighting::always;
+    if (inline_lighting == InlineLighting::automatic && key.shading == Shading::phong) {
+      const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
+                                 std::max<std::uint64_t>(frame.lights.size(), 1);
+      inline_values = work >= kInlineWork;
+    }
+    if (inline_values)
+      if (auto constants =
+              detail::lighting_constants(*o.material, scene.global_ambient, frame.lights))
+        key.constants = std::move(*constants);
     return key;
   }
 
@@ -522,16 +565,12 @@ struct Renderer::Impl {
     GLfloat m3[9];
     for (int i = 0; i < 9; ++i) m3[i] = static_cast<GLfloat>(o.normal_matrix[i / 3][i % 3]);
     gl.UniformMatrix3fv(location(p, gl, "uNormalMatrix"), 1, GL_FALSE, m3);
-    const Material& mat = *o.material;
-    set_vec3(p, "uMaterial.ambient", mat.ambient);
-    const GLfloat diffuse[4] = {
-        static_cast<GLfloat>(mat.diffuse.r), static_cast<GLfloat>(mat.diffuse.g),
-        static_cast<GLfloat>(mat.diffuse.b), static_cast<GLfloat>(mat.diffuse.a)};
-    gl.Uniform4fv(location(p, gl, "uMaterial.diffuse"), 1, diffuse);
-    set_vec3(p, "uMaterial.specular", mat.specular);
-    set_float(p, "uMaterial.shininess", mat.shininess);
-    set_vec3(p, "uMaterial.emission", mat.emission);
-    set_lights(p, frame, scene);
+    if (!key.constants.empty()) {
+      ++stats.inlined_draws;
+    } else {
+      set_material(p, *o.material);
+      set_lights(p, frame, scene);
+    }
     if (key.exact_sphere) {
       const glm::dmat4 inv = glm::inverse(o.model_view);
       for (int i = 0; i < 16; ++i) m4[i] = static_cast<GLfloat>(inv[i / 4][i % 4]);

@@ -20,6 +20,8 @@ std::string FeatureKey::preamble() const {
   def("SP_NUM_SPOT", spot_lights);
   def("SP_SPECULAR", specular);
   def("SP_EXACT_SPHERE", exact_sphere);
+  def("SP_CONST_LIGHTING", !constants.empty());
+  if (!constants.empty()) p += "#define SP_CONSTANTS " + constants + "\n";
   return p;
 }
 
@@ -30,7 +32,8 @@ std::string FeatureKey::name() const {
   return std::string(s) + (reflection == Reflection::blinn_phong ? "/blinn/" : "/phong/") + "p" +
          std::to_string(point_lights) + "d" + std::to_string(parallel_lights) + "s" +
          std::to_string(spot_lights) + (specular ? "/spec" : "/nospec") +
-         (exact_sphere ? "/exact" : "") + (blended ? "/blend" : "");
+         (exact_sphere ? "/exact" : "") + (blended ? "/blend" : "") +
+         (constants.empty() ? "" : "/inline");
 }
 
 }  // namespace shadepipe::detail

@@ -25,12 +25,16 @@ struct FeatureKey {
   /// Pipeline state rather than GLSL: blended objects draw without depth writes in two
   /// culled passes. Kept in the key so statistics and caches see the whole variant.
   bool blended = false;
+  /// Non-empty: the material and lights compiled in as constants (inline_lighting.hpp), the
+  /// body of SP_CONSTANTS; such a program serves only draws with exactly these values.
+  std::string constants;
 
   auto operator<=>(const FeatureKey&) const = default;
 
   /// The #define lines for this key (after the #version line).
   std::string preamble() const;
-  /// A short human-readable name, e.g. "phong/blinn/p1d0s0/spec".
+  /// A short human-readable name, e.g. "phong/blinn/p1d0s0/spec", with "/inline" when
+  /// the lighting is compiled in.
   std::string name() const;
 };
 

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <tuple>
 
 #include "gl_fixture.hpp"
 #include "json_text.hpp"
@@ -35,11 +36,14 @@ std::string read_text(const std::string& path) {
   return s.str();
 }
 
-class Golden : public ::testing::TestWithParam<const char*> {};
+/// Each example with the lighting read from uniforms and compiled in as constants
+/// (InlineLighting): both paths must match the one baseline.
+class Golden : public ::testing::TestWithParam<std::tuple<const char*, InlineLighting>> {};
 
 TEST_P(Golden, MatchesBaseline) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
-  const std::string name = GetParam();
+  const std::string name = std::get<0>(GetParam());
+  const InlineLighting inline_lighting = std::get<1>(GetParam());
   const std::string request_path =
       std::string(SHADEPIPE_SOURCE_DIR) + "/examples/" + name + ".json";
   const std::string golden_path =
@@ -49,12 +53,21 @@ TEST_P(Golden, MatchesBaseline) {
   auto request = server::parse_request(json.value());
   ASSERT_TRUE(request) << request_path << ": " << request.error().message << " at "
                        << request.error().path;
-  Renderer renderer(*ctx);
+  RendererOptions options;
+  options.inline_lighting = inline_lighting;
+  Renderer renderer(*ctx, options);
   auto out = renderer.render(request->scene);
   ASSERT_TRUE(out) << out.error().message;
+  if (inline_lighting == InlineLighting::never) {
+    EXPECT_EQ(out->stats.inlined_draws, 0);
+  }
+  // Every example with built-in shading has values a constant holds exactly.
+  if (inline_lighting == InlineLighting::always) {
+    EXPECT_GT(out->stats.inlined_draws, 0);
+  }
 
   const char* update = std::getenv("SHADEPIPE_UPDATE_GOLDEN");
-  if (update != nullptr && std::string(update) == "1") {
+  if (update != nullptr && std::string(update) == "1" && inline_lighting == InlineLighting::never) {
     auto png = encode_png(out->image, PngOptions{9, PngFilter::adaptive, true});
     ASSERT_TRUE(png);
     testing::write_file(golden_path, png.value());
@@ -78,15 +91,23 @@ TEST_P(Golden, MatchesBaseline) {
   EXPECT_TRUE(ok) << name << ": " << soft.over << " pixels (" << percent
                   << " %) differ by more than " << kFail << " levels, " << hard.over
                   << " by more than " << kHardFail << "; largest difference " << soft.max;
-  if (!ok) testing::write_failure_images(name, out->image, expected.value());
+  if (!ok)
+    testing::write_failure_images(
+        name + (inline_lighting == InlineLighting::always ? ".inlined" : ""), out->image,
+        expected.value());
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Examples, Golden,
-    ::testing::Values("default", "gouraud_coarse_sphere", "phong_coarse_sphere",
-                      "lecture_light_in_front", "lecture_demo_light", "light_space_world",
-                      "light_space_view", "light_space_object", "transparency", "wireframe"),
-    [](const ::testing::TestParamInfo<const char*>& p) { return std::string(p.param); });
+    ::testing::Combine(::testing::Values("default", "gouraud_coarse_sphere", "phong_coarse_sphere",
+                                         "lecture_light_in_front", "lecture_demo_light",
+                                         "light_space_world", "light_space_view",
+                                         "light_space_object", "transparency", "wireframe"),
+                       ::testing::Values(InlineLighting::never, InlineLighting::always)),
+    [](const auto& p) {
+      return std::string(std::get<0>(p.param)) +
+             (std::get<1>(p.param) == InlineLighting::always ? "_inlined" : "");
+    });
 
 }  // namespace
 }  // namespace shadepipe

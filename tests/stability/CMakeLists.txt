@@ -12,3 +12,8 @@ target_compile_definitions(shadepipe_stability_tests PRIVATE
   SHADEPIPE_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 gtest_discover_tests(shadepipe_stability_tests DISCOVERY_MODE PRE_TEST
   PROPERTIES LABELS "stability")
+# Once more on one backend with the lighting compiled into the shaders as constants
+# (InlineLighting::always): the extremes must hold on that path too, or keep uniforms.
+gtest_discover_tests(shadepipe_stability_tests DISCOVERY_MODE PRE_TEST
+  TEST_PREFIX "inlined/" TEST_FILTER "*egl_device*"
+  PROPERTIES LABELS "stability" ENVIRONMENT "SHADEPIPE_TEST_INLINE_LIGHTING=always")

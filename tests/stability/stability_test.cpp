@@ -220,7 +220,7 @@ constexpr Reflection kReflections[] = {Reflection::blinn_phong, Reflection::phon
 // Shininess from 0 to 1e6 on every surface, with both reflection models.
 TEST_P(Stability, ShininessFromZeroToAMillion) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   for (const double shininess : {0.0, 1e-6, 1.0, 128.0, 1e4, 1e6}) {
     for (const Reflection reflection : kReflections) {
       const std::string name = "s_" + label(shininess) + "_" + label(reflection);
@@ -260,7 +260,7 @@ TEST_P(Stability, ShininessFromZeroToAMillion) {
 // with ka = kd = 0 the lit face is exactly ks and the unlit one exactly black.
 TEST_P(Stability, ShininessZeroIsAConstantHighlightWhereLit) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = empty_scene();
   Material m;
   m.ambient = glm::dvec3(0.0);
@@ -303,7 +303,7 @@ TEST_P(Stability, ShininessZeroIsAConstantHighlightWhereLit) {
 // more; GL interpolates the plane's constant depth exactly here, so it stays at 0.)
 TEST_P(Stability, LightOnTheSurfaceTakesTheLimitLEqualsN) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = empty_scene(65);
   scene.camera.eye = {0, 3, 0};
   scene.camera.up = {0, 0, -1};
@@ -339,7 +339,7 @@ TEST_P(Stability, LightOnTheSurfaceTakesTheLimitLEqualsN) {
 // Phong's R is defined there (R = -V, max(R.V, 0)^0 = 1): no hole.
 TEST_P(Stability, LightBehindTheSurfaceAlongTheViewHasNoBlinnHighlight) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = empty_scene(65);
   scene.global_ambient = glm::dvec3(0.0);
   Material m;
@@ -372,7 +372,7 @@ TEST_P(Stability, LightBehindTheSurfaceAlongTheViewHasNoBlinnHighlight) {
 // L = V everywhere, so H = V for Blinn-Phong and R.V = 2 (N.V)^2 - 1 for Phong.
 TEST_P(Stability, LightAtTheEye) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   scene.lights.clear();
   scene.lights.push_back(point_light(scene.camera.eye, {0.6, 0.6, 0.6}, {1.0, 0.0, 0.02}));
@@ -393,7 +393,7 @@ TEST_P(Stability, LightAtTheEye) {
 // direction may have any length: 1e-150 and 1e150 times a direction render like the direction.
 TEST_P(Stability, ParallelLights) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   scene.lights.clear();
   scene.lights.push_back(parallel_light({1, 1, 1}, {0.5, 0.45, 0.4}));
@@ -420,7 +420,7 @@ TEST_P(Stability, ParallelLights) {
 // three parallel lights and three spot lights with different cutoffs and exponents.
 TEST_P(Stability, SeveralLightsOfEachKind) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   scene.lights.clear();
   scene.lights.push_back(point_light({1.5, 1.8, 2.0}, {0.3, 0.3, 0.25}));
@@ -447,7 +447,7 @@ TEST_P(Stability, SeveralLightsOfEachKind) {
 // highlight-sized spot, as sensitive to float rounding as shininess 1e4 (0.5 levels).
 TEST_P(Stability, SpotCutoffsAndExponents) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   for (const double cutoff : {0.0, 30.0, 90.0}) {
     for (const double exponent : {0.0, 1e4}) {
       const std::string name = "cutoff_" + label(cutoff) + "_exponent_" + label(exponent);
@@ -478,7 +478,7 @@ TEST_P(Stability, SpotCutoffsAndExponents) {
 // between two pixel rows; below it the wall is lit (exponent 0: fully), above it not.
 TEST_P(Stability, SpotCutoffNinetyIsAHalfSpace) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = wall_scene();
   scene.global_ambient = glm::dvec3(0.0);
   Light spot = spot_light({0.0, 0.0, 0.5}, {0, -1, 0}, 90.0, 0.0, {1, 1, 1});
@@ -497,7 +497,7 @@ TEST_P(Stability, SpotCutoffNinetyIsAHalfSpace) {
 // their ambient colour. No infinity and no NaN either way.
 TEST_P(Stability, AttenuationNearZeroSaturatesToWhiteWhereLit) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = wall_scene();
   scene.camera.eye = {0.5, 0.8, 3.0};
   scene.materials["cube"] = material({0.8, 0.3, 0.25});
@@ -591,7 +591,7 @@ constexpr Shading kShadings[] = {Shading::phong, Shading::gouraud, Shading::flat
 // zero normals render exactly like no normals at all.
 TEST_P(Stability, ZeroLengthAndNonUnitNormals) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   for (const Shading shading : kShadings) {
     SCOPED_TRACE(label(shading));
     const std::string name = label(shading);
@@ -618,7 +618,7 @@ TEST_P(Stability, ZeroLengthAndNonUnitNormals) {
 // them, and like the reference.
 TEST_P(Stability, DegenerateTriangles) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   for (const Shading shading : kShadings) {
     for (const NormalInput mode : {NormalInput::corrupted, NormalInput::none}) {
       const std::string name =
@@ -646,7 +646,7 @@ TEST_P(Stability, DegenerateTriangles) {
 // well under the 2e-6 between the top and the bottom of the flattened shapes.
 TEST_P(Stability, NonUniformScaleOfOneMillionth) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = empty_scene();
   scene.camera.eye = {0.0, 2.2, 2.0};
   scene.camera.near = 1.5;
@@ -675,7 +675,7 @@ TEST_P(Stability, NonUniformScaleOfOneMillionth) {
 // square: like the reference, and (phong) like a plane mesh in its place.
 TEST_P(Stability, ZeroScaleFlattensAndStaysLit) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   for (const Shading shading : kShadings) {
     SCOPED_TRACE(label(shading));
     Scene scene = bump_scene(bump_mesh(NormalInput::unit), shading);
@@ -701,7 +701,7 @@ TEST_P(Stability, ZeroScaleFlattensAndStaysLit) {
 // that cover no pixel at all.
 TEST_P(Stability, ZeroScaleIsFiniteAndCoversNothingWhenDegenerate) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = empty_scene();
   scene.camera.eye = {0.0, 2.5, 1.5};
   scene.materials["a"] = material({0.8, 0.4, 0.3});
@@ -728,7 +728,7 @@ TEST_P(Stability, ZeroScaleIsFiniteAndCoversNothingWhenDegenerate) {
 // in double, so the eye-space inputs GL gets are those of the original scene up to ~1e-9.
 TEST_P(Stability, TranslatedSceneRendersLikeTheOriginal) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   const Scene original = composite_scene();
   const auto a = render_gl(renderer, original);
   ASSERT_TRUE(a);
@@ -748,7 +748,7 @@ TEST_P(Stability, TranslatedSceneRendersLikeTheOriginal) {
 // every one of these magnitudes.
 TEST_P(Stability, ScaledSceneRendersLikeTheOriginal) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   const Scene original = composite_scene();
   const auto a = render_gl(renderer, original);
   ASSERT_TRUE(a);
@@ -770,7 +770,7 @@ TEST_P(Stability, ScaledSceneRendersLikeTheOriginal) {
 // resolution, not shading, so this case keeps to smooth surfaces.)
 TEST_P(Stability, NearFarRatioOfTenMillion) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene original = composite_scene();
   original.objects[1].mesh = SphereMesh{0.6, 256, 128};
   original.objects[1].model = place({-0.45, 0.2, 0.1});
@@ -793,7 +793,7 @@ TEST_P(Stability, NearFarRatioOfTenMillion) {
 // 1 x 1, 1 x 64 and 64 x 1: a single sample per row or column, aspect ratios of 64.
 TEST_P(Stability, OnePixelImagesAndRows) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   for (const auto [w, h] : {std::array{1, 1}, std::array{1, 64}, std::array{64, 1}}) {
     const std::string name = std::to_string(w) + "x" + std::to_string(h);
     SCOPED_TRACE(name);
@@ -813,7 +813,7 @@ TEST_P(Stability, LargestImageMatchesTheModelAtSampledPixels) {
   constexpr int kSize = 8192;
   if (ctx->max_image_size() < kSize)
     GTEST_SKIP() << "this context renders at most " << ctx->max_image_size() << " pixels a side";
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = wall_scene(kSize);
   scene.lights.push_back(point_light({0.4, 0.3, 1.2}, {0.9, 0.9, 0.9}, {1.0, 0.1, 0.05}));
   auto out = renderer.render(scene);
@@ -868,7 +868,7 @@ TEST_P(Stability, LargestImageMatchesTheModelAtSampledPixels) {
 // unlit side and zero-weight spot terms are skipped.
 TEST_P(Stability, ColourProductsBeyondFloatRange) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   for (auto& [name, m] : scene.materials) m.diffuse = glm::dvec4(1e20, 1e20, 1e20, 1.0);
   for (Light& l : scene.lights) l.diffuse = glm::dvec3(1e20);
@@ -880,7 +880,7 @@ TEST_P(Stability, ColourProductsBeyondFloatRange) {
 // or highlight, where the reference lights the scene like a parallel light from there.
 TEST_P(Stability, PointLightFartherThanFloatSquares) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   scene.lights.resize(1);
   scene.lights[0].attenuation = {1.0, 0.0, 0.0};
@@ -897,7 +897,7 @@ TEST_P(Stability, PointLightFartherThanFloatSquares) {
 // attenuation only: c2 / k^2 would itself leave float's range.)
 TEST_P(Stability, WholeSceneScaledBeyondFloatSquares) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   for (Light& l : scene.lights) l.attenuation = {1.0, 0.0, 0.0};
   for (const double k : {1e-20, 1e20})
@@ -910,7 +910,7 @@ TEST_P(Stability, WholeSceneScaledBeyondFloatSquares) {
 // are now scaled by their largest component before normalising.
 TEST_P(Stability, ParallelDirectionBeyondDoubleSquares) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, GetParam());
-  Renderer renderer(*ctx);
+  Renderer renderer(*ctx, testing::test_renderer_options());
   Scene scene = composite_scene();
   scene.lights = {parallel_light({1, 1, 1}, {0.6, 0.6, 0.6})};
   const auto base = render_gl(renderer, scene);

@@ -29,6 +29,24 @@ struct RenderStats {
   int shader_cache_hits = 0, shader_cache_misses = 0;
   int mesh_hits = 0, mesh_misses = 0;
   std::uint64_t triangles = 0;
+  /// Built-in draws whose material and lights were compiled into the program as constants
+  /// (RendererOptions::inline_lighting) rather than read from uniforms.
+  int inlined_draws = 0;
+};
+
+/// Whether the built-in shaders read the material and the lights from uniforms, or have
+/// their values compiled in as constants. Compiled in, the compiler folds every product and
+/// test of them: on llvmpipe the per-fragment phong shader with several lights costs about
+/// half as much (BENCHMARKS.md), and the image is the same to within one 8-bit level. The
+/// price is a compile (and the driver's code generation at the first draw) for every
+/// distinct set of values, e.g. for each camera position when lights are in world space.
+enum class InlineLighting {
+  /// Compiled in where the draw's shading work outweighs a compile: per-fragment (phong or
+  /// exact sphere) draws with width x height x lights of at least 2^21 (1024x1024 with two
+  /// lights, 512x512 with eight). Deterministic: the same request always takes the same path.
+  automatic,
+  always,  ///< every built-in draw (per fragment or per vertex)
+  never,   ///< uniforms only: one program per feature key, whatever the values
 };
 
 /// How a Renderer is set up; fixed for its life.
@@ -44,6 +62,11 @@ struct RendererOptions {
   /// The directory's bound: when a store takes it past this, the oldest files go until it
   /// holds 3/4 of it. A single program larger than half of it is not stored.
   std::uint64_t shader_cache_max_bytes = std::uint64_t{64} << 20;
+  /// Values the built-in shaders may compile in (InlineLighting). Whatever the setting, a
+  /// draw keeps uniforms when a value would not survive as a constant exactly: not finite
+  /// in float, subnormal, or outside 1e-12..1e12 in magnitude (the extremes of
+  /// api/NUMERICS.md are computed at run time, as tested).
+  InlineLighting inline_lighting = InlineLighting::automatic;
 };
 
 struct RenderOptions {

@@ -1,0 +1,212 @@
+// GL tier: lighting compiled into the built-in shaders as constants (InlineLighting). The
+// constant path must draw what the uniform path draws (to within one 8-bit level: the
+// compiler folds products of constants, which may round once differently), keep uniforms
+// for values a constant cannot hold exactly, choose deterministically in `automatic`, and
+// keep its program cache bounded.
+#include <gtest/gtest.h>
+
+#include <shadepipe/renderer.hpp>
+#include <shadepipe/scene.hpp>
+
+#include <string>
+
+#include "gl_fixture.hpp"
+
+namespace shadepipe {
+namespace {
+
+using testing::difference;
+
+/// Eight lights: 4 point with attenuation, 2 spots (one with exponent 0), 2 parallel; and
+/// emission: every branch of shaders/lighting.glsl has a constant to fold.
+Scene all_lights_scene(int size) {
+  Scene s = default_scene();
+  s.width = s.height = size;
+  s.global_ambient = {0.1, 0.1, 0.1};
+  s.lights.clear();
+  for (int i = 0; i < 4; ++i) {
+    Light l;
+    l.position = {i % 2 ? 2.0 : -2.0, i / 2 ? 2.0 : -2.0, 2.0, 1.0};
+    l.ambient = {0.05, 0.0, 0.0};
+    l.diffuse = {0.4, 0.45, 0.5};
+    l.specular = {0.5, 0.5, 0.5};
+    l.attenuation = {1.0, 0.1, 0.01};
+    s.lights.push_back(l);
+  }
+  for (int i = 0; i < 2; ++i) {
+    Light l;
+    l.position = {0.0, i ? -3.0 : 3.0, 3.0, 1.0};
+    l.diffuse = l.specular = {0.5, 0.5, 0.5};
+    l.spot = Spot{{0.0, i ? 3.0 : -3.0, -3.0}, 20.0, i ? 0.0 : 8.0};
+    s.lights.push_back(l);
+  }
+  for (double x : {0.7071067811865475, -0.7071067811865475}) {
+    Light parallel;
+    parallel.position = {x, 0.0, 0.7071067811865475, 0.0};
+    parallel.diffuse = parallel.specular = {0.3, 0.3, 0.3};
+    s.lights.push_back(parallel);
+  }
+  Material m;
+  m.emission = {0.02, 0.0, 0.05};
+  m.shininess = 40.0;
+  s.materials["default"] = m;
+  return s;
+}
+
+RendererOptions options(InlineLighting inline_lighting) {
+  RendererOptions o;
+  o.inline_lighting = inline_lighting;
+  return o;
+}
+
+struct Pair {
+  RenderOutput uniforms, constants;
+};
+
+Pair render_both(Context& ctx, const Scene& scene) {
+  Renderer never(ctx, options(InlineLighting::never));
+  Renderer always(ctx, options(InlineLighting::always));
+  auto a = never.render(scene);
+  auto b = always.render(scene);
+  EXPECT_TRUE(a) << a.error().message;
+  EXPECT_TRUE(b) << b.error().message;
+  if (!a || !b) return {};
+  return {std::move(a).value(), std::move(b).value()};
+}
+
+TEST(InlineLighting, ConstantsDrawWhatUniformsDraw) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  for (Shading shading : {Shading::phong, Shading::gouraud, Shading::flat}) {
+    for (Reflection reflection : {Reflection::blinn_phong, Reflection::phong}) {
+      for (bool exact : {false, true}) {
+        Scene scene = all_lights_scene(192);
+        scene.shading = shading;
+        scene.reflection = reflection;
+        scene.msaa = exact ? 4 : 1;
+        std::get<SphereMesh>(scene.objects[0].mesh).exact = exact;
+        const Pair p = render_both(*ctx, scene);
+        ASSERT_FALSE(p.uniforms.image.rgba.empty());
+        const std::string what = std::string(shading == Shading::phong     ? "phong"
+                                             : shading == Shading::gouraud ? "gouraud"
+                                                                           : "flat") +
+                                 (reflection == Reflection::phong ? "/phong" : "/blinn") +
+                                 (exact ? "/exact" : "");
+        EXPECT_EQ(p.uniforms.stats.inlined_draws, 0) << what;
+        EXPECT_EQ(p.constants.stats.inlined_draws, 1) << what;
+        // One level: a folded product of two constants rounds once where the uniform path
+        // rounds the same product at run time, possibly in another order.
+        const auto d = difference(p.uniforms.image, p.constants.image, 1);
+        EXPECT_EQ(d.over, 0u) << what << ": largest difference " << d.max;
+        EXPECT_LE(d.max, 1) << what;
+      }
+    }
+  }
+}
+
+TEST(InlineLighting, ValuesAConstantCannotHoldStayUniforms) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  struct Case {
+    const char* what;
+    void (*change)(Scene&);
+  };
+  const Case cases[] = {
+      {"a light at 1e20",
+       [](Scene& s) {
+         s.lights[0].position = {1e20, 1e20, 1e20, 1.0};
+       }},
+      {"a diffuse colour past float's range (1e39)",
+       [](Scene& s) {
+         s.lights[1].diffuse = {1e39, 0.0, 0.0};
+       }},
+      {"a subnormal specular colour (1e-40)",
+       [](Scene& s) {
+         s.materials["default"].specular = {1e-40, 1.0, 1.0};
+       }},
+      {"an attenuation of 1e-13",
+       [](Scene& s) {
+         s.lights[2].attenuation = {1.0, 1e-13, 0.0};
+       }},
+  };
+  for (const Case& c : cases) {
+    Scene scene = all_lights_scene(64);
+    c.change(scene);
+    const Pair p = render_both(*ctx, scene);
+    ASSERT_FALSE(p.uniforms.image.rgba.empty()) << c.what;
+    EXPECT_EQ(p.constants.stats.inlined_draws, 0) << c.what;
+    // The same program on both sides: the same bytes.
+    EXPECT_EQ(p.uniforms.image.rgba, p.constants.image.rgba) << c.what;
+  }
+}
+
+TEST(InlineLighting, AutomaticInlinesOnlyLargePerFragmentWork) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  Renderer renderer(*ctx);  // InlineLighting::automatic
+  struct Case {
+    int size;
+    std::size_t lights;
+    Shading shading;
+    int inlined;
+  };
+  // width x height x lights against 2^21 (RendererOptions::inline_lighting).
+  const Case cases[] = {
+      {1024, 2, Shading::phong, 1},    // 2^21: inlined
+      {512, 8, Shading::phong, 1},     // 2^21
+      {1024, 1, Shading::phong, 0},    // 2^20
+      {512, 7, Shading::phong, 0},     // just under
+      {1024, 8, Shading::gouraud, 0},  // per vertex: only with `always`
+      {1024, 8, Shading::flat, 0},
+  };
+  for (const Case& c : cases) {
+    Scene scene = all_lights_scene(c.size);
+    scene.lights.resize(c.lights);
+    scene.shading = c.shading;
+    auto out = renderer.render(scene);
+    ASSERT_TRUE(out) << out.error().message;
+    EXPECT_EQ(out->stats.inlined_draws, c.inlined)
+        << c.size << "x" << c.size << " with " << c.lights << " lights";
+  }
+}
+
+TEST(InlineLighting, EveryNewSetOfValuesIsDrawnWithItsOwnValues) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  Renderer always(*ctx, options(InlineLighting::always));
+  Renderer never(*ctx, options(InlineLighting::never));
+  // More distinct value sets than the renderer keeps programs for (64), so that the bound
+  // drops programs while rendering goes on; each image must show its own colour.
+  for (int i = 0; i < 80; ++i) {
+    Scene scene = default_scene();
+    scene.width = scene.height = 32;
+    scene.lights[0].diffuse = {i / 80.0, 0.5, 1.0 - i / 80.0};
+    auto a = always.render(scene);
+    auto b = never.render(scene);
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->stats.inlined_draws, 1);
+    const auto d = difference(a->image, b->image, 1);
+    EXPECT_EQ(d.over, 0u) << "value set " << i << ": largest difference " << d.max;
+    EXPECT_LE(always.cached_programs(), 64u + 1u) << "value set " << i;
+  }
+  // Back to the first values after the bound dropped their program: compiled again.
+  Scene scene = default_scene();
+  scene.width = scene.height = 32;
+  scene.lights[0].diffuse = {0.0, 0.5, 1.0};
+  auto again = always.render(scene);
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->stats.shader_misses, 1);
+}
+
+TEST(InlineLighting, TheSameSceneGivesTheSameBytes) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  const Scene scene = all_lights_scene(128);
+  Renderer first(*ctx, options(InlineLighting::always));
+  auto a = first.render(scene);
+  auto b = first.render(scene);  // the cached program
+  Renderer second(*ctx, options(InlineLighting::always));
+  auto c = second.render(scene);  // compiled again
+  ASSERT_TRUE(a && b && c);
+  EXPECT_EQ(b->stats.shader_hits, 1);
+  EXPECT_EQ(a->image.rgba, b->image.rgba);
+  EXPECT_EQ(a->image.rgba, c->image.rgba);
+}
+
+}  // namespace
+}  // namespace shadepipe
