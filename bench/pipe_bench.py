@@ -338,10 +338,21 @@ def measure_scene(a, scene, tmp, peers):
     floor_runs, peer_runs, lat, stats, size = [], [], [], [], 0
     custom = with_floor_shaders(request, scene)
     custom_lat, custom_stats = [], []
+    # The default (--inline-lighting auto) against both fixed choices, in the same rounds.
+    inline = {mode: Service(a.bin, extra=("--inline-lighting", mode))
+              for mode in ("always", "never")}
+    inline_lat = {mode: [] for mode in inline}
+    inline_stats = {mode: [] for mode in inline}
     try:
         warm_requests(svc, request, 3)
         warm_requests(svc, custom, 2)
+        for other in inline.values():
+            warm_requests(other, request, 2)
         for _ in range(rounds):
+            for mode, other in inline.items():
+                l, s, _ = warm_requests(other, request, max(1, per_round // 2))
+                inline_lat[mode] += l
+                inline_stats[mode] += s
             floor_runs.append(floor_warm(a, scene, floor_frames))
             if peers.get("moderngl + Pillow") is None:
                 peer_runs.append(peer_warm(scene, max(2, floor_frames // 2)))
@@ -358,6 +369,8 @@ def measure_scene(a, scene, tmp, peers):
         supervisor_rss = vm_hwm_mib(svc.proc.pid)
     finally:
         svc.close()
+        for other in inline.values():
+            other.close()
     log(f"{scene}: throughput, one and two clients, two workers")
     rates = clients(a.bin, request, (10 if q else 30) if s1 else (2 if q else 4), tmp)
 
@@ -387,6 +400,10 @@ def measure_scene(a, scene, tmp, peers):
         "split_ms": phase_split(stats),
         "floor_shaders_warm_median_ms": median(custom_lat),
         "floor_shaders_draw_ms": median([s.get("draw_ms") for s in custom_stats]),
+        "inlined_draws_default": median([s.get("inlined_draws", 0) for s in stats]),
+        "inline_lighting": {mode: {"warm_median_ms": median(inline_lat[mode]),
+                                   "draw_ms": median([s.get("draw_ms") for s in inline_stats[mode]])}
+                            for mode in inline},
     }
     if peer_runs:
         out["moderngl"] = {
@@ -605,6 +622,12 @@ def report(r):
                   f"{fmt(s['floor_shaders_draw_ms'], 2)}")
     row("diagnostic: built-in draw / the floor's shaders' draw",
         lambda s: fmt(s["split_ms"]["draw_ms"] / s["floor_shaders_draw_ms"], 2) + "x")
+    row("draws with inlined lighting at the default (--inline-lighting auto)",
+        lambda s: fmt(s["inlined_draws_default"], 0))
+    for mode in ("always", "never"):
+        row(f"--inline-lighting {mode}: warm end to end / draw (ms)",
+            lambda s, m=mode: f"{fmt(s['inline_lighting'][m]['warm_median_ms'], 2)} / "
+                              f"{fmt(s['inline_lighting'][m]['draw_ms'], 2)}")
     for name, why in r["peers"].items():
         if why:
             L.append(f"| {name} | {why} | |")
