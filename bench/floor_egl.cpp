@@ -287,6 +287,7 @@ int main(int argc, char** argv) {
   gl.Viewport(0, 0, w, h);
 
   std::vector<unsigned char> pixels(static_cast<std::size_t>(w) * h * 4);
+  Clock::time_point t_drawn;
   auto frame = [&] {
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo[0]);
     gl.ClearColor(0, 0, 0, 1);
@@ -298,6 +299,8 @@ int main(int argc, char** argv) {
       gl.BlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo[1]);
     }
+    gl.Finish();
+    t_drawn = Clock::now();
     gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, pixels.data());
   };
   frame();
@@ -306,7 +309,7 @@ int main(int argc, char** argv) {
   if (!write_png(o.out, pixels, w, h, o.zlib, &png_bytes)) return 5;
   const auto t_cold = Clock::now();
 
-  std::vector<double> render_ms, encode_ms;
+  std::vector<double> render_ms, encode_ms, draw_ms;
   for (int i = 0; i < o.frames; ++i) {
     const auto a = Clock::now();
     frame();
@@ -314,14 +317,16 @@ int main(int argc, char** argv) {
     write_png("", pixels, w, h, o.zlib, &png_bytes);
     const auto c = Clock::now();
     render_ms.push_back(ms(a, b));
+    draw_ms.push_back(ms(a, t_drawn));
     encode_ms.push_back(ms(b, c));
   }
   std::printf(
       "{\"scene\": \"%s\", \"init_ms\": %.2f, \"compile_ms\": %.2f, \"first_frame_ms\": %.2f, "
-      "\"cold_to_png_ms\": %.2f, \"warm_render_readback_ms\": %.3f, \"warm_encode_ms\": %.3f, "
+      "\"cold_to_png_ms\": %.2f, \"warm_render_readback_ms\": %.3f, \"warm_draw_ms\": %.3f, "
+      "\"warm_encode_ms\": %.3f, "
       "\"png_bytes\": %zu, \"triangles\": %zu}\n",
       o.s2 ? "s2" : "s1", ms(t_start, t_init), ms(t_init, t_compile), ms(t_compile, t_first),
-      ms(t_start, t_cold), median(render_ms), median(encode_ms), png_bytes, idx.size() / 3);
+      ms(t_start, t_cold), median(render_ms), median(draw_ms), median(encode_ms), png_bytes, idx.size() / 3);
   eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(dpy, ctx);
   eglTerminate(dpy);

@@ -349,19 +349,25 @@ def measure_scene(a, scene, tmp, peers):
         for other in inline.values():
             warm_requests(other, request, 2)
         for _ in range(rounds):
-            for mode, other in inline.items():
-                l, s, _ = warm_requests(other, request, max(1, per_round // 2))
-                inline_lat[mode] += l
-                inline_stats[mode] += s
             floor_runs.append(floor_warm(a, scene, floor_frames))
             if peers.get("moderngl + Pillow") is None:
                 peer_runs.append(peer_warm(scene, max(2, floor_frames // 2)))
-            l, s, size = warm_requests(svc, request, per_round)
-            lat += l
-            stats += s
-            l, s, _ = warm_requests(svc, custom, max(1, per_round // 2))
-            custom_lat += l
-            custom_stats += s
+            # One request at a time from each service in turn, so that whatever the floor
+            # and peer processes leave behind (cold caches, the kernel unmapping their
+            # memory) falls on all of them alike.
+            for j in range(per_round):
+                l, s, size = warm_requests(svc, request, 1)
+                lat += l
+                stats += s
+                if j % 2:
+                    continue
+                l, s, _ = warm_requests(svc, custom, 1)
+                custom_lat += l
+                custom_stats += s
+                for mode, other in inline.items():
+                    l, s, _ = warm_requests(other, request, 1)
+                    inline_lat[mode] += l
+                    inline_stats[mode] += s
         log(f"{scene}: throughput, one client pipelining, one worker")
         one = pipelined(svc.stream, request, (20 if q else 40) if s1 else (3 if q else 6))
         pids = svc.worker_pids()
