@@ -44,9 +44,8 @@ class ConstantWriter {
 
 }  // namespace
 
-std::optional<std::string> lighting_constants(const Material& material,
-                                              const glm::dvec3& global_ambient,
-                                              const std::vector<EyeLight>& lights) {
+std::optional<std::string> material_constants(const Material& material,
+                                              const glm::dvec3& global_ambient) {
   ConstantWriter w;
   w.text = "const SpMaterial uMaterial = SpMaterial(";
   w.vec3(material.ambient);
@@ -65,7 +64,12 @@ std::optional<std::string> lighting_constants(const Material& material,
   w.text += "); const vec3 uGlobalAmbient = ";
   w.vec3(global_ambient);
   w.text += ';';
+  if (!w.ok) return std::nullopt;
+  return std::move(w.text);
+}
 
+std::optional<std::string> light_constants(const std::vector<EyeLight>& lights) {
+  ConstantWriter w;
   auto array = [&](LightKind kind, const char* type, const char* name, auto member) {
     std::size_t n = 0;
     for (const EyeLight& l : lights) n += l.kind == kind ? 1 : 0;
@@ -120,6 +124,15 @@ std::optional<std::string> lighting_constants(const Material& material,
   });
   if (!w.ok) return std::nullopt;
   return std::move(w.text);
+}
+
+std::optional<std::string> lighting_constants(const Material& material,
+                                              const glm::dvec3& global_ambient,
+                                              const std::vector<EyeLight>& lights) {
+  auto m = material_constants(material, global_ambient);
+  auto l = light_constants(lights);
+  if (!m || !l) return std::nullopt;
+  return *m + *l;
 }
 
 }  // namespace shadepipe::detail

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <optional>
 #include <set>
 #include <unordered_map>
 #include <utility>
@@ -99,6 +100,9 @@ struct Renderer::Impl {
   std::map<detail::FeatureKey, ProgramEntry> programs;
   std::size_t inlined_programs = 0;  ///< of `programs`, those with compiled-in lighting
   InlineLighting inline_lighting;
+  /// The light constants of the frame in progress when its draws compile their lighting
+  /// in (plan_inlining), else nullopt.
+  std::optional<std::string> inlined_lights;
   std::map<std::string, detail::CustomProgram> custom_programs;
   std::map<std::pair<std::uint64_t, MeshLayout>, GpuMesh> meshes;
   Target target;
@@ -451,17 +455,33 @@ struct Renderer::Impl {
       key.exact_sphere = true;
       key.shading = Shading::phong;
     }
-    bool inline_values = inline_lighting == InlineLighting::always;
-    if (inline_lighting == InlineLighting::automatic && key.shading == Shading::phong) {
+    if (inlined_lights &&
+        (inline_lighting == InlineLighting::always || key.shading == Shading::phong))
+      if (auto material = detail::material_constants(*o.material, scene.global_ambient))
+        key.constants = *material + *inlined_lights;
+    return key;
+  }
+
+  /// Whether this frame's built-in draws get their lighting compiled in: sets
+  /// inlined_lights to the frame's light constants, or to nullopt for uniforms. `automatic`
+  /// asks for 2^21 of width x height x lights per program the frame needs with constants
+  /// (one per distinct material and variant among its per-fragment objects), so that a
+  /// scene of many materials is not worth as many compiles as it has materials.
+  void plan_inlining(const detail::Frame& frame, const Scene& scene) {
+    inlined_lights.reset();
+    if (inline_lighting == InlineLighting::never) return;
+    if (inline_lighting == InlineLighting::automatic) {
+      std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
+      for (const detail::EyeObject& o : frame.objects) {
+        if (custom_shaders(o, scene) != nullptr) continue;
+        detail::FeatureKey key = key_for(o, frame, scene);
+        if (key.shading == Shading::phong) programs_needed.emplace(std::move(key), o.material);
+      }
       const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
                                  std::max<std::uint64_t>(frame.lights.size(), 1);
-      inline_values = work >= kInlineWork;
+      if (programs_needed.empty() || work < kInlineWork * programs_needed.size()) return;
     }
-    if (inline_values)
-      if (auto constants =
-              detail::lighting_constants(*o.material, scene.global_ambient, frame.lights))
-        key.constants = std::move(*constants);
-    return key;
+    inlined_lights = detail::light_constants(frame.lights);
   }
 
   Result<detail::CustomProgram*> custom_program_for(const CustomShaders& shaders,
@@ -659,6 +679,7 @@ struct Renderer::Impl {
     gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
     const detail::Frame& f = frame.value();
+    plan_inlining(f, scene);
     double setup_ms = 0;  // compile + upload inside the draw loop, not draw time
     for (std::size_t i = 0; i < f.objects.size(); ++i) {
       if (i == f.first_blended) {

@@ -167,6 +167,52 @@ TEST(InlineLighting, AutomaticInlinesOnlyLargePerFragmentWork) {
   }
 }
 
+TEST(InlineLighting, AutomaticAsksForTheWorkOnceForEveryProgram) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  Renderer renderer(*ctx);
+  auto two_spheres = [](std::size_t lights, bool same_material) {
+    Scene scene = all_lights_scene(1024);
+    scene.lights.resize(lights);
+    Material other = scene.materials["default"];
+    other.diffuse = {0.2, 0.7, 0.3, 1.0};
+    scene.materials["other"] = other;
+    scene.objects[0].model = compose_transform({-1.0, 0.0, 0.0}, {0, 1, 0}, 0, {0.5, 0.5, 0.5});
+    Object second = scene.objects[0];
+    second.name = "second";
+    second.model = compose_transform({1.0, 0.0, 0.0}, {0, 1, 0}, 0, {0.5, 0.5, 0.5});
+    if (!same_material) second.material = "other";
+    scene.objects.push_back(second);
+    return scene;
+  };
+  struct Case {
+    std::size_t lights;
+    bool same_material;
+    int inlined;
+  };
+  const Case cases[] = {
+      {2, true, 2},   // 2^21 of work, one program for both
+      {2, false, 0},  // 2^21 for two programs: not worth two compiles
+      {4, false, 2},  // 2^22 for two programs
+  };
+  for (const Case& c : cases) {
+    auto out = renderer.render(two_spheres(c.lights, c.same_material));
+    ASSERT_TRUE(out) << out.error().message;
+    EXPECT_EQ(out->stats.inlined_draws, c.inlined)
+        << c.lights << " lights, " << (c.same_material ? "one material" : "two materials");
+  }
+  // A second object with its own shaders needs no built-in program.
+  Scene scene = two_spheres(2, false);
+  CustomShaders white;
+  white.vertex =
+      "#version 330 core\nin vec4 aPosition;\nuniform mat4 uModelView, uProjection;\n"
+      "void main() { gl_Position = uProjection * uModelView * aPosition; }\n";
+  white.fragment = "#version 330 core\nout vec4 c;\nvoid main() { c = vec4(1.0); }\n";
+  scene.objects[1].shaders = white;
+  auto out = renderer.render(scene);
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_EQ(out->stats.inlined_draws, 1);
+}
+
 TEST(InlineLighting, EveryNewSetOfValuesIsDrawnWithItsOwnValues) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
   Renderer always(*ctx, options(InlineLighting::always));

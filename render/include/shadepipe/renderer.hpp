@@ -41,9 +41,11 @@ struct RenderStats {
 /// price is a compile (and the driver's code generation at the first draw) for every
 /// distinct set of values, e.g. for each camera position when lights are in world space.
 enum class InlineLighting {
-  /// Compiled in where the draw's shading work outweighs a compile: per-fragment (phong or
-  /// exact sphere) draws with width x height x lights of at least 2^21 (1024x1024 with two
-  /// lights, 512x512 with eight). Deterministic: the same request always takes the same path.
+  /// Compiled in where the shading work outweighs the compiles: the per-fragment (phong or
+  /// exact sphere) draws of a frame whose width x height x lights is at least 2^21
+  /// (1024x1024 with two lights, 512x512 with eight) times the number of programs that
+  /// needs (one per distinct material among those objects). Deterministic: the same request
+  /// always takes the same path.
   automatic,
   always,  ///< every built-in draw (per fragment or per vertex)
   never,   ///< uniforms only: one program per feature key, whatever the values
