@@ -326,7 +326,8 @@ int main(int argc, char** argv) {
       "\"warm_encode_ms\": %.3f, "
       "\"png_bytes\": %zu, \"triangles\": %zu}\n",
       o.s2 ? "s2" : "s1", ms(t_start, t_init), ms(t_init, t_compile), ms(t_compile, t_first),
-      ms(t_start, t_cold), median(render_ms), median(draw_ms), median(encode_ms), png_bytes, idx.size() / 3);
+      ms(t_start, t_cold), median(render_ms), median(draw_ms), median(encode_ms), png_bytes,
+      idx.size() / 3);
   eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(dpy, ctx);
   eglTerminate(dpy);
