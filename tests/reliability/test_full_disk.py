@@ -108,6 +108,23 @@ def files_under(d):
     return sorted(str(p.relative_to(d)) for p in d.rglob("*") if p.is_file())
 
 
+def size_of(path):
+    """Bytes in the file; 0 when it is gone (a temporary file Mesa removed meanwhile)."""
+    try:
+        return path.stat().st_size
+    except FileNotFoundError:
+        return 0
+
+
+def assert_nothing_stored(seen, before):
+    """No file but those of `before` holds a byte. Mesa writes its cache from a thread of its
+    own, which may still hold an empty temporary file (NAME.tmp, removed once its write
+    fails) when a reply arrives; any other new file, or any byte, was stored."""
+    new = sorted(set(files_under(seen)) - set(before))
+    stored = [p for p in new if not p.endswith(".tmp") or size_of(seen / p) > 0]
+    assert stored == [], (before, new)
+
+
 def nonempty_files(d):
     return sorted(p for p in files_under(d) if (d / p).stat().st_size > 0)
 
@@ -153,9 +170,9 @@ def test_a_full_disk_under_the_mesa_shader_cache(serve, shadepipe_bin, tmp_path)
         assert r.blobs[0] == expected[i], f"scene {i} differs from the uncached render"
     (pid,) = children_of(s.proc.pid)
     assert s.call(request("again", FIRST)).header["stats"]["worker_pid"] == pid  # no crash
-    # Every store met ENOSPC (EFBIG): nothing was kept, not even a temporary file.
+    # Every store met ENOSPC (EFBIG): nothing was kept.
     if mode == "tmpfs":
-        assert files_under(seen) == before, (before, files_under(seen))
+        assert_nothing_stored(seen, before)
     else:
         assert nonempty_files(cache) == []
     s.signal(signal.SIGTERM)  # with --listen, the end of stdin does not end the service
@@ -198,7 +215,7 @@ def test_a_full_disk_under_the_shader_cache_directory(serve, shadepipe_bin, tmp_
         assert misses >= 1
         assert any("cannot store program binaries" in w and "No space left on device" in w
                    for w in warnings), warnings
-        assert files_under(seen) == before, (before, files_under(seen))
+        assert_nothing_stored(seen, before)
     else:
         assert nonempty_files(cache) == []
     # A fresh worker (killed while idle: nobody's request) finds nothing and still renders.
@@ -209,7 +226,7 @@ def test_a_full_disk_under_the_shader_cache_directory(serve, shadepipe_bin, tmp_
     assert r.header["stats"]["worker_pid"] != pid
     assert r.header["stats"]["shader_cache_hits"] == 0
     if mode == "tmpfs":
-        assert files_under(seen) == before
+        assert_nothing_stored(seen, before)
     s.signal(signal.SIGTERM)  # with --listen, the end of stdin does not end the service
     assert s.wait() == 0, s.stderr()
     print(f"\nfull disk simulated with {mode}; warnings: {sorted(set(warnings))}")
