@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cstdint>
 #include <cstdlib>
+#include <type_traits>
 
 #include "mesa_disk_cache.hpp"
 
@@ -162,11 +163,35 @@ void apply_shader_cache_environment(const CommonOptions& options) {
   make_mesa_disk_cache_safe();
 }
 
-std::vector<std::string> renderer_arguments(const CommonOptions& options) {
+std::vector<std::string> common_arguments(const CommonOptions& options) {
   std::vector<std::string> args;
+  auto add = [&args](const char* name, const auto& value) {
+    args.emplace_back(name);
+    if constexpr (std::is_convertible_v<decltype(value), std::string>)
+      args.emplace_back(value);
+    else
+      args.push_back(std::to_string(value));
+  };
+  if (options.reference)
+    add("--backend", std::string("reference"));
+  else if (options.context.backend != Backend::automatic)
+    add("--backend", std::string(to_string(options.context.backend)));
+  if (options.context.device != 0) add("--device", options.context.device);
+  if (!options.asset_root.empty()) add("--asset-root", options.asset_root);
+  const RequestLimits& l = options.limits;
+  add("--max-width", l.max_width);
+  add("--max-height", l.max_height);
+  add("--max-msaa", l.max_msaa);
+  add("--max-triangles", l.max_triangles);
+  add("--max-lights", l.max_lights);
+  add("--max-objects", l.max_objects);
+  add("--max-shader-bytes", l.max_shader_bytes);
+  add("--max-asset-bytes", l.max_asset_bytes);
+  add("--max-request-bytes", options.json.max_bytes);
+  add("--max-json-depth", options.json.max_depth);
   if (!options.shader_cache.empty())
-    args = {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
-            std::to_string(options.renderer.shader_cache_max_bytes >> 20)};
+    args.insert(args.end(), {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
+                             std::to_string(options.renderer.shader_cache_max_bytes >> 20)});
   switch (options.renderer.inline_lighting) {
     case InlineLighting::automatic:
       break;

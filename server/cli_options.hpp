@@ -44,8 +44,9 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
 /// reads them when it first initialises.
 void apply_shader_cache_environment(const CommonOptions& options);
 
-/// The command-line arguments that pass the renderer's options (--shader-cache,
-/// --shader-cache-max-mb, --inline-lighting) on to a child process.
-std::vector<std::string> renderer_arguments(const CommonOptions& options);
+/// The command-line arguments that pass every common option (context, assets, limits,
+/// shader cache, --inline-lighting) on to a child `shadepipe serve`, so that it renders as
+/// the parent would.
+std::vector<std::string> common_arguments(const CommonOptions& options);
 
 }  // namespace shadepipe::server

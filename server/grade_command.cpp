@@ -62,7 +62,8 @@ written next to it (SCENE.png, the student's render; SCENE.diff.png, the diff he
 OUT/summary.json and a table on stdout sum up; progress goes to stderr.
 
 The requests go to a child `shadepipe serve`, so a shader that never finishes costs a
-`timeout` verdict, not the grader.
+`timeout` verdict, not the grader. The context, asset, limit, shader cache and
+--inline-lighting options below are passed on to it.
 
 Options:
   -o, --output DIR      where results go (default: grading-results)
@@ -360,13 +361,7 @@ int run_grade(std::span<char*> args) {
       serve_args.push_back("--worker-memory-mb");
       serve_args.push_back(std::to_string(memory_mb));
     }
-    if (common.context.backend != Backend::automatic) {
-      serve_args.push_back("--backend");
-      serve_args.push_back(std::string(to_string(common.context.backend)));
-    }
-    serve_args.push_back("--max-shader-bytes");
-    serve_args.push_back(std::to_string(common.limits.max_shader_bytes));
-    for (std::string& arg : renderer_arguments(common)) serve_args.push_back(std::move(arg));
+    for (std::string& arg : common_arguments(common)) serve_args.push_back(std::move(arg));
     auto started = ServeChild::start(serve_args);
     if (!started) {
       std::fprintf(stderr, "shadepipe grade: %s\n", started.error().message.c_str());

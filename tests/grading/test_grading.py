@@ -77,3 +77,19 @@ def test_the_endless_loop_costs_only_timeouts(graded):
     assert summary["mode"] == "serve"
     assert [s["student"] for s in summary["students"]] == sorted(s["student"] for s in summary["students"])
     assert elapsed < 240
+
+
+def test_the_child_service_gets_the_graders_limits(shadepipe_bin, tmp_path):
+    """--max-width reaches the child serve: every 256-pixel scene is refused there with
+    limit_exceeded naming the field, instead of being rendered under serve's defaults."""
+    run = subprocess.run([shadepipe_bin, "grade", str(EXAMPLE / "assignment.json"),
+                          str(EXAMPLE / "submissions"), "-o", str(tmp_path), "--only", "correct",
+                          "--no-images", "-q", "--max-width", "128"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    result = json.loads((tmp_path / "correct" / "result.json").read_text())
+    assert result["scenes"]
+    for scene in result["scenes"]:
+        assert scene["verdict"] == "error", scene
+        assert scene["error"]["code"] == "limit_exceeded", scene
+        assert "/width" in json.dumps(scene["error"]), scene
