@@ -96,6 +96,10 @@ Result<CompareResult> compare_images(const Image& candidate, const Image& refere
                       "the images differ in size: " + std::to_string(candidate.width) + "x" +
                           std::to_string(candidate.height) + " against " +
                           std::to_string(reference.width) + "x" + std::to_string(reference.height));
+  if (candidate.width < 0 || candidate.height < 0)
+    return make_error(ErrorCode::invalid_request,
+                      "an image has a negative size: " + std::to_string(candidate.width) + "x" +
+                          std::to_string(candidate.height));
   const std::size_t n = std::size_t(candidate.width) * std::size_t(candidate.height);
   if (candidate.rgba.size() != n * 4 || reference.rgba.size() != n * 4)
     return make_error(ErrorCode::invalid_request, "an image's pixel data does not match its size");

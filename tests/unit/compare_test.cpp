@@ -163,6 +163,12 @@ TEST(Compare, RejectsMismatchedSizesAndBadOptions) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::invalid_request);
   EXPECT_NE(r.error().message.find("2x1 against 1x1"), std::string::npos);
+  // Negative sizes whose product would wrap to the buffer's size (-1 x -4 = 4 pixels).
+  Image odd{-1, -4, std::vector<std::uint8_t>(16, 0)};
+  r = compare_images(odd, odd);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::invalid_request);
+  EXPECT_NE(r.error().message.find("negative size: -1x-4"), std::string::npos);
   CompareOptions o;
   o.fail = -1;
   EXPECT_EQ(validate(o).error().path, "/fail");
