@@ -95,7 +95,13 @@ ProgramBinaryCache::ProgramBinaryCache(const gl::Api& gl, std::string dir, std::
   GLint count = 0;
   gl.GetIntegerv(GL_NUM_PROGRAM_BINARY_FORMATS, &count);
   (void)gl::drain_errors(gl);  // a GL 3.3 context without the extension: GL_INVALID_ENUM
-  if (count <= 0) return;
+  if (count <= 0) {
+    setup_warning_ =
+        "the shader cache stores nothing: this context offers no program binary format (Mesa "
+        "offers none while its own disk cache is disabled, e.g. by "
+        "MESA_SHADER_CACHE_DISABLE=true); shaders are compiled as usual";
+    return;
+  }
   formats_.assign(static_cast<std::size_t>(count), 0);
   gl.GetIntegerv(GL_PROGRAM_BINARY_FORMATS, formats_.data());
   std::error_code ec;

@@ -20,7 +20,7 @@
 // - the directory is bounded: when a store takes it past max_bytes, the oldest files (by
 //   modification time, which a hit refreshes) go until it holds 3/4 of max_bytes.
 // A context without binary formats (GL_NUM_PROGRAM_BINARY_FORMATS = 0; Mesa reports 0 when
-// its own disk cache is disabled) makes the whole cache a no-op.
+// its own disk cache is disabled) makes the whole cache a no-op, with one warning.
 #pragma once
 
 #include <cstdint>

@@ -136,3 +136,23 @@ def test_no_temporary_files_are_left_behind(serve, tmp_path):
     render_once(serve, cache, dict(SMALL, shading="flat"))
     names = [p.name for p in (cache / "programs").iterdir()]
     assert names and all(n.endswith(".bin") for n in names), names
+
+
+def test_a_context_without_binary_formats_says_the_cache_stores_nothing(serve, tmp_path):
+    """Mesa offers no program binary format while its own disk cache is disabled: the first
+    reply says so, the render is the same, and nothing is written."""
+    cache = tmp_path / "cache"
+    s = serve("--shader-cache", str(cache), env={"MESA_SHADER_CACHE_DISABLE": "true"})
+    s.send(request("r"))
+    s.send(request("again"))
+    s.close_stdin()
+    first, again = s.replies(2)
+    assert s.wait() == 0, s.stderr()
+    assert first.ok and again.ok
+    assert any("shader cache stores nothing" in w and "MESA_SHADER_CACHE_DISABLE" in w
+               for w in first.header.get("warnings", [])), first.header
+    assert "warnings" not in again.header  # once per worker
+    assert first.header["stats"]["shader_cache_misses"] == 0
+    assert programs(cache) == []
+    assert image_of(first) == image_of(render_once(serve, None))
+

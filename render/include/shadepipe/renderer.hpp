@@ -59,7 +59,7 @@ struct RendererOptions {
   /// written atomically, so processes may share the directory. A corrupt, truncated or
   /// foreign file is recompiled and replaced; a directory that cannot be written costs one
   /// warning (RenderOutput::warnings), never a render. A no-op on contexts without program
-  /// binary formats (Mesa has none when its own disk cache is disabled).
+  /// binary formats (Mesa has none when its own disk cache is disabled), also with a warning.
   std::string shader_cache_dir;
   /// The directory's bound: when a store takes it past this, the oldest files go until it
   /// holds 3/4 of it. A single program larger than half of it is not stored.
