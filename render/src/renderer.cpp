@@ -60,6 +60,8 @@ struct GpuMesh {
 struct Target {
   int width = 0, height = 0, samples = 0;
   bool is_float = false;
+  /// The multisampled buffer holds floats while the image is 8-bit (float_samples below).
+  bool float_samples = false;
   gl::Framebuffer draw_fbo;  // multisampled when samples > 1
   gl::Renderbuffer draw_color, draw_depth;
   gl::Framebuffer resolve_fbo;  // only when samples > 1
@@ -138,12 +140,17 @@ struct Renderer::Impl {
 
   Error gl_failure(const std::string& what) { return make_error(ErrorCode::gl_error, what); }
 
-  Status ensure_target(int w, int h, int samples, bool is_float) {
+  /// The framebuffer of a w x h image with `samples` samples (0 or 1: none). `is_float`:
+  /// float colour throughout (RenderOptions::float_output). `float_samples`: float samples
+  /// resolved into an 8-bit image, so that per-sample colours are rounded to 8 bits once,
+  /// after the resolve averages them, rather than once per sample and again after it.
+  Status ensure_target(int w, int h, int samples, bool is_float, bool float_samples) {
+    float_samples = float_samples && samples > 1 && !is_float;
     if (target.draw_fbo && target.width == w && target.height == h && target.samples == samples &&
-        target.is_float == is_float)
+        target.is_float == is_float && target.float_samples == float_samples)
       return Ok{};
     target = Target{};
-    const GLenum color_format = is_float ? GL_RGBA32F : GL_RGBA8;
+    const GLenum color_format = is_float || float_samples ? GL_RGBA32F : GL_RGBA8;
     const GLsizei s = samples > 1 ? samples : 0;
     auto storage = [&](gl::Renderbuffer& rb, GLenum format, GLsizei n) {
       rb = gl::Renderbuffer::create(gl);
@@ -167,7 +174,7 @@ struct Renderer::Impl {
     if (samples > 1) {
       target.resolve_fbo = gl::Framebuffer::create(gl);
       gl.BindFramebuffer(GL_FRAMEBUFFER, target.resolve_fbo.get());
-      storage(target.resolve_color, color_format, 0);
+      storage(target.resolve_color, is_float ? GL_RGBA32F : GL_RGBA8, 0);
       gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
                                  target.resolve_color.get());
       if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
@@ -183,6 +190,7 @@ struct Renderer::Impl {
     target.height = h;
     target.samples = samples;
     target.is_float = is_float;
+    target.float_samples = float_samples;
     return Ok{};
   }
 
@@ -553,6 +561,22 @@ struct Renderer::Impl {
     return Ok{};
   }
 
+  /// Whether the scene's draws shade every sample of a pixel apart (exact spheres under
+  /// MSAA) and come from the built-in shaders only. Such a frame renders into float samples:
+  /// with 8-bit samples each would be rounded before the resolve averages them, and the
+  /// average rounded again (3x the mean error of one rounding, BENCHMARKS.md). Custom
+  /// shaders keep 8-bit samples, which clamp what they write as an 8-bit image would.
+  static bool shades_per_sample(const Scene& scene) {
+    if (scene.msaa <= 1 || scene.shaders) return false;
+    bool exact = false;
+    for (const Object& o : scene.objects) {
+      if (o.shaders) return false;
+      const auto* sphere = std::get_if<SphereMesh>(&o.mesh);
+      exact = exact || (sphere != nullptr && sphere->exact);
+    }
+    return exact;
+  }
+
   /// The shaders an object is drawn with, when they are not the built-in model's.
   static const CustomShaders* custom_shaders(const detail::EyeObject& o, const Scene& scene) {
     if (o.object->shaders) return &*o.object->shaders;
@@ -666,7 +690,9 @@ struct Renderer::Impl {
 
     if (std::string e = gl::drain_errors(gl); !e.empty())
       return gl_failure("GL errors were pending before the render: " + e);
-    if (auto s = ensure_target(scene.width, scene.height, scene.msaa, options.float_output); !s)
+    if (auto s = ensure_target(scene.width, scene.height, scene.msaa, options.float_output,
+                               shades_per_sample(scene));
+        !s)
       return s.error();
 
     const auto t_draw0 = Clock::now();

@@ -3,6 +3,8 @@
 // by a few levels inside.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <shadepipe/reference.hpp>
 #include <shadepipe/renderer.hpp>
 
@@ -78,6 +80,40 @@ TEST(ExactSphere, MsaaAntialiasesTheSilhouettePerSample) {
       if (a[0] != b[0] && (a[0] == 0 || b[0] == 0 || std::abs(a[0] - b[0]) > 8)) ++partial;
     }
   EXPECT_GT(partial, 100u);
+}
+
+/// Mean absolute difference in 8-bit levels over the RGB channels.
+double mean_levels(const Image& a, const Image& b) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 3 < a.rgba.size() && i + 3 < b.rgba.size(); i += 4)
+    for (int c = 0; c < 3; ++c, ++n) sum += std::abs(a.rgba[i + c] - b.rgba[i + c]);
+  return n ? sum / double(n) : 0.0;
+}
+
+TEST(ExactSphere, MsaaSamplesAreRoundedOnceAfterTheResolve) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  if (ctx->max_samples() < 4) GTEST_SKIP() << "context has fewer than 4 samples";
+  Renderer renderer(*ctx);
+  Scene scene = sphere_scene(true);
+  scene.width = scene.height = 256;
+  scene.msaa = 4;
+  ReferenceOptions truth_options;
+  truth_options.supersample = 4;
+  auto truth = render_reference(scene, truth_options);
+  ASSERT_TRUE(truth) << truth.error().message;
+  const Image expected = quantize(truth.value());
+  auto eight_bit = renderer.render(scene);
+  auto floats = renderer.render(scene, RenderOptions{.float_output = true});
+  ASSERT_TRUE(eight_bit && floats);
+  // Each sample is shaded apart; stored as 8 bits and averaged, then rounded again, the
+  // image had 3x the mean error of a single rounding (0.051 against 0.015 levels at
+  // 512x512, BENCHMARKS.md). Float samples round once: the 8-bit image is as close to the
+  // truth as the float one quantised (0.033 levels at 256x256), and well under the old error.
+  const double e8 = mean_levels(eight_bit->image, expected);
+  const double ef = mean_levels(floats->image, expected);
+  EXPECT_LE(e8, ef * 1.05 + 0.002) << "8-bit " << e8 << " levels, float " << ef;
+  EXPECT_LT(e8, 0.05) << "8-bit " << e8 << " levels";  // 0.090 with 8-bit samples, 256x256
 }
 
 }  // namespace
