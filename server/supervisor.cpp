@@ -727,13 +727,31 @@ struct Supervisor::State {
   void reap() {
     for (;;) {
       int status = 0;
-      const pid_t child = ::waitpid(-1, &status, WNOHANG);
+      const pid_t child = ::waitpid(-1, &status, WNOHANG | WUNTRACED);
       if (child <= 0) return;
       auto it = workers.find(child);
       if (it == workers.end()) continue;
+      if (WIFSTOPPED(status)) {
+        on_worker_stop(it->second, WSTOPSIG(status));
+        continue;
+      }
       on_worker_exit(it->second, status);
       workers.erase(it);
     }
+  }
+
+  /// A worker stopped by a signal (SIGSTOP, SIGTSTP...) serves nobody until someone sends
+  /// it SIGCONT. One that holds no request it has read is replaced at once, so the next
+  /// request does not wait out --timeout-ms on it (a request it had not read yet goes to the
+  /// next worker). One in the middle of a render keeps its deadline: the render may go on.
+  void on_worker_stop(Worker& w, int sig) {
+    if (w.phase == Worker::Phase::stopping || (w.job && w.started)) return;
+    log("render worker %d was stopped by %s while %s; killed it, a new one starts",
+        static_cast<int>(w.pid), signal_name(sig).c_str(),
+        w.phase == Worker::Phase::starting ? "starting" : "idle");
+    ::kill(w.pid, SIGKILL);
+    w.phase = Worker::Phase::stopping;
+    w.stopped_by_us = true;
   }
 
   void on_worker_exit(Worker& w, int status) {

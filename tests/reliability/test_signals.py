@@ -7,8 +7,9 @@ between two pipelined requests. After each fault:
 - no frame is torn: every reply validates against the reply schema and every PNG decodes
   whole (chunk CRCs, zlib stream, size);
 - only the request the worker held can fail, with the fault's code (worker_crashed for a
-  kill, timeout for a stop: the deadline of --timeout-ms finds the stopped worker), and at
-  most one request per fault;
+  kill, timeout for a stop: the deadline of --timeout-ms finds a worker stopped mid-render;
+  one stopped while idle, starting or before reading its request is replaced at once), and
+  at most one request per fault;
 - the service answers within 2 s of the fault and of every reply after it (the contract
   bound of issue 8), and the next request after the round is served.
 
@@ -142,8 +143,8 @@ def test_sigkill_and_sigstop_at_random_phases(serve):
             replies.append(rd.reply())
         if timer:
             timer.join()  # a fault that came after the last reply still precedes the probe
-        # The next request: answered within the bound too. A stopped worker that was idle
-        # when the batch ended is found by this request's deadline (then one more).
+        # The next request: answered within the bound too. A stop that lands after the
+        # worker has started rendering this request costs it a timeout (then one more).
         s.send(request(f"p{rnd}"))
         probes = [rd.reply()]
         if probes[0].code == "timeout" and sig == signal.SIGSTOP:
@@ -178,5 +179,24 @@ def test_sigkill_and_sigstop_at_random_phases(serve):
           f"worst gap {worst_gap:.2f} s, a render {render_s * 1000:.0f} ms")
     for key, n in sorted(outcomes.items()):
         print(f"  {key[0]:<8} {key[1]:<9} {key[2]:<15} {n}")
+    s.close_stdin()
+    assert s.wait() == 0, s.stderr()
+
+
+def test_a_worker_stopped_while_idle_is_replaced_before_the_next_request(serve):
+    """SIGSTOP (or SIGTSTP) on an idle worker: the supervisor sees the stop, replaces the
+    worker, and the next request is served by the new one; it does not wait out --timeout-ms
+    (60 s here, far above the 2 s of new_child) on the stopped one."""
+    s = serve("--workers", "1", "--timeout-ms", "60000", "--quiet")
+    assert s.call(request("warm")).ok
+    for sig in (signal.SIGSTOP, signal.SIGTSTP):
+        (pid,) = [w["pid"] for w in s.info()["workers"]]
+        os.kill(pid, sig)
+        new = new_child(s.proc.pid, pid)
+        t0 = time.monotonic()
+        r = s.call(request(f"after-{sig.name}"))
+        assert r.ok, r.header
+        assert r.header["stats"]["worker_pid"] == new != pid
+        assert time.monotonic() - t0 < GAP_S
     s.close_stdin()
     assert s.wait() == 0, s.stderr()
