@@ -163,6 +163,29 @@ void apply_shader_cache_environment(const CommonOptions& options) {
   make_mesa_disk_cache_safe();
 }
 
+namespace {
+
+const char* inline_lighting_name(InlineLighting v) {
+  switch (v) {
+    case InlineLighting::always:
+      return "always";
+    case InlineLighting::never:
+      return "never";
+    case InlineLighting::automatic:
+      break;
+  }
+  return "auto";
+}
+
+}  // namespace
+
+nlohmann::ordered_json renderer_json(const CommonOptions& options) {
+  using ojson = nlohmann::ordered_json;
+  return {{"inline_lighting", inline_lighting_name(options.renderer.inline_lighting)},
+          {"shader_cache",
+           options.shader_cache.empty() ? ojson(nullptr) : ojson(options.shader_cache)}};
+}
+
 std::vector<std::string> common_arguments(const CommonOptions& options) {
   std::vector<std::string> args;
   auto add = [&args](const char* name, const auto& value) {
@@ -192,16 +215,7 @@ std::vector<std::string> common_arguments(const CommonOptions& options) {
   if (!options.shader_cache.empty())
     args.insert(args.end(), {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
                              std::to_string(options.renderer.shader_cache_max_bytes >> 20)});
-  switch (options.renderer.inline_lighting) {
-    case InlineLighting::automatic:
-      break;
-    case InlineLighting::always:
-      args.insert(args.end(), {"--inline-lighting", "always"});
-      break;
-    case InlineLighting::never:
-      args.insert(args.end(), {"--inline-lighting", "never"});
-      break;
-  }
+  add("--inline-lighting", std::string(inline_lighting_name(options.renderer.inline_lighting)));
   return args;
 }
 

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include <shadepipe/context.hpp>
 #include <shadepipe/renderer.hpp>
 
@@ -43,6 +45,10 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
 /// them. Call once, before any GL context of the process (or of its children) exists: Mesa
 /// reads them when it first initialises.
 void apply_shader_cache_environment(const CommonOptions& options);
+
+/// {"inline_lighting": "auto"|"always"|"never", "shader_cache": DIR or null}: what `info`
+/// reports of the renderer options.
+nlohmann::ordered_json renderer_json(const CommonOptions& options);
 
 /// The command-line arguments that pass every common option (context, assets, limits,
 /// shader cache, --inline-lighting) on to a child `shadepipe serve`, so that it renders as

@@ -74,8 +74,11 @@ int run_info(std::span<char*> args) {
                    {"max_triangles", l.max_triangles},
                    {"max_lights", l.max_lights},
                    {"max_objects", l.max_objects},
+                   {"max_shader_bytes", l.max_shader_bytes},
+                   {"max_asset_bytes", l.max_asset_bytes},
                    {"max_request_bytes", common.json.max_bytes},
                    {"max_json_depth", common.json.max_depth}};
+  out["renderer"] = renderer_json(common);
   std::printf("%s\n", out.dump(2).c_str());
   return kExitOk;
 }

@@ -442,6 +442,7 @@ struct Supervisor::State {
                         {"timeout_ms", options.timeout_ms},
                         {"max_requests", options.max_requests},
                         {"worker_memory_mb", options.worker_memory_mb}};
+    fields["renderer"] = renderer_json(options.common);
     ojson list = ojson::array();
     for (const auto& [worker_pid, w] : workers) {
       if (w.phase == Worker::Phase::stopping) continue;

@@ -32,6 +32,14 @@ def test_each_choice_says_which_path_drew(serve):
     assert one_reply(serve, LARGE).header["stats"]["inlined_draws"] == 1  # auto, 2^21
 
 
+def test_info_reports_the_choice(serve):
+    for args, want in (((), "auto"), (("--inline-lighting", "never"), "never")):
+        s = serve(*args)
+        assert s.info()["renderer"] == {"inline_lighting": want, "shader_cache": None}
+        s.close_stdin()
+        assert s.wait() == 0, s.stderr()
+
+
 def test_both_paths_draw_the_same_image_to_one_level(serve, shadepipe_bin, tmp_path):
     paths = []
     for choice in ("never", "always"):
