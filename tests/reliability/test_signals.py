@@ -184,17 +184,19 @@ def test_sigkill_and_sigstop_at_random_phases(serve):
 
 
 def test_a_worker_stopped_while_idle_is_replaced_before_the_next_request(serve):
-    """SIGSTOP (or SIGTSTP) on an idle worker: the supervisor sees the stop, replaces the
-    worker, and the next request is served by the new one; it does not wait out --timeout-ms
-    (60 s here, far above the 2 s of new_child) on the stopped one."""
+    """SIGSTOP on an idle worker, twice: the supervisor sees the stop, replaces the worker,
+    and the next request is served by the new one; it does not wait out --timeout-ms (60 s
+    here, far above the 2 s of new_child) on the stopped one. (SIGTSTP is handled the same
+    way, but the kernel discards it for a process group left orphaned, as a test run from a
+    background job can be, so only SIGSTOP stops a worker whatever runs the tests.)"""
     s = serve("--workers", "1", "--timeout-ms", "60000", "--quiet")
     assert s.call(request("warm")).ok
-    for sig in (signal.SIGSTOP, signal.SIGTSTP):
+    for sig in (signal.SIGSTOP, signal.SIGSTOP):
         (pid,) = [w["pid"] for w in s.info()["workers"]]
         os.kill(pid, sig)
         new = new_child(s.proc.pid, pid)
         t0 = time.monotonic()
-        r = s.call(request(f"after-{sig.name}"))
+        r = s.call(request(f"after-{new}"))
         assert r.ok, r.header
         assert r.header["stats"]["worker_pid"] == new != pid
         assert time.monotonic() - t0 < GAP_S
