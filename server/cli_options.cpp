@@ -23,9 +23,9 @@ const char* const kCommonOptionsHelp =
   --shader-cache-max-mb N  bound of each of the two caches (default 64)
   --inline-lighting WHEN  compile the material and lights of built-in shaders in as
                       constants: auto (default: per-fragment draws when width x height x
-                      lights >= 2^21 per distinct material), always, or never. Compiled
-                      in, a many-light phong draw costs about half; each new set of
-                      values costs a compile
+                      lights >= 2^21 per distinct material, up to 8 materials), always,
+                      or never. Compiled in, a many-light phong draw costs about half;
+                      each new set of values costs a compile
 Assets:
   --asset-root DIR    glTF file references ({"gltf": {"file": PATH}} and the external
                       URIs of glTF assets) resolve beneath DIR only (no `..`, absolute

@@ -76,8 +76,11 @@ constexpr std::size_t kMaxCachedMeshes = 256;
 /// lights makes many. Past this bound they are dropped (the uniform variants stay).
 constexpr std::size_t kMaxInlinedPrograms = 64;
 /// InlineLighting::automatic: the least width x height x lights of a per-fragment draw
-/// whose lighting is compiled in.
+/// whose lighting is compiled in, per program the frame needs that way ...
 constexpr std::uint64_t kInlineWork = std::uint64_t{1} << 21;
+/// ... and the most such programs in one frame (each costs a compile; a frame of many
+/// materials keeps uniforms however large it is).
+constexpr std::size_t kMaxAutoInlinedPrograms = 8;
 /// Custom programs are keyed by their whole sources; a grader sends many different ones.
 constexpr std::size_t kMaxCachedCustomPrograms = 64;
 
@@ -473,8 +476,9 @@ struct Renderer::Impl {
   /// Whether this frame's built-in draws get their lighting compiled in: sets
   /// inlined_lights to the frame's light constants, or to nullopt for uniforms. `automatic`
   /// asks for 2^21 of width x height x lights per program the frame needs with constants
-  /// (one per distinct material and variant among its per-fragment objects), so that a
-  /// scene of many materials is not worth as many compiles as it has materials.
+  /// (one per distinct material and variant among its per-fragment objects), and for at
+  /// most 8 of them, so that a scene of many materials is not worth as many compiles as it
+  /// has materials.
   void plan_inlining(const detail::Frame& frame, const Scene& scene) {
     inlined_lights.reset();
     if (inline_lighting == InlineLighting::never) return;
@@ -487,7 +491,9 @@ struct Renderer::Impl {
       }
       const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
                                  std::max<std::uint64_t>(frame.lights.size(), 1);
-      if (programs_needed.empty() || work < kInlineWork * programs_needed.size()) return;
+      if (programs_needed.empty() || programs_needed.size() > kMaxAutoInlinedPrograms ||
+          work < kInlineWork * programs_needed.size())
+        return;
     }
     inlined_lights = detail::light_constants(frame.lights);
   }

@@ -200,6 +200,29 @@ TEST(InlineLighting, AutomaticAsksForTheWorkOnceForEveryProgram) {
     EXPECT_EQ(out->stats.inlined_draws, c.inlined)
         << c.lights << " lights, " << (c.same_material ? "one material" : "two materials");
   }
+  // Nine materials: more programs than `auto` compiles for one frame (8), although
+  // 2048x2048 with 8 lights is work enough for 16.
+  Scene many = all_lights_scene(2048);
+  for (int i = 0; i < 9; ++i) {
+    Material m = many.materials["default"];
+    m.diffuse = {0.1 * i, 0.5, 0.3, 1.0};
+    const std::string name = "m" + std::to_string(i);
+    many.materials[name] = m;
+    Object o = many.objects[0];
+    o.name = name;
+    o.material = name;
+    o.model = compose_transform({-1.6 + 0.4 * i, 0.0, 0.0}, {0, 1, 0}, 0, {0.15, 0.15, 0.15});
+    many.objects.push_back(o);
+  }
+  many.objects.erase(many.objects.begin());
+  auto capped = renderer.render(many);
+  ASSERT_TRUE(capped) << capped.error().message;
+  EXPECT_EQ(capped->stats.inlined_draws, 0);
+  many.objects.pop_back();  // eight materials: inlined
+  auto eight = renderer.render(many);
+  ASSERT_TRUE(eight) << eight.error().message;
+  EXPECT_EQ(eight->stats.inlined_draws, 8);
+
   // A second object with its own shaders needs no built-in program.
   Scene scene = two_spheres(2, false);
   CustomShaders white;

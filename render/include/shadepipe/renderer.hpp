@@ -44,8 +44,8 @@ enum class InlineLighting {
   /// Compiled in where the shading work outweighs the compiles: the per-fragment (phong or
   /// exact sphere) draws of a frame whose width x height x lights is at least 2^21
   /// (1024x1024 with two lights, 512x512 with eight) times the number of programs that
-  /// needs (one per distinct material among those objects). Deterministic: the same request
-  /// always takes the same path.
+  /// needs (one per distinct material among those objects), and that needs at most 8.
+  /// Deterministic: the same request always takes the same path.
   automatic,
   always,  ///< every built-in draw (per fragment or per vertex)
   never,   ///< uniforms only: one program per feature key, whatever the values
