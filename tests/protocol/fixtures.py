@@ -34,3 +34,16 @@ def serve():
     yield start
     for s in started:
         s.kill()
+
+
+def one_reply(serve, scene=None, *args):
+    """One render request (wire.SMALL unless a scene is given) on a fresh `shadepipe serve
+    ARGS...`, which must answer it and exit 0 at the end of stdin; returns the reply."""
+    s = serve(*args)
+    s.send(wire.request("r", scene))
+    s.close_stdin()
+    (r,) = s.replies(1)
+    assert s.wait() == 0, s.stderr()
+    assert r.ok, r.header
+    return r
+

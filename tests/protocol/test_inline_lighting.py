@@ -1,26 +1,17 @@
 """`--inline-lighting` through the real executable: the reply's `stats.inlined_draws` says
 which path drew (constants for `always`, uniforms for `never`, and `auto` by the size of the
-work), the two paths give images within one level of each other, and a bad value is a command-line
-error naming the flag."""
+work), `info` reports the choice, the two paths give images within one level of each other,
+and a bad value is a command-line error naming the flag."""
 
 import subprocess
 
-from wire import SMALL, image_of, request
+from fixtures import one_reply
+from wire import SMALL, image_of
 
 # 2^21 of width x height x lights: `auto` compiles the lighting in.
 LARGE = {"width": 1024, "height": 1024,
          "lights": [{"position": [2, 2, 2, 1]}, {"position": [-2, 2, 2, 1]}],
          "objects": [{"mesh": {"primitive": "sphere", "slices": 16, "stacks": 8}}]}
-
-
-def one_reply(serve, scene, *args):
-    s = serve(*args)
-    s.send(request("r", scene))
-    s.close_stdin()
-    (r,) = s.replies(1)
-    assert s.wait() == 0, s.stderr()
-    assert r.ok, r.header
-    return r
 
 
 def test_each_choice_says_which_path_drew(serve):

@@ -16,6 +16,7 @@ import zlib
 import pytest
 
 import wire
+from fixtures import one_reply
 from wire import SMALL, image_of, request
 
 HEADER = 64  # magic 8, version 4, format 4, binary length 8, notes length 4, CRC 4, key 32
@@ -24,13 +25,7 @@ HEADER = 64  # magic 8, version 4, format 4, binary length 8, notes length 4, CR
 def render_once(serve, cache, scene=None):
     """One request on a fresh service; returns its reply."""
     args = ["--shader-cache", str(cache)] if cache is not None else []
-    s = serve(*args)
-    s.send(request("r", scene))
-    s.close_stdin()
-    (r,) = s.replies(1)
-    assert s.wait() == 0, s.stderr()
-    assert r.ok, r.header
-    return r
+    return one_reply(serve, scene, *args)
 
 
 def programs(cache: pathlib.Path):
