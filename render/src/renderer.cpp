@@ -483,14 +483,15 @@ struct Renderer::Impl {
     inlined_lights.reset();
     if (inline_lighting == InlineLighting::never) return;
     if (inline_lighting == InlineLighting::automatic) {
+      const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
+                                 std::max<std::uint64_t>(frame.lights.size(), 1);
+      if (work < kInlineWork) return;  // not even one program's worth: most requests
       std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
       for (const detail::EyeObject& o : frame.objects) {
         if (custom_shaders(o, scene) != nullptr) continue;
         detail::FeatureKey key = key_for(o, frame, scene);
         if (key.shading == Shading::phong) programs_needed.emplace(std::move(key), o.material);
       }
-      const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
-                                 std::max<std::uint64_t>(frame.lights.size(), 1);
       if (programs_needed.empty() || programs_needed.size() > kMaxAutoInlinedPrograms ||
           work < kInlineWork * programs_needed.size())
         return;
