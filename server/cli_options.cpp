@@ -26,6 +26,10 @@ const char* const kCommonOptionsHelp =
                       lights >= 2^21 per distinct material, up to 8 materials), always,
                       or never. Compiled in, a many-light phong draw costs about half;
                       each new set of values costs a compile
+  --cull-hidden WHEN  leave out the triangles of closed primitives (tessellated spheres,
+                      cubes, tori) that are surely hidden behind their own near side:
+                      auto (default) or never. The image is the same; a sphere draws in
+                      about half the time
 Assets:
   --asset-root DIR    glTF file references ({"gltf": {"file": PATH}} and the external
                       URIs of glTF assets) resolve beneath DIR only (no `..`, absolute
@@ -132,6 +136,17 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
       error = "--inline-lighting needs auto, always or never, got \"" + std::string(*v) + "\"";
     return true;
   }
+  if (name == "--cull-hidden") {
+    auto v = value();
+    if (!v) return true;
+    if (*v == "auto")
+      options.renderer.cull_hidden = HiddenFaces::automatic;
+    else if (*v == "never")
+      options.renderer.cull_hidden = HiddenFaces::never;
+    else
+      error = "--cull-hidden needs auto or never, got \"" + std::string(*v) + "\"";
+    return true;
+  }
   if (name == "--shader-cache-max-mb") {
     int mb = 0;
     positive(mb);
@@ -182,6 +197,7 @@ const char* inline_lighting_name(InlineLighting v) {
 nlohmann::ordered_json renderer_json(const CommonOptions& options) {
   using ojson = nlohmann::ordered_json;
   return {{"inline_lighting", inline_lighting_name(options.renderer.inline_lighting)},
+          {"cull_hidden", options.renderer.cull_hidden == HiddenFaces::never ? "never" : "auto"},
           {"shader_cache",
            options.shader_cache.empty() ? ojson(nullptr) : ojson(options.shader_cache)}};
 }
@@ -216,6 +232,8 @@ std::vector<std::string> common_arguments(const CommonOptions& options) {
     args.insert(args.end(), {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
                              std::to_string(options.renderer.shader_cache_max_bytes >> 20)});
   add("--inline-lighting", std::string(inline_lighting_name(options.renderer.inline_lighting)));
+  add("--cull-hidden",
+      std::string(options.renderer.cull_hidden == HiddenFaces::never ? "never" : "auto"));
   return args;
 }
 

@@ -26,8 +26,8 @@ struct CommonOptions {
   JsonLimits json;
   /// --asset-root: where glTF file references resolve; empty refuses them (asset_denied).
   std::string asset_root;
-  /// --shader-cache DIR (its programs/ subdirectory), --shader-cache-max-mb and
-  /// --inline-lighting.
+  /// --shader-cache DIR (its programs/ subdirectory), --shader-cache-max-mb,
+  /// --inline-lighting and --cull-hidden.
   RendererOptions renderer;
   std::string shader_cache;  ///< DIR as given; empty: no shader cache
 };
@@ -46,13 +46,13 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
 /// reads them when it first initialises.
 void apply_shader_cache_environment(const CommonOptions& options);
 
-/// {"inline_lighting": "auto"|"always"|"never", "shader_cache": DIR or null}: what `info`
-/// reports of the renderer options.
+/// {"inline_lighting": "auto"|"always"|"never", "cull_hidden": "auto"|"never",
+/// "shader_cache": DIR or null}: what `info` reports of the renderer options.
 nlohmann::ordered_json renderer_json(const CommonOptions& options);
 
 /// The command-line arguments that pass every common option (context, assets, limits,
-/// shader cache, --inline-lighting) on to a child `shadepipe serve`, so that it renders as
-/// the parent would.
+/// shader cache, --inline-lighting, --cull-hidden) on to a child `shadepipe serve`, so that
+/// it renders as the parent would.
 std::vector<std::string> common_arguments(const CommonOptions& options);
 
 }  // namespace shadepipe::server

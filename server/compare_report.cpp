@@ -125,6 +125,7 @@ RenderResult combined_stats(const CompareOutcome& o) {
   a.mesh_misses += b.mesh_misses;
   a.triangles += b.triangles;
   a.inlined_draws += b.inlined_draws;
+  a.hidden_triangles += b.hidden_triangles;
   r.encode_ms += o.reference.encode_ms;
   return r;
 }

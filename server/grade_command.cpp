@@ -62,8 +62,8 @@ written next to it (SCENE.png, the student's render; SCENE.diff.png, the diff he
 OUT/summary.json and a table on stdout sum up; progress goes to stderr.
 
 The requests go to a child `shadepipe serve`, so a shader that never finishes costs a
-`timeout` verdict, not the grader. The context, asset, limit, shader cache and
---inline-lighting options below are passed on to it.
+`timeout` verdict, not the grader. The context, asset, limit, shader cache,
+--inline-lighting and --cull-hidden options below are passed on to it.
 
 Options:
   -o, --output DIR      where results go (default: grading-results)

@@ -141,11 +141,12 @@ int run_render(std::span<char*> args) {
     std::fprintf(stderr,
                  "stats: scene %.2f ms, compile %.2f ms, upload %.2f ms, draw %.2f ms, readback "
                  "%.2f ms, encode %.2f ms; shaders %d hit / %d miss, shader cache %d hit / %d "
-                 "miss, meshes %d hit / %d miss, %llu triangles, %d draws with inlined lighting\n",
+                 "miss, meshes %d hit / %d miss, %llu triangles (%llu hidden, not drawn), %d draws "
+                 "with inlined lighting\n",
                  s.scene_ms, s.compile_ms, s.upload_ms, s.draw_ms, s.readback_ms, result->encode_ms,
                  s.shader_hits, s.shader_misses, s.shader_cache_hits, s.shader_cache_misses,
                  s.mesh_hits, s.mesh_misses, static_cast<unsigned long long>(s.triangles),
-                 s.inlined_draws);
+                 static_cast<unsigned long long>(s.hidden_triangles), s.inlined_draws);
   }
   return kExitOk;
 }

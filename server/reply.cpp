@@ -121,6 +121,7 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
     sum.mesh_misses += s.mesh_misses;
     sum.triangles += s.triangles;
     sum.inlined_draws += s.inlined_draws;
+    sum.hidden_triangles += s.hidden_triangles;
     encode_ms += r->encode_ms;
   }
   return {{"parse_ms", parse_ms},
@@ -138,6 +139,7 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
           {"mesh_misses", sum.mesh_misses},
           {"triangles", sum.triangles},
           {"inlined_draws", sum.inlined_draws},
+          {"hidden_triangles", sum.hidden_triangles},
           {"worker_pid", worker_pid}};
 }
 
@@ -158,7 +160,7 @@ Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage
   stats["total_ms"] = ms(timings.total_ms);
   for (const char* key :
        {"shader_hits", "shader_misses", "shader_cache_hits", "shader_cache_misses", "mesh_hits",
-        "mesh_misses", "triangles", "inlined_draws", "worker_pid"}) {
+        "mesh_misses", "triangles", "inlined_draws", "hidden_triangles", "worker_pid"}) {
     stats[key] = worker.value(key, 0);
   }
 

@@ -145,6 +145,11 @@ Result<MeshData> build(const SphereMesh& s) {
       if (i != s.stacks - 1) mesh.indices.insert(mesh.indices.end(), {a, b, c});  // not at -y
     }
   }
+  // The poles are one point each; the last column is the first one again (the seam).
+  mesh.same_position.reserve(cols * rings);
+  for (int i = 0; i <= s.stacks; ++i)
+    for (int j = 0; j <= s.slices; ++j)
+      mesh.same_position.push_back(i == 0 || i == s.stacks || j == s.slices ? v(i, 0) : v(i, j));
   return mesh;
 }
 
@@ -168,6 +173,12 @@ Result<MeshData> build(const CubeMesh& cube) {
       mesh.normals.push_back(f.n);
     }
     push_quad(mesh.indices, base, base + 1, base + 2, base + 3);
+  }
+  // Each corner of the cube is a corner of three faces.
+  for (std::uint32_t i = 0; i < mesh.positions.size(); ++i) {
+    std::uint32_t first = 0;
+    while (mesh.positions[first] != mesh.positions[i]) ++first;
+    mesh.same_position.push_back(first);
   }
   return mesh;
 }
@@ -230,6 +241,11 @@ Result<MeshData> build(const TorusMesh& t) {
   for (int i = 0; i < t.slices; ++i)
     for (int j = 0; j < t.stacks; ++j)
       push_quad(mesh.indices, v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
+  // The last ring and the last column around the tube are the first ones again.
+  mesh.same_position.reserve(cols * rings);
+  for (int i = 0; i <= t.slices; ++i)
+    for (int j = 0; j <= t.stacks; ++j)
+      mesh.same_position.push_back(v(i == t.slices ? 0 : i, j == t.stacks ? 0 : j));
   return mesh;
 }
 

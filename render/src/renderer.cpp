@@ -22,6 +22,7 @@
 #include "frame.hpp"
 #include "gl/gl_api.hpp"
 #include "gl/handles.hpp"
+#include "hidden_faces.hpp"
 #include "inline_lighting.hpp"
 #include "program_cache.hpp"
 #include "shader_sources.hpp"
@@ -55,6 +56,14 @@ struct GpuMesh {
   GLsizei count = 0;
   std::uint64_t triangles = 0;
   GLint fed_position = -1, fed_normal = -1;  ///< custom layout: the locations enabled now
+  /// A closed primitive drawn with the built-in layouts: its surface for finding hidden back
+  /// faces (hidden_faces.hpp), and the visible triangles of the last view it was drawn in,
+  /// kept for the next frame with the same view.
+  std::optional<detail::CullMesh> closed;
+  gl::Buffer visible_indices;
+  GLsizei visible_count = 0;  ///< -1: that view allows no culling
+  std::uint64_t hidden = 0;
+  std::vector<float> visible_view;  ///< model_view, projection, width, height of that view
 };
 
 struct Target {
@@ -105,6 +114,7 @@ struct Renderer::Impl {
   std::map<detail::FeatureKey, ProgramEntry> programs;
   std::size_t inlined_programs = 0;  ///< of `programs`, those with compiled-in lighting
   InlineLighting inline_lighting;
+  HiddenFaces cull_hidden;
   /// The light constants of the frame in progress when its draws compile their lighting
   /// in (plan_inlining), else nullopt.
   std::optional<std::string> inlined_lights;
@@ -126,6 +136,7 @@ struct Renderer::Impl {
       : context(&c),
         gl(c.impl().gl),
         inline_lighting(options.inline_lighting),
+        cull_hidden(options.cull_hidden),
         binary_cache(c.impl().gl, options.shader_cache_dir, options.shader_cache_max_bytes) {
     if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir = dir;
     // "4.50", "4.50 (Compatibility Profile) Mesa ...": the leading major.minor.
@@ -299,7 +310,7 @@ struct Renderer::Impl {
     const auto t_build = Clock::now();
     auto built = build_mesh(source);
     if (!built) return built.error();
-    const MeshData& m = built.value();
+    MeshData& m = built.value();
     stats.scene_ms += ms_since(t_build);
 
     const auto t0 = Clock::now();
@@ -343,6 +354,8 @@ struct Renderer::Impl {
     if (meshes.size() >= kMaxCachedMeshes) meshes.clear();
     GpuMesh g;
     g.triangles = m.triangle_count();
+    const bool closed = layout != MeshLayout::custom && cull_hidden != HiddenFaces::never &&
+                        !m.same_position.empty();
     g.vao = gl::VertexArray::create(gl);
     gl.BindVertexArray(g.vao.get());
     g.vertices = gl::Buffer::create(gl);
@@ -365,6 +378,20 @@ struct Renderer::Impl {
       g.count = static_cast<GLsizei>(m.indices.size());
     } else {
       g.count = static_cast<GLsizei>(vertices.size() / 9);
+    }
+    if (closed) {  // the positions exactly as uploaded; the mesh is not needed again
+      detail::CullMesh& c = g.closed.emplace();
+      if (flat) {
+        c.vertices.reserve(m.positions.size() * 3);
+        for (const glm::dvec3& p : m.positions)
+          for (int k = 0; k < 3; ++k) c.vertices.push_back(static_cast<float>(p[k]));
+      } else {
+        c.vertices = std::move(vertices);
+        c.stride = 6;
+      }
+      c.same_position = std::move(m.same_position);
+      c.indices = std::move(m.indices);
+      c.deindexed = flat;
     }
     gl.BindVertexArray(0);
     if (std::string e = gl::drain_errors(gl); !e.empty())
@@ -591,6 +618,41 @@ struct Renderer::Impl {
     return nullptr;
   }
 
+  /// Draws the triangles of a closed mesh that are not surely hidden in this view, when the
+  /// view allows leaving any out (hidden_faces.hpp); false: draw the whole mesh.
+  bool draw_visible(const detail::EyeObject& o, const detail::Frame& frame, const Scene& scene,
+                    GpuMesh& g, RenderStats& stats) {
+    std::vector<float> view;
+    view.reserve(34);
+    for (int i = 0; i < 16; ++i) view.push_back(static_cast<float>(o.model_view[i / 4][i % 4]));
+    for (int i = 0; i < 16; ++i) view.push_back(static_cast<float>(frame.projection[i / 4][i % 4]));
+    view.push_back(static_cast<float>(scene.width));
+    view.push_back(static_cast<float>(scene.height));
+    if (view != g.visible_view) {
+      g.visible_view = std::move(view);
+      auto indices = detail::visible_triangles(
+          *g.closed, {o.model_view, frame.projection, scene.width, scene.height, 24});
+      g.visible_count = -1;
+      if (!indices) return false;
+      if (!g.visible_indices) g.visible_indices = gl::Buffer::create(gl);
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.visible_indices.get());
+      gl.BufferData(GL_ELEMENT_ARRAY_BUFFER,
+                    static_cast<GLsizeiptr>(indices->size() * sizeof(std::uint32_t)),
+                    indices->data(), GL_DYNAMIC_DRAW);
+      g.visible_count = static_cast<GLsizei>(indices->size());
+      g.hidden = g.triangles - indices->size() / 3;
+    } else if (g.visible_count < 0) {
+      return false;
+    } else {
+      gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.visible_indices.get());
+    }
+    gl.DrawElements(GL_TRIANGLES, g.visible_count, GL_UNSIGNED_INT, nullptr);
+    // The element buffer is the vertex array's state: give it back its own.
+    gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices ? g.indices.get() : 0);
+    stats.hidden_triangles += g.hidden;
+    return true;
+  }
+
   Status draw_object(const detail::EyeObject& o, const detail::Frame& frame, const Scene& scene,
                      RenderStats& stats) {
     if (const CustomShaders* shaders = custom_shaders(o, scene))
@@ -633,6 +695,14 @@ struct Renderer::Impl {
 
     GpuMesh& g = *mesh.value();
     gl.BindVertexArray(g.vao.get());
+    // Closed primitives only (MeshData::same_position): a mesh of a user's may be closed but
+    // face inwards, or intersect itself, and then its back faces can be the visible ones.
+    // Not an exact sphere's proxy box, which is drawn with its front faces culled.
+    if (g.closed && !key.exact_sphere && !o.blended && o.polygon_mode == PolygonMode::fill &&
+        cull_hidden != HiddenFaces::never && draw_visible(o, frame, scene, g, stats)) {
+      stats.triangles += g.triangles;
+      return Ok{};
+    }
     submit(o, g, key.exact_sphere);
     stats.triangles += g.triangles;
     return Ok{};

@@ -33,11 +33,13 @@ _VALIDATOR = jsonschema.Draft202012Validator(REPLY_SCHEMA)
 SMALL = {"width": 64, "height": 64, "objects": [{"mesh": {"primitive": "sphere", "slices": 16,
                                                           "stacks": 8}}]}
 
-# A render that takes many seconds on llvmpipe (over 10 s on a 2-core machine: 4 million
-# triangles, 2048x2048 with 4x MSAA): the tests that need a request past its deadline run
-# it with a --timeout-ms far below that and far above what SMALL takes on a cold worker.
-HUGE = {"width": 2048, "height": 2048, "msaa": 4,
-        "objects": [{"mesh": {"primitive": "sphere", "slices": 2048, "stacks": 1024}}]}
+# A render that takes many seconds on llvmpipe (about 5.6 s on a 2-core machine: 7.8
+# million triangles, 2048x2048 with 4x MSAA): the tests that need a request past its
+# deadline run it with a --timeout-ms well below that and far above what SMALL takes on a
+# cold worker. The near plane cuts the sphere open, so that no triangle of it is hidden
+# (--cull-hidden would leave out most of its far side otherwise).
+HUGE = {"width": 2048, "height": 2048, "msaa": 4, "camera": {"near": 2.5},
+        "objects": [{"mesh": {"primitive": "sphere", "slices": 2800, "stacks": 1400}}]}
 HUGE_TIMEOUT_MS = 3000
 
 

@@ -18,6 +18,11 @@ struct MeshData {
   std::vector<glm::dvec3> positions;
   std::vector<glm::dvec3> normals;     ///< one per position, unit length or zero (degenerate)
   std::vector<std::uint32_t> indices;  ///< 3 per triangle
+  /// Closed primitives (the tessellated sphere, the cube, the torus): for every vertex, the
+  /// first vertex at exactly the same position (itself when it is the first), so that the
+  /// triangles on both sides of a seam, around a pole or at a cube's corner are known to
+  /// meet. Empty for the plane and inline meshes, which are not known to be closed.
+  std::vector<std::uint32_t> same_position;
 
   std::size_t triangle_count() const { return indices.size() / 3; }
 };

@@ -32,6 +32,9 @@ struct RenderStats {
   /// Built-in draws whose material and lights were compiled into the program as constants
   /// (RendererOptions::inline_lighting) rather than read from uniforms.
   int inlined_draws = 0;
+  /// Triangles of closed primitives left out as surely hidden behind the same mesh's near
+  /// side (RendererOptions::cull_hidden); `triangles` still counts them.
+  std::uint64_t hidden_triangles = 0;
 };
 
 /// Whether the built-in shaders read the material and the lights from uniforms, or have
@@ -49,6 +52,21 @@ enum class InlineLighting {
   automatic,
   always,  ///< every built-in draw (per fragment or per vertex)
   never,   ///< uniforms only: one program per feature key, whatever the values
+};
+
+/// Whether the far sides of closed primitives are drawn. On llvmpipe every rasterised
+/// triangle costs its shading whatever the depth test decides (under MSAA always), so a
+/// sphere's hidden half costs as much as its visible one (S2: 253 ms with it, 103 without).
+/// GL's back-face culling would change the silhouette (a back face covers a few of its
+/// samples); this leaves out only back faces at least two rings of triangles away from
+/// any face towards the eye or edge-on, found on the CPU per view, and draws the rest in
+/// the same order, so the image is the one the whole mesh gives (tested byte for byte).
+enum class HiddenFaces {
+  /// Opaque filled tessellated spheres (not exact ones), cubes and tori drawn with the
+  /// built-in shaders, in views where the whole mesh lies between the near and far planes
+  /// and the depth buffer separates its two sides (a depth step under 1/1000 of its size).
+  automatic,
+  never,  ///< every triangle is drawn
 };
 
 /// How a Renderer is set up; fixed for its life.
@@ -69,6 +87,7 @@ struct RendererOptions {
   /// in float, subnormal, or outside 1e-12..1e12 in magnitude (the extremes of
   /// api/NUMERICS.md are computed at run time, as tested).
   InlineLighting inline_lighting = InlineLighting::automatic;
+  HiddenFaces cull_hidden = HiddenFaces::automatic;
 };
 
 struct RenderOptions {
