@@ -118,6 +118,19 @@ def vm_hwm_mib(pid):
     return None
 
 
+def cpu_seconds(pids):
+    """User + system CPU seconds the processes (all their threads) have used so far."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    for pid in pids:
+        try:  # fields 14 and 15 after the parenthesised command name
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            total += (int(fields[11]) + int(fields[12])) / tick
+        except (OSError, IndexError, ValueError):
+            pass
+    return total
+
+
 def timed_process(args, env=None):
     """Wall ms from spawn to exit, the child's peak RSS (MiB), its stdout and stderr."""
     t0 = time.perf_counter()
@@ -269,13 +282,15 @@ def sequential(stream, request, n):
     return n / (time.perf_counter() - t0)
 
 
-def clients(binary, request, n, tmp):
+def clients(binary, request, n, tmp, extra=()):
     """Throughput of one and of two clients against one service with two workers (one per
     core), each client on its own Unix socket: {"one": req/s of a client waiting for each
     reply, "two": two such clients at once, "two_pipelined": two clients sending all n
-    requests back to back}."""
+    requests back to back, and "cores_one" / "cores_two": the CPU cores the service
+    (supervisor and workers) and the client kept busy on average during "one" and "two"}.
+    Two clients cannot beat one by more than (cores) / cores_one."""
     path = str(tmp / f"bench-{os.getpid()}.sock")
-    svc = Service(binary, workers=2, listen=f"unix:{path}")
+    svc = Service(binary, workers=2, listen=f"unix:{path}", extra=extra)
     socks = []
     try:
         for _ in range(2):
@@ -289,6 +304,16 @@ def clients(binary, request, n, tmp):
                 st.send(request)
             for st in streams:
                 st.recv()
+
+        pids = [svc.proc.pid] + svc.worker_pids()
+
+        def busy(fn):
+            """fn's result and the cores the service and this process kept busy meanwhile."""
+            c0, w0, t0 = cpu_seconds(pids), time.perf_counter(), os.times()
+            result = fn()
+            t1 = os.times()
+            client = (t1.user - t0.user) + (t1.system - t0.system)
+            return result, (cpu_seconds(pids) - c0 + client) / (time.perf_counter() - w0)
 
         def both(fn):
             rates = [0.0, 0.0]
@@ -304,8 +329,10 @@ def clients(binary, request, n, tmp):
                 t.join()
             return 2 * n / (time.perf_counter() - t0)
 
-        return {"one": sequential(streams[0], request, n), "two": both(sequential),
-                "two_pipelined": both(pipelined)}
+        one, cores_one = busy(lambda: sequential(streams[0], request, n))
+        two, cores_two = busy(lambda: both(sequential))
+        return {"one": one, "two": two, "two_pipelined": both(pipelined),
+                "cores_one": cores_one, "cores_two": cores_two}
     finally:
         for s in socks:
             s.close()
@@ -338,9 +365,11 @@ def measure_scene(a, scene, tmp, peers):
     floor_runs, peer_runs, lat, stats, size = [], [], [], [], 0
     custom = with_floor_shaders(request, scene)
     custom_lat, custom_stats = [], []
-    # The default (--inline-lighting auto) against both fixed choices, in the same rounds.
+    # The default (--inline-lighting auto, --cull-hidden auto) against the fixed choices,
+    # in the same rounds.
     inline = {mode: Service(a.bin, extra=("--inline-lighting", mode))
               for mode in ("always", "never")}
+    inline["cull_never"] = Service(a.bin, extra=("--cull-hidden", "never"))
     inline_lat = {mode: [] for mode in inline}
     inline_stats = {mode: [] for mode in inline}
     try:
@@ -378,7 +407,12 @@ def measure_scene(a, scene, tmp, peers):
         for other in inline.values():
             other.close()
     log(f"{scene}: throughput, one and two clients, two workers")
-    rates = clients(a.bin, request, (10 if q else 30) if s1 else (2 if q else 4), tmp)
+    n_clients = (10 if q else 30) if s1 else (2 if q else 4)
+    rates = clients(a.bin, request, n_clients, tmp)
+    # The same with llvmpipe's two rasteriser threads in each worker (both cores each), for
+    # the trade-off of --render-threads' default (one thread each with 2 workers on 2 cores).
+    log(f"{scene}: the same with --render-threads 2")
+    rates_wide = clients(a.bin, request, n_clients, tmp, ("--render-threads", "2"))
 
     def fmed(key):
         return median([f[key] for f in floor_runs])
@@ -400,6 +434,9 @@ def measure_scene(a, scene, tmp, peers):
         "throughput_one_client": rates["one"],
         "throughput_two_clients": rates["two"],
         "throughput_two_clients_pipelined": rates["two_pipelined"],
+        "cores_busy_one_client": rates["cores_one"],
+        "cores_busy_two_clients": rates["cores_two"],
+        "render_threads_2": rates_wide,
         "worker_peak_rss_mib": worker_rss,
         "supervisor_peak_rss_mib": supervisor_rss,
         "png_bytes": size,
@@ -407,6 +444,8 @@ def measure_scene(a, scene, tmp, peers):
         "floor_shaders_warm_median_ms": median(custom_lat),
         "floor_shaders_draw_ms": median([s.get("draw_ms") for s in custom_stats]),
         "inlined_draws_default": median([s.get("inlined_draws", 0) for s in stats]),
+        "hidden_triangles_default": median([s.get("hidden_triangles", 0) for s in stats]),
+        "triangles": median([s.get("triangles", 0) for s in stats]),
         "inline_lighting": {mode: {"warm_median_ms": median(inline_lat[mode]),
                                    "draw_ms": median([s.get("draw_ms") for s in inline_stats[mode]])}
                             for mode in inline},
@@ -594,6 +633,17 @@ def report(r):
         lambda s: fmt(s["throughput_one_client"], 1))
     row("throughput, 2 clients waiting for each reply, 2 workers (req/s)",
         lambda s: fmt(s["throughput_two_clients"], 1))
+    row("CPU cores busy (service + client): 1 client / 2 clients",
+        lambda s: f"{fmt(s.get('cores_busy_one_client', float('nan')), 2)} / "
+                  f"{fmt(s.get('cores_busy_two_clients', float('nan')), 2)}")
+    row("... so 2 clients / 1 client can be at most (cores / busy with 1 client)",
+        lambda s: fmt(r["machine"]["cores"] / s.get("cores_busy_one_client", float("nan")), 2)
+        + "x")
+    row("--render-threads 2: throughput 1 client / 2 clients (req/s); cores busy with 1",
+        lambda s: f"{fmt(s['render_threads_2']['one'], 1)} / "
+                  f"{fmt(s['render_threads_2']['two'], 1)}; "
+                  f"{fmt(s['render_threads_2']['cores_one'], 2)}"
+        if "render_threads_2" in s else "n/a")
     row("throughput, 2 clients pipelining, 2 workers (req/s)",
         lambda s: fmt(s["throughput_two_clients_pipelined"], 1))
     row("throughput, 1 client pipelining, 1 worker (the default) (req/s)",
@@ -634,6 +684,12 @@ def report(r):
         row(f"--inline-lighting {mode}: warm end to end / draw (ms)",
             lambda s, m=mode: f"{fmt(s['inline_lighting'][m]['warm_median_ms'], 2)} / "
                               f"{fmt(s['inline_lighting'][m]['draw_ms'], 2)}")
+    row("triangles left out as hidden at the default (--cull-hidden auto), of all",
+        lambda s: f"{fmt(s.get('hidden_triangles_default', float('nan')), 0)} / "
+                  f"{fmt(s.get('triangles', float('nan')), 0)}")
+    row("--cull-hidden never: warm end to end / draw (ms)",
+        lambda s: f"{fmt(s['inline_lighting']['cull_never']['warm_median_ms'], 2)} / "
+                  f"{fmt(s['inline_lighting']['cull_never']['draw_ms'], 2)}")
     for name, why in r["peers"].items():
         if why:
             L.append(f"| {name} | {why} | |")

@@ -41,6 +41,12 @@ Transports:
 Service:
   --workers N         render worker processes (default 1). With fewer workers than
                       cores, each worker compresses a large PNG on two threads
+  --render-threads N  rasteriser threads per worker (llvmpipe; 1: the worker's own
+                      thread). Default: the cores divided among the workers, so that
+                      busy workers do not share cores (with --workers 2 on 2 cores, one
+                      thread each: two clients get 1.8x the throughput of one, where one
+                      client alone renders more slowly than on a 2-thread worker). An
+                      LP_NUM_THREADS in the environment wins
   --timeout-ms N      render deadline of one request, from the moment a worker takes it;
                       past it the worker is killed and the request gets a timeout error
                       (default 10000)
@@ -100,6 +106,8 @@ int run_serve(std::span<char*> args) {
       options.stdio = true;
     } else if (a == "--workers") {
       number(options.workers, 1);
+    } else if (a == "--render-threads") {
+      number(options.render_threads, 1);
     } else if (a == "--timeout-ms") {
       number(options.timeout_ms, 1);
     } else if (a == "--max-requests") {

@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -198,6 +199,24 @@ std::string_view phase_name(Worker::Phase phase) {
       return "stopping";
   }
   return "stopping";
+}
+
+/// ServeOptions::render_threads resolved: the cores shared out among the workers, so that
+/// busy workers do not take turns on the same cores (llvmpipe makes as many rasteriser
+/// threads as there are cores in every process by default, and two clients then get little
+/// more than one: BENCHMARKS.md). 0 when LP_NUM_THREADS is set already.
+int render_threads(const ServeOptions& options) {
+  if (std::getenv("LP_NUM_THREADS") != nullptr) return 0;
+  if (options.render_threads > 0) return options.render_threads;
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  return std::max(1, cores / std::max(1, options.workers));
+}
+
+/// The rasteriser threads a worker uses, as `info` reports them.
+int effective_render_threads(const WorkerConfig& config) {
+  if (config.render_threads > 0) return config.render_threads;
+  const char* v = std::getenv("LP_NUM_THREADS");
+  return std::max(1, v != nullptr ? std::atoi(v) : 1);
 }
 
 }  // namespace
@@ -443,6 +462,7 @@ struct Supervisor::State {
                         {"max_requests", options.max_requests},
                         {"worker_memory_mb", options.worker_memory_mb}};
     fields["renderer"] = renderer_json(options.common);
+    fields["renderer"]["render_threads"] = effective_render_threads(worker_config);
     ojson list = ojson::array();
     for (const auto& [worker_pid, w] : workers) {
       if (w.phase == Worker::Phase::stopping) continue;
@@ -521,6 +541,13 @@ struct Supervisor::State {
     ::signal(SIGINT, SIG_IGN);
     ::signal(SIGTERM, SIG_DFL);
     ::signal(SIGCHLD, SIG_DFL);
+    // llvmpipe reads its thread count when the worker's first context is made. "0" is its
+    // word for no rasteriser thread at all: the worker's own thread rasterises.
+    if (worker_config.render_threads > 0)
+      ::setenv("LP_NUM_THREADS",
+               std::to_string(worker_config.render_threads == 1 ? 0 : worker_config.render_threads)
+                   .c_str(),
+               1);
     ::_exit(run_worker(3, worker_config));
   }
 
@@ -1002,7 +1029,8 @@ Result<std::unique_ptr<Supervisor>> Supervisor::create(const ServeOptions& optio
                           FrameLimits{options.max_header_bytes, UINT64_MAX},
                           std::uint64_t(options.worker_memory_mb) << 20,
                           options.common.renderer,
-                          options.workers < static_cast<int>(std::thread::hardware_concurrency())};
+                          options.workers < static_cast<int>(std::thread::hardware_concurrency()),
+                          render_threads(options)};
   // Before any worker exists: they inherit the environment, and read it at their first GL.
   apply_shader_cache_environment(options.common);
   // Every request allocates and frees image-sized buffers (readback, PNG, the reply). By

@@ -49,6 +49,9 @@ struct WorkerConfig {
   /// PNG encoding on a helper thread (PngOptions::parallel): only while the workers leave
   /// a core free, else the helper would take it from another worker's render.
   bool parallel_encode = true;
+  /// Rasteriser threads (ServeOptions::render_threads, resolved); 0: leave LP_NUM_THREADS
+  /// alone (it was set in the environment).
+  int render_threads = 0;
 };
 
 /// The body of a forked worker process: creates the context, says hello on `fd`, and serves

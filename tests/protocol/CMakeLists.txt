@@ -19,5 +19,7 @@ shadepipe_pytest(protocol_shader_cache protocol ${CMAKE_CURRENT_SOURCE_DIR}/test
 shadepipe_pytest(protocol_inline_lighting protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_inline_lighting.py)
 shadepipe_pytest(protocol_cull_hidden protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_cull_hidden.py)
+shadepipe_pytest(protocol_render_threads protocol
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_render_threads.py)
 shadepipe_pytest(protocol_python_client protocol ${PROJECT_SOURCE_DIR}/api/python/tests)
 shadepipe_pytest(fault_workers_and_clients fault ${CMAKE_CURRENT_SOURCE_DIR}/test_faults.py)

@@ -26,8 +26,9 @@ def test_each_choice_says_which_path_drew(serve):
 def test_info_reports_the_choice(serve):
     for args, want in (((), "auto"), (("--inline-lighting", "never"), "never")):
         s = serve(*args)
-        assert s.info()["renderer"] == {"inline_lighting": want, "cull_hidden": "auto",
-                                        "shader_cache": None}
+        renderer = s.info()["renderer"]
+        assert renderer["inline_lighting"] == want
+        assert renderer["shader_cache"] is None
         s.close_stdin()
         assert s.wait() == 0, s.stderr()
 

@@ -1,6 +1,7 @@
 """Determinism: one request gives the same PNG bytes every time — 20 times through one
 service (two workers, so cold and warm caches and two processes), and across llvmpipe's
-thread counts (LP_NUM_THREADS 1, 2 and 4, each a service of its own) — for the lecture's
+thread counts (LP_NUM_THREADS 0 (the worker's own thread, what --render-threads 1 sets), 1,
+2 and 4, each a service of its own) — for the lecture's
 modes: an S1-like Phong scene, Gouraud, flat, MSAA 4, transparency (blending, sorted far
 faces first), the exact ray-cast sphere, wireframe lines and points, a student's custom
 shaders, and the float64 reference renderer. On both GL paths: EGL (auto) and OSMesa.
@@ -107,7 +108,7 @@ def test_same_request_same_bytes_20_times_and_across_lp_num_threads(serve, backe
     runs = {"default": render_all(serve, REPEAT, backend=BACKENDS[backend])}
     workers = {pid for pngs in runs["default"].values() for _, pid in pngs if pid}
     assert len(workers) == 2  # both workers served: two processes, each cold then warm
-    for threads in ("1", "2", "4"):
+    for threads in ("0", "1", "2", "4"):
         runs[f"LP_NUM_THREADS={threads}"] = render_all(serve, 1, env={"LP_NUM_THREADS": threads},
                                                        backend=BACKENDS[backend])
     for name in SCENES:
