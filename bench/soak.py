@@ -35,7 +35,9 @@ property fails:
     lives short; one life must run 10,000 requests past the warm-up, which is why the soak
     kills the younger worker and turns recycling off (--max-requests 0). Checked when
     --requests is at least --rss-min-requests (default 20,000): a short run measures only
-    warm-up.
+    warm-up. A check that could not be measured (a short run; no worker life long enough,
+    since endless-loop timeouts also end lives) is printed as SKIP with the reason and does
+    not fail the run.
 
 Standard library only. It drives the service the way any client could; it never sleeps to
 wait for the service (it waits on replies, or on select() with a stall bound).
@@ -733,8 +735,10 @@ class Soak:
         rss_checked = a.requests >= a.rss_min_requests
         checks = {}
 
-        def check(name, ok, detail):
-            checks[name] = {"ok": bool(ok), "detail": detail}
+        def check(name, ok, detail, measured=True):
+            """A property; one that could not be measured in this run passes as SKIP."""
+            checks[name] = {"ok": bool(ok) or not measured, "measured": bool(measured),
+                            "detail": detail}
 
         check("answered_equals_sent", self.answered == self.sent_total and not self.stopped_early,
               f"{self.answered} of {self.sent_total}" +
@@ -747,16 +751,21 @@ class Soak:
         for k, v in constant.items():
             check(f"constant_{k}", len(v) == 1, f"{k} at the checkpoints: {v}")
         limit = a.max_slope_kib
-        check("supervisor_rss_slope", not rss_checked or (sup_slope is not None
-                                                          and sup_slope * 10000 < limit),
+        check("supervisor_rss_slope", sup_slope is not None and sup_slope * 10000 < limit,
               f"{per10k(sup_slope)} KiB per 10k requests (limit {limit})" +
-              ("" if rss_checked else "; not checked: run shorter than --rss-min-requests"))
-        check("worker_rss_slope", not rss_checked or (worker_slope is not None and window >= 10000
-                                                      and worker_slope * 10000 < limit),
+              ("" if rss_checked else "; not checked: run shorter than --rss-min-requests"),
+              measured=rss_checked)
+        # Kills and endless-loop timeouts end worker lives at random; when none ran 10,000
+        # requests past its warm-up, the slope of this run says nothing either way.
+        long_enough = window >= 10000
+        check("worker_rss_slope", worker_slope is not None and worker_slope * 10000 < limit,
               f"{per10k(worker_slope)} KiB per 10k requests served, over {lives_used} worker "
               f"lives, the longest {window} requests past warm-up (at least 10,000 needed; "
               f"limit {limit})" +
-              ("" if rss_checked else "; not checked: run shorter than --rss-min-requests"))
+              ("" if rss_checked else "; not checked: run shorter than --rss-min-requests") +
+              ("" if long_enough or not rss_checked else
+               "; not measured: no worker life was that long (rerun with another --seed)"),
+              measured=rss_checked and long_enough)
         check("clean_exit", self.exit_status == 0, f"exit status {self.exit_status} after SIGTERM")
         return {
             "ok": all(c["ok"] for c in checks.values()),
@@ -812,7 +821,8 @@ def print_table(r):
               f"{p['rss_kib']:>8}", file=out)
     print("", file=out)
     for name, c in r["checks"].items():
-        print(f"  {'PASS' if c['ok'] else 'FAIL'}  {name}: {c['detail']}", file=out)
+        verdict = "SKIP" if not c.get("measured", True) else "PASS" if c["ok"] else "FAIL"
+        print(f"  {verdict}  {name}: {c['detail']}", file=out)
     for p in r["problems"][:10]:
         print(f"  problem: {p['what']}: {p['detail']}", file=out)
 
