@@ -44,8 +44,8 @@ Service:
   --render-threads N  rasteriser threads per worker (llvmpipe; 1: the worker's own
                       thread). Default: the cores divided among the workers, so that
                       busy workers do not share cores (with --workers 2 on 2 cores, one
-                      thread each: two clients get 1.8x the throughput of one, where one
-                      client alone renders more slowly than on a 2-thread worker). An
+                      thread each: two clients get up to twice the throughput of one, and
+                      one client alone renders more slowly than on a 2-thread worker). An
                       LP_NUM_THREADS in the environment wins
   --timeout-ms N      render deadline of one request, from the moment a worker takes it;
                       past it the worker is killed and the request gets a timeout error
