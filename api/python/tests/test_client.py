@@ -77,8 +77,10 @@ def test_render_many_with_errors(client):
 
 
 def test_timeout_is_typed_and_the_client_goes_on(shadepipe_bin):
-    huge = {"width": 2048, "height": 2048, "msaa": 4,
-            "objects": [{"mesh": {"primitive": "sphere", "slices": 2048, "stacks": 1024}}]}
+    # Several seconds on llvmpipe (7.8M triangles; the near plane cuts the sphere open, so
+    # that --cull-hidden leaves none of it out), far past the 3 s deadline.
+    huge = {"width": 2048, "height": 2048, "msaa": 4, "camera": {"near": 2.5},
+            "objects": [{"mesh": {"primitive": "sphere", "slices": 2800, "stacks": 1400}}]}
     with shadepipe.Client(shadepipe_bin, args=["--timeout-ms", "3000"]) as c:
         with pytest.raises(shadepipe.Timeout) as e:
             c.render(huge)
