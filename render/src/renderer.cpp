@@ -7,6 +7,7 @@
 #include <shadepipe/mesh.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <chrono>
 #include <cstdlib>
@@ -56,14 +57,14 @@ struct GpuMesh {
   GLsizei count = 0;
   std::uint64_t triangles = 0;
   GLint fed_position = -1, fed_normal = -1;  ///< custom layout: the locations enabled now
-  /// A closed primitive drawn with the built-in layouts: its surface for finding hidden back
-  /// faces (hidden_faces.hpp), and the visible triangles of the last view it was drawn in,
-  /// kept for the next frame with the same view.
+  /// A closed primitive drawn with the built-in layouts while culling is on: its surface for
+  /// finding hidden back faces (hidden_faces.hpp), and the visible triangles of the last view
+  /// it was drawn in, kept for the next frame with the same view.
   std::optional<detail::CullMesh> closed;
   gl::Buffer visible_indices;
-  GLsizei visible_count = 0;  ///< -1: that view allows no culling
-  std::uint64_t hidden = 0;
-  std::vector<float> visible_view;  ///< model_view, projection, width, height of that view
+  GLsizei visible_count = 0;  ///< indices in visible_indices; -1: that view allows no culling
+  /// model_view, projection, width, height of that view, as the GPU gets them.
+  std::optional<std::array<float, 34>> visible_view;
 };
 
 struct Target {
@@ -622,14 +623,13 @@ struct Renderer::Impl {
   /// view allows leaving any out (hidden_faces.hpp); false: draw the whole mesh.
   bool draw_visible(const detail::EyeObject& o, const detail::Frame& frame, const Scene& scene,
                     GpuMesh& g, RenderStats& stats) {
-    std::vector<float> view;
-    view.reserve(34);
-    for (int i = 0; i < 16; ++i) view.push_back(static_cast<float>(o.model_view[i / 4][i % 4]));
-    for (int i = 0; i < 16; ++i) view.push_back(static_cast<float>(frame.projection[i / 4][i % 4]));
-    view.push_back(static_cast<float>(scene.width));
-    view.push_back(static_cast<float>(scene.height));
+    std::array<float, 34> view;
+    for (int i = 0; i < 16; ++i) view[i] = static_cast<float>(o.model_view[i / 4][i % 4]);
+    for (int i = 0; i < 16; ++i) view[16 + i] = static_cast<float>(frame.projection[i / 4][i % 4]);
+    view[32] = static_cast<float>(scene.width);
+    view[33] = static_cast<float>(scene.height);
     if (view != g.visible_view) {
-      g.visible_view = std::move(view);
+      g.visible_view = view;
       auto indices = detail::visible_triangles(
           *g.closed, {o.model_view, frame.projection, scene.width, scene.height, 24});
       g.visible_count = -1;
@@ -640,7 +640,6 @@ struct Renderer::Impl {
                     static_cast<GLsizeiptr>(indices->size() * sizeof(std::uint32_t)),
                     indices->data(), GL_DYNAMIC_DRAW);
       g.visible_count = static_cast<GLsizei>(indices->size());
-      g.hidden = g.triangles - indices->size() / 3;
     } else if (g.visible_count < 0) {
       return false;
     } else {
@@ -649,7 +648,7 @@ struct Renderer::Impl {
     gl.DrawElements(GL_TRIANGLES, g.visible_count, GL_UNSIGNED_INT, nullptr);
     // The element buffer is the vertex array's state: give it back its own.
     gl.BindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.indices ? g.indices.get() : 0);
-    stats.hidden_triangles += g.hidden;
+    stats.hidden_triangles += g.triangles - static_cast<std::uint64_t>(g.visible_count) / 3;
     return true;
   }
 
@@ -697,9 +696,10 @@ struct Renderer::Impl {
     gl.BindVertexArray(g.vao.get());
     // Closed primitives only (MeshData::same_position): a mesh of a user's may be closed but
     // face inwards, or intersect itself, and then its back faces can be the visible ones.
-    // Not an exact sphere's proxy box, which is drawn with its front faces culled.
+    // Not an exact sphere's proxy box, which is drawn with its front faces culled. (`closed`
+    // is only kept while cull_hidden allows it.)
     if (g.closed && !key.exact_sphere && !o.blended && o.polygon_mode == PolygonMode::fill &&
-        cull_hidden != HiddenFaces::never && draw_visible(o, frame, scene, g, stats)) {
+        draw_visible(o, frame, scene, g, stats)) {
       stats.triangles += g.triangles;
       return Ok{};
     }
