@@ -57,6 +57,40 @@ bool parse_number(std::string_view s, T& out) {
   return ec == std::errc() && p == end;
 }
 
+/// The spellings of an option's enumerated values, for parsing and for naming them back.
+template <class E>
+struct Choice {
+  const char* name;
+  E value;
+};
+constexpr Choice<InlineLighting> kInlineLightingChoices[] = {{"auto", InlineLighting::automatic},
+                                                             {"always", InlineLighting::always},
+                                                             {"never", InlineLighting::never}};
+constexpr Choice<HiddenFaces> kCullHiddenChoices[] = {{"auto", HiddenFaces::automatic},
+                                                      {"never", HiddenFaces::never}};
+
+/// Sets `out` to the value spelled `v`, or `error` to "FLAG needs a, b or c, got "v"".
+template <class E, std::size_t N>
+void parse_choice(std::string_view flag, std::string_view v, const Choice<E> (&choices)[N], E& out,
+                  std::string& error) {
+  for (const Choice<E>& c : choices)
+    if (v == c.name) {
+      out = c.value;
+      return;
+    }
+  error = std::string(flag) + " needs ";
+  for (std::size_t i = 0; i < N; ++i)
+    error += std::string(i == 0 ? "" : i + 1 == N ? " or " : ", ") + choices[i].name;
+  error += ", got \"" + std::string(v) + "\"";
+}
+
+template <class E, std::size_t N>
+std::string choice_name(const Choice<E> (&choices)[N], E value) {
+  for (const Choice<E>& c : choices)
+    if (c.value == value) return c.name;
+  return choices[0].name;
+}
+
 }  // namespace
 
 bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& options,
@@ -124,27 +158,13 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
     return true;
   }
   if (name == "--inline-lighting") {
-    auto v = value();
-    if (!v) return true;
-    if (*v == "auto")
-      options.renderer.inline_lighting = InlineLighting::automatic;
-    else if (*v == "always")
-      options.renderer.inline_lighting = InlineLighting::always;
-    else if (*v == "never")
-      options.renderer.inline_lighting = InlineLighting::never;
-    else
-      error = "--inline-lighting needs auto, always or never, got \"" + std::string(*v) + "\"";
+    if (auto v = value())
+      parse_choice(name, *v, kInlineLightingChoices, options.renderer.inline_lighting, error);
     return true;
   }
   if (name == "--cull-hidden") {
-    auto v = value();
-    if (!v) return true;
-    if (*v == "auto")
-      options.renderer.cull_hidden = HiddenFaces::automatic;
-    else if (*v == "never")
-      options.renderer.cull_hidden = HiddenFaces::never;
-    else
-      error = "--cull-hidden needs auto or never, got \"" + std::string(*v) + "\"";
+    if (auto v = value())
+      parse_choice(name, *v, kCullHiddenChoices, options.renderer.cull_hidden, error);
     return true;
   }
   if (name == "--shader-cache-max-mb") {
@@ -178,28 +198,13 @@ void apply_shader_cache_environment(const CommonOptions& options) {
   make_mesa_disk_cache_safe();
 }
 
-namespace {
-
-const char* inline_lighting_name(InlineLighting v) {
-  switch (v) {
-    case InlineLighting::always:
-      return "always";
-    case InlineLighting::never:
-      return "never";
-    case InlineLighting::automatic:
-      break;
-  }
-  return "auto";
-}
-
-}  // namespace
-
 nlohmann::ordered_json renderer_json(const CommonOptions& options) {
   using ojson = nlohmann::ordered_json;
-  return {{"inline_lighting", inline_lighting_name(options.renderer.inline_lighting)},
-          {"cull_hidden", options.renderer.cull_hidden == HiddenFaces::never ? "never" : "auto"},
-          {"shader_cache",
-           options.shader_cache.empty() ? ojson(nullptr) : ojson(options.shader_cache)}};
+  return {
+      {"inline_lighting", choice_name(kInlineLightingChoices, options.renderer.inline_lighting)},
+      {"cull_hidden", choice_name(kCullHiddenChoices, options.renderer.cull_hidden)},
+      {"shader_cache",
+       options.shader_cache.empty() ? ojson(nullptr) : ojson(options.shader_cache)}};
 }
 
 std::vector<std::string> common_arguments(const CommonOptions& options) {
@@ -231,9 +236,8 @@ std::vector<std::string> common_arguments(const CommonOptions& options) {
   if (!options.shader_cache.empty())
     args.insert(args.end(), {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
                              std::to_string(options.renderer.shader_cache_max_bytes >> 20)});
-  add("--inline-lighting", std::string(inline_lighting_name(options.renderer.inline_lighting)));
-  add("--cull-hidden",
-      std::string(options.renderer.cull_hidden == HiddenFaces::never ? "never" : "auto"));
+  add("--inline-lighting", choice_name(kInlineLightingChoices, options.renderer.inline_lighting));
+  add("--cull-hidden", choice_name(kCullHiddenChoices, options.renderer.cull_hidden));
   return args;
 }
 
