@@ -9,14 +9,14 @@
 #   bash bench/run_bench.sh [--quick] [--no-scaling]
 #
 # Environment: SHADEPIPE_BUILD_DIR (default build), SHADEPIPE_BENCH_OUT (default
-# bench/results), SHADEPIPE_SCENES (default ../shared/scenes, the canonical S1 and S2).
+# bench/results), SHADEPIPE_SCENES (default bench/scenes, the canonical S1 and S2).
 # VTK is not installed for it (python3-vtk9 is large and its offscreen mode needs Xvfb on
 # Debian); the report says so.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${SHADEPIPE_BUILD_DIR:-build}
 out=${SHADEPIPE_BENCH_OUT:-bench/results}
-scenes=${SHADEPIPE_SCENES:-../shared/scenes}
+scenes=${SHADEPIPE_SCENES:-bench/scenes}
 
 bash scripts/install-deps.sh
 extra=()

@@ -37,8 +37,8 @@
 #include <shadepipe/renderer.hpp>
 #include <shadepipe/scene.hpp>
 
-#include "json_text.hpp"
-#include "request.hpp"
+#include "protocol/json_text.hpp"
+#include "protocol/request.hpp"
 
 namespace shadepipe::bench {
 namespace {

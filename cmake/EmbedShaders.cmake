@@ -3,7 +3,7 @@
 # separated by "|" because a ";" would split the custom command's argument.
 string(REPLACE "|" ";" SOURCES "${SOURCES}")
 set(body "// Generated from shaders/ at build time. Do not edit.\n")
-string(APPEND body "#include \"shader_sources.hpp\"\n\nnamespace shadepipe::detail {\n")
+string(APPEND body "#include \"program/shader_sources.hpp\"\n\nnamespace shadepipe::detail {\n")
 string(APPEND body "const std::vector<EmbeddedShader>& embedded_shaders() {\n")
 string(APPEND body "  static const std::vector<EmbeddedShader> shaders = {\n")
 foreach(src IN LISTS SOURCES)

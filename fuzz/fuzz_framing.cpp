@@ -20,10 +20,10 @@
 #include <variant>
 #include <vector>
 
-#include "framing.hpp"
 #include "fuzz_support.hpp"
-#include "json_text.hpp"
-#include "reply.hpp"
+#include "protocol/framing.hpp"
+#include "protocol/json_text.hpp"
+#include "protocol/reply.hpp"
 
 namespace {
 

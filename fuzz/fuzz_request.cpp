@@ -23,9 +23,9 @@
 #include <shadepipe/scene.hpp>
 
 #include "fuzz_support.hpp"
-#include "json_text.hpp"
-#include "reply.hpp"
-#include "request.hpp"
+#include "protocol/json_text.hpp"
+#include "protocol/reply.hpp"
+#include "protocol/request.hpp"
 
 namespace {
 

@@ -1,7 +1,7 @@
 // Writes the seed corpora of the fuzz targets: `fuzz_make_seeds OUT_DIR SOURCE_DIR` fills
 // OUT_DIR/{framing,request,gltf,png,compare}/ (scripts/fuzz.sh runs it into the build
 // directory, so no corpus is committed). The seeds are the repository's own inputs: the
-// requests of examples/ and the SPEC's canonical scenes (../shared/scenes), the student
+// requests of examples/ and the canonical scenes (bench/scenes/), the student
 // shaders of examples/grading, the regression vectors of tests/unit/*_test.cpp and
 // tests/protocol/*.py (rebuilt here, since they are code there), framed transcripts of the
 // protocol, glTF assets built with tests/gltf_builder.hpp (sound ones, and each hostile
@@ -20,9 +20,9 @@
 #include <shadepipe/image.hpp>
 #include <shadepipe/png.hpp>
 
-#include "framing.hpp"
 #include "fuzz_support.hpp"
 #include "gltf_builder.hpp"
+#include "protocol/framing.hpp"
 
 namespace {
 
@@ -241,9 +241,9 @@ void request_seeds(const fs::path& source) {
   const auto add = [&](const std::string& header, const std::string& blobs = {}) {
     seed("request", "r" + std::to_string(n++), header + "\n" + blobs);
   };
-  // examples/ and the SPEC's canonical scenes, each as one line.
+  // examples/ and the canonical scenes of bench/scenes/, each as one line.
   std::vector<fs::path> files;
-  for (const fs::path& dir : {source / "examples", source.parent_path() / "shared" / "scenes"}) {
+  for (const fs::path& dir : {source / "examples", source / "bench" / "scenes"}) {
     std::error_code ec;
     for (const auto& entry : fs::directory_iterator(dir, ec))
       if (entry.path().extension() == ".json") files.push_back(entry.path());

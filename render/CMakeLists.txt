@@ -10,7 +10,11 @@ add_custom_command(OUTPUT ${embedded}
   DEPENDS ${SHADEPIPE_SHADER_FILES} ${PROJECT_SOURCE_DIR}/cmake/EmbedShaders.cmake
   COMMENT "Embedding shaders/*.glsl" VERBATIM)
 
-file(GLOB render_sources CONFIGURE_DEPENDS src/*.cpp src/gl/*.cpp src/context/*.cpp)
+# src/ in rooms: context/ (EGL and OSMesa backends), gl/ (the GL entry points and handles),
+# renderer/ (frames and draws), program/ (shader variants, custom programs, the program cache),
+# scene/ (scene model and meshes), gltf/ (the guarded glTF import), reference/ (the float64
+# reference renderer and its lighting), image/ (PNG and compare).
+file(GLOB_RECURSE render_sources CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")
 
 # One object library: compiled once, linked into the installed library and into the tests
@@ -19,7 +23,7 @@ add_library(shadepipe_render_obj OBJECT ${render_sources} ${embedded})
 target_include_directories(shadepipe_render_obj
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-# zlib and a thread: the PNG encoder's parallel mode (src/png.cpp).
+# zlib and a thread: the PNG encoder's parallel mode (src/image/png.cpp).
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 target_link_libraries(shadepipe_render_obj
@@ -28,8 +32,8 @@ target_link_libraries(shadepipe_render_obj
           ZLIB::ZLIB Threads::Threads nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 
 # glTF: Debian's header-only tinygltf (libtinygltf-dev), compiled once in
-# src/tinygltf_impl.cpp with image decoding and its own file access compiled out
-# (src/tinygltf.hpp); libtinygltf.so is not linked.
+# src/gltf/tinygltf_impl.cpp with image decoding and its own file access compiled out
+# (src/gltf/tinygltf.hpp); libtinygltf.so is not linked.
 find_path(TINYGLTF_INCLUDE_DIR tiny_gltf.h)
 if(NOT TINYGLTF_INCLUDE_DIR)
   message(FATAL_ERROR "tiny_gltf.h not found: install libtinygltf-dev (tinygltf 2.7)")

@@ -1,6 +1,11 @@
-# The shadepipe executable: CLI, transports, framing, request parsing, worker supervision.
+# The shadepipe executable, in layers whose includes point down:
+#   protocol/  the wire: framing, request parsing, replies (no GL, no processes)
+#   service/   rendering a request, workers, the supervisor, transports, the common options
+#   commands/  the command line: render, info, serve, compare (and main)
+#   grading/   grade: assignments, the child service, reports
 # It reaches the renderer only through shadepipe::render's public headers.
-file(GLOB server_sources CONFIGURE_DEPENDS *.cpp)
+file(GLOB_RECURSE server_sources CONFIGURE_DEPENDS protocol/*.cpp service/*.cpp commands/*.cpp
+                                                   grading/*.cpp)
 list(FILTER server_sources EXCLUDE REGEX "/main\\.cpp$")
 
 # Shared by the executable and the tests.
@@ -10,7 +15,7 @@ target_link_libraries(shadepipe_server_core
   PUBLIC shadepipe::render nlohmann_json::nlohmann_json
   PRIVATE shadepipe_warnings shadepipe_sanitizers)
 
-add_executable(shadepipe main.cpp)
+add_executable(shadepipe commands/main.cpp)
 target_link_libraries(shadepipe PRIVATE shadepipe_server_core shadepipe_warnings shadepipe_sanitizers)
 set_target_properties(shadepipe PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 install(TARGETS shadepipe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,4 +1,4 @@
-// The modified Phong reflection model of SPEC section 2, in eye space. Shared by the
+// The modified Phong reflection model of docs/MODEL.md, in eye space. Shared by the
 // vertex stage (gouraud, flat) and the fragment stage (phong). Every extreme has the answer
 // api/NUMERICS.md gives, identical to the float64 reference (render/src/lighting.hpp).
 

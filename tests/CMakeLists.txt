@@ -1,33 +1,55 @@
 # Test tiers, visible as CTest labels: unit (no GL), gl (needs a context; skips cleanly
-# without one), golden, protocol, stability, fault, reliability.
+# without one), golden, protocol, stability, fault, reliability. Folders: render/ and server/
+# (unit and gl tests of each), golden/, stability/, protocol/, grading/, reliability/,
+# schema/, consumer/.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# shadepipe_add_gtest(NAME LABELS SOURCES...): a GoogleTest binary over the library's object
-# files (so internal headers under render/src are reachable) and the server core, each test
-# its own CTest entry with the given labels.
-function(shadepipe_add_gtest name labels)
-  add_executable(${name} ${ARGN})
-  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/render/src
-                                             ${PROJECT_SOURCE_DIR}/tests)
-  target_link_libraries(${name} PRIVATE shadepipe_render_obj shadepipe_server_core
-    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+# Test binaries follow the code they test, and each links the render code once:
+#  - render tests link the library's object files (shadepipe_render_obj), so its internal
+#    headers under render/src are reachable, and nothing of the server;
+#  - server tests link the server core, which reaches the renderer as every user does,
+#    through shadepipe::render and its public headers.
+function(shadepipe_test_target name labels)
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${labels}")
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     SHADEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SHADEPIPE_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}"
     SHADEPIPE_BIN="$<TARGET_FILE:shadepipe>")
   add_dependencies(${name} shadepipe)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${labels}")
 endfunction()
 
-file(GLOB unit_sources CONFIGURE_DEPENDS unit/*_test.cpp)
-shadepipe_add_gtest(shadepipe_unit_tests unit ${unit_sources})
+# shadepipe_add_render_gtest(NAME LABELS SOURCES...)
+function(shadepipe_add_render_gtest name labels)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
+  target_link_libraries(${name} PRIVATE shadepipe_render_obj
+    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+  shadepipe_test_target(${name} "${labels}")
+endfunction()
 
-file(GLOB gl_sources CONFIGURE_DEPENDS gl/*_test.cpp)
-shadepipe_add_gtest(shadepipe_gl_tests gl ${gl_sources})
+# shadepipe_add_server_gtest(NAME LABELS SOURCES...)
+function(shadepipe_add_server_gtest name labels)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE shadepipe_server_core
+    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+  shadepipe_test_target(${name} "${labels}")
+endfunction()
 
-# Golden images: examples/ rendered and compared with tests/golden/*.png.
-shadepipe_add_gtest(shadepipe_golden_tests "gl;golden" golden/golden_test.cpp)
+file(GLOB render_unit_sources CONFIGURE_DEPENDS render/unit/*_test.cpp)
+shadepipe_add_render_gtest(shadepipe_render_unit_tests unit ${render_unit_sources})
+file(GLOB render_gl_sources CONFIGURE_DEPENDS render/gl/*_test.cpp)
+shadepipe_add_render_gtest(shadepipe_render_gl_tests gl ${render_gl_sources})
+
+file(GLOB server_unit_sources CONFIGURE_DEPENDS server/unit/*_test.cpp)
+shadepipe_add_server_gtest(shadepipe_server_unit_tests unit ${server_unit_sources})
+file(GLOB server_gl_sources CONFIGURE_DEPENDS server/gl/*_test.cpp)
+shadepipe_add_server_gtest(shadepipe_server_gl_tests gl ${server_gl_sources})
+
+# Golden images: examples/ parsed as the service parses them, rendered and compared with
+# tests/golden/*.png.
+shadepipe_add_server_gtest(shadepipe_golden_tests "gl;golden" golden/golden_test.cpp)
 
 # Packaging: an outside project finds the installed shadepipe and links shadepipe::render.
 add_test(NAME package_find_package_consumer

@@ -12,8 +12,8 @@
 #include <tuple>
 
 #include "gl_fixture.hpp"
-#include "json_text.hpp"
-#include "request.hpp"
+#include "protocol/json_text.hpp"
+#include "protocol/request.hpp"
 
 namespace shadepipe {
 namespace {

@@ -29,7 +29,7 @@ def example(name, **changes):
     return scene
 
 
-# shared/scenes/s1.json, inline so that the test stands on the repository alone.
+# bench/scenes/s1.json, inline so that the test stands on the repository alone.
 S1 = {"width": 512, "height": 512, "background": [0, 0, 0, 1],
       "camera": {"projection": "perspective", "eye": [0, 0, 3], "target": [0, 0, 0],
                  "up": [0, 1, 0], "fov_y_deg": 45, "near": 0.1, "far": 100},

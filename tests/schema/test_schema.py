@@ -1,7 +1,7 @@
 """api/schema/request.schema.json: the examples and a set of requests against the schema.
 
 The schema is the protocol's source of truth, so these tests keep it honest in both
-directions: every ready request in examples/ (and the shared benchmark scenes) must pass, and
+directions: every ready request in examples/ (and the canonical benchmark scenes of bench/scenes/) must pass, and
 requests the server rejects for a reason the schema can express must fail it, unknown fields
 at every level above all. Run with the system interpreter (Debian's python3-jsonschema):
 
@@ -20,7 +20,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 SCHEMA_PATH = ROOT / "api" / "schema" / "request.schema.json"
 REQUEST_DOC = ROOT / "api" / "REQUEST.md"
 EXAMPLES = sorted((ROOT / "examples").glob("*.json"))
-SHARED_SCENES = sorted((ROOT.parent / "shared" / "scenes").glob("*.json"))
+CANONICAL_SCENES = sorted((ROOT / "bench" / "scenes").glob("*.json"))
 
 
 @pytest.fixture(scope="module")
@@ -48,8 +48,12 @@ def test_examples_validate(validator, path):
     assert errors(validator, request) == []
 
 
-@pytest.mark.parametrize("path", SHARED_SCENES, ids=lambda p: p.name)
-def test_shared_scenes_validate(validator, path):
+def test_canonical_scenes_are_in_the_repository():
+    assert [p.name for p in CANONICAL_SCENES] == ["s1.json", "s2.json"]
+
+
+@pytest.mark.parametrize("path", CANONICAL_SCENES, ids=lambda p: p.name)
+def test_canonical_scenes_validate(validator, path):
     request = json.loads(path.read_text(encoding="utf-8"))
     assert errors(validator, request) == []
 

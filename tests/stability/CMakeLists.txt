@@ -1,5 +1,5 @@
 # Stability tier: the GL renderer at numerical extremes against the float64 reference
-# (SPEC section 2, api/NUMERICS.md). Needs a GL context; skips cleanly without one unless
+# (docs/MODEL.md#extremes, api/NUMERICS.md). Needs a GL context; skips cleanly without one unless
 # SHADEPIPE_REQUIRE_GL=1.
 file(GLOB stability_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(shadepipe_stability_tests ${stability_sources})

@@ -198,7 +198,7 @@ inline Compared compare_with_reference(Renderer& renderer, const Scene& scene, T
   return c;
 }
 
-/// The 8-bit value the SPEC's quantisation gives v.
+/// The 8-bit value the quantisation of docs/MODEL.md gives v.
 inline int level(double v) {
   return quantize(v);
 }

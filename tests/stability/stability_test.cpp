@@ -1,4 +1,4 @@
-// Stability tier: the GL renderer at the numerical extremes of SPEC section 2 and
+// Stability tier: the GL renderer at the numerical extremes of docs/MODEL.md#extremes and
 // api/NUMERICS.md, against the float64 reference renderer and against itself.
 //
 // Why it is built like this: each case is rendered on every GL backend into a float colour
@@ -27,9 +27,9 @@
 #include <string>
 #include <vector>
 
-#include "frame.hpp"
 #include "gl_fixture.hpp"
-#include "lighting.hpp"
+#include "reference/lighting.hpp"
+#include "renderer/frame.hpp"
 #include "stability/stability_support.hpp"
 
 namespace shadepipe {

@@ -32,7 +32,8 @@ struct FloatImage {
   const double* pixel(int x, int y) const { return &rgba[(std::size_t(y) * width + x) * 4]; }
 };
 
-/// The SPEC's quantisation: round(255 * clamp(v, 0, 1)); NaN maps to 0.
+/// The quantisation of docs/MODEL.md#the-reflection-model: round(255 * clamp(v, 0, 1)); NaN maps to
+/// 0.
 inline std::uint8_t quantize(double v) {
   if (!(v > 0.0)) return 0;
   if (v >= 1.0) return 255;

@@ -1,4 +1,4 @@
-// The float64 reference renderer: the same scene, the same lighting rules (SPEC section 2),
+// The float64 reference renderer: the same scene, the same lighting rules (docs/MODEL.md),
 // computed in double precision on the CPU with no GL at all. It is the truth the GL renderer
 // and the speed/accuracy trade-off study are compared against. Analytic primitives under
 // per-fragment ("phong") shading are ray-cast exactly; everything else is rasterised from

@@ -1,5 +1,5 @@
 // The GL renderer: turns a Scene into an Image on a Context, with the built-in shading
-// models (SPEC section 2). It keeps warm caches between calls: compiled shader variants by
+// models (docs/MODEL.md). It keeps warm caches between calls: compiled shader variants by
 // feature key, uploaded meshes by content hash, the last framebuffer.
 #pragma once
 

@@ -142,7 +142,7 @@ struct Scene {
   const Material* material(const std::string& name) const;
 };
 
-/// The built-in default scene (what an empty request `{}` renders): SPEC section 3's example,
+/// The built-in default scene (what an empty request `{}` renders): the example of api/REQUEST.md,
 /// a red 64 x 32 sphere lit by one white point light at (2, 2, 2), seen from (0, 0, 3).
 Scene default_scene();
 

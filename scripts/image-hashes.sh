@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Renders every request of examples/ and bench/scenes/ with a shadepipe binary and prints the
+# SHA-256 of each PNG, one line per request and backend, so that two builds can be compared
+# byte for byte (a refactoring must not change a single pixel):
+#
+#   bash scripts/image-hashes.sh build/server/shadepipe > after.txt
+#   diff bench/results/image-hashes.txt after.txt      # no output: the same bytes
+#
+# Each request is rendered on every backend of BACKENDS (default "egl-surfaceless osmesa"),
+# once with the defaults and once with each renderer path forced (inlined lighting always;
+# uniforms and every triangle drawn). The hashes hold for one Mesa
+# build: bench/results/image-hashes.txt names the one it was made with.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin="${1:-build/server/shadepipe}"
+backends=(${BACKENDS:-egl-surfaceless osmesa})
+[ -x "$bin" ] || { echo "image-hashes: no executable at $bin (build first)" >&2; exit 2; }
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+variants=("" "--inline-lighting always" "--inline-lighting never --cull-hidden never")
+for backend in "${backends[@]}"; do
+  for variant in "${variants[@]}"; do
+    for request in examples/*.json bench/scenes/*.json; do
+      # shellcheck disable=SC2086 # a variant is several words
+      "$bin" render --quiet --backend "$backend" $variant "$request" -o "$tmp/out.png"
+      printf '%s  %s %s%s\n' "$(sha256sum < "$tmp/out.png" | cut -d' ' -f1)" "$backend" \
+        "$request" "${variant:+ $variant}"
+    done
+  done
+done

@@ -1,0 +1,83 @@
+// `shadepipe info`: which backend serves, the GL renderer and version, EGL devices, limits.
+#include <shadepipe/context.hpp>
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "commands/commands.hpp"
+#include "service/cli_options.hpp"
+#include "service/exit_codes.hpp"
+#include "service/mesa_disk_cache.hpp"
+#include "service/version.hpp"
+
+namespace shadepipe::server {
+
+namespace {
+constexpr const char* kInfoHelp = R"(Usage: shadepipe info [options]
+
+Creates a context as `render` would and prints, as JSON: the shadepipe version, the
+backend that served, the GL vendor, renderer and version, the EGL devices found, and the
+limits in force. Exits 3 when no backend can create a context.
+
+Options:
+  -h, --help          this text
+)";
+}  // namespace
+
+int run_info(std::span<char*> args) {
+  CommonOptions common;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view a = args[i];
+    std::string error;
+    if (a == "-h" || a == "--help") {
+      std::printf("%s\n%s", kInfoHelp, kCommonOptionsHelp);
+      return kExitOk;
+    }
+    if (!parse_common_option(args, i, common, error) || !error.empty()) {
+      std::fprintf(
+          stderr, "shadepipe info: %s\n",
+          error.empty() ? ("unknown option \"" + std::string(a) + "\"").c_str() : error.c_str());
+      return kExitUsage;
+    }
+  }
+  make_mesa_disk_cache_safe();  // before anything GL (mesa_disk_cache.hpp)
+  nlohmann::json out;
+  out["version"] = version();
+  out["osmesa_compiled"] = osmesa_compiled();
+  nlohmann::json devices = nlohmann::json::array();
+  if (auto list = list_devices()) {
+    for (const DeviceInfo& d : list.value())
+      devices.push_back({{"index", d.index}, {"software", d.software}, {"drm", d.drm_path}});
+  }
+  out["egl_devices"] = devices;
+  auto context = Context::create(common.context);
+  if (!context) {
+    out["error"] = context.error().message;
+    std::printf("%s\n", out.dump(2).c_str());
+    return kExitBackend;
+  }
+  Context& c = *context.value();
+  out["backend"] = std::string(to_string(c.backend()));
+  out["gl_vendor"] = c.gl_vendor();
+  out["gl_renderer"] = c.gl_renderer();
+  out["gl_version"] = c.gl_version();
+  out["glsl_version"] = c.glsl_version();
+  out["max_samples"] = c.max_samples();
+  out["max_image_size"] = c.max_image_size();
+  const RequestLimits& l = common.limits;
+  out["limits"] = {{"max_width", l.max_width},
+                   {"max_height", l.max_height},
+                   {"max_msaa", l.max_msaa},
+                   {"max_triangles", l.max_triangles},
+                   {"max_lights", l.max_lights},
+                   {"max_objects", l.max_objects},
+                   {"max_shader_bytes", l.max_shader_bytes},
+                   {"max_asset_bytes", l.max_asset_bytes},
+                   {"max_request_bytes", common.json.max_bytes},
+                   {"max_json_depth", common.json.max_depth}};
+  out["renderer"] = renderer_json(common);
+  std::printf("%s\n", out.dump(2).c_str());
+  return kExitOk;
+}
+
+}  // namespace shadepipe::server

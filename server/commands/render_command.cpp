@@ -1,0 +1,154 @@
+// `shadepipe render`: one request from a file or stdin to a PNG file or stdout.
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <sstream>
+#include <string>
+
+#include "commands/commands.hpp"
+#include "protocol/json_text.hpp"
+#include "protocol/request.hpp"
+#include "protocol/shader_errors.hpp"
+#include "service/cli_options.hpp"
+#include "service/exit_codes.hpp"
+#include "service/render_service.hpp"
+
+namespace shadepipe::server {
+
+namespace {
+
+constexpr const char* kRenderHelp =
+    R"(Usage: shadepipe render [REQUEST.json|-] [-o OUT.png|-] [options]
+
+Renders one request (a JSON object, api/REQUEST.md) to a PNG. With no REQUEST the
+built-in default scene is drawn (a red sphere lit by one point light); `-` reads the
+request from stdin. The PNG goes to OUT.png (default: shadepipe.png), or to stdout with
+`-o -`. A summary line (size, backend, timings) goes to stderr unless --quiet.
+
+Options:
+  -o, --output FILE   where to write the PNG (`-` for stdout; default shadepipe.png)
+  -q, --quiet         print nothing on success
+  --stats             also print the per-phase timings and cache counts to stderr
+  -h, --help          this text
+)";
+
+Result<std::string> read_all(const std::string& path) {
+  std::ostringstream text;
+  if (path == "-") {
+    text << std::cin.rdbuf();
+    return text.str();
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return make_error(ErrorCode::io_error, "cannot read request file " + path);
+  text << in.rdbuf();
+  return text.str();
+}
+
+int fail(const Error& e, const std::string& source) {
+  std::fprintf(stderr, "shadepipe render: %s: %s%s%s\n", std::string(to_string(e.code)).c_str(),
+               e.message.c_str(), e.path.empty() ? "" : " (at ",
+               e.path.empty() ? "" : (e.path + " in " + source + ")").c_str());
+  print_shader_failure(stderr, e);
+  return exit_code_for(e.code);
+}
+
+}  // namespace
+
+int run_render(std::span<char*> args) {
+  CommonOptions common;
+  std::string request_path, output = "shadepipe.png";
+  bool quiet = false, stats = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view a = args[i];
+    std::string error;
+    if (a == "-h" || a == "--help") {
+      std::printf("%s\n%s", kRenderHelp, kCommonOptionsHelp);
+      return kExitOk;
+    } else if (a == "-o" || a == "--output") {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "shadepipe render: %s needs a file name\n", args[i]);
+        return kExitUsage;
+      }
+      output = args[++i];
+    } else if (a == "-q" || a == "--quiet") {
+      quiet = true;
+    } else if (a == "--stats") {
+      stats = true;
+    } else if (parse_common_option(args, i, common, error)) {
+      if (!error.empty()) {
+        std::fprintf(stderr, "shadepipe render: %s\n", error.c_str());
+        return kExitUsage;
+      }
+    } else if ((a.empty() || a[0] != '-' || a == "-") && request_path.empty()) {
+      request_path = a;
+    } else {
+      std::fprintf(stderr, "shadepipe render: unknown option \"%s\"; see shadepipe render --help\n",
+                   args[i]);
+      return kExitUsage;
+    }
+  }
+
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string source = request_path.empty() ? "the default scene" : request_path;
+  std::string text = "{}";
+  if (!request_path.empty()) {
+    auto read = read_all(request_path);
+    if (!read) return fail(read.error(), source);
+    text = std::move(read.value());
+  }
+  auto json = parse_json_text(text, common.json);
+  if (!json) return fail(json.error(), source);
+  auto request = parse_request(json.value(), common.limits, {}, ParseContext{common.asset_root});
+  if (!request) return fail(request.error(), source);
+  if (request->op != Op::render)
+    return fail(make_error(ErrorCode::invalid_request,
+                           "`shadepipe render` only renders; use `shadepipe info` for op info and "
+                           "`shadepipe compare REQUEST` for op compare",
+                           "/op"),
+                source);
+
+  if (common.reference) request->backend = "reference";
+  const bool needs_gl = request->backend != "reference";
+  apply_shader_cache_environment(common);
+  auto service = RenderService::create(common.context, needs_gl, common.renderer);
+  if (!service) return fail(service.error(), source);
+  auto result = service.value()->render(request.value());
+  if (!result) return fail(result.error(), source);
+
+  if (output == "-") {
+    std::fwrite(result->png.data(), 1, result->png.size(), stdout);
+    std::fflush(stdout);
+  } else {
+    std::ofstream out(output, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(result->png.data()),
+              static_cast<std::streamsize>(result->png.size()));
+    if (!out) return fail(make_error(ErrorCode::io_error, "cannot write " + output), source);
+  }
+  const double total =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!quiet) {
+    for (const std::string& w : result->warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    std::fprintf(stderr, "shadepipe: wrote %s (%dx%d, %zu bytes) with backend %s (%s) in %.0f ms\n",
+                 output == "-" ? "the PNG to stdout" : output.c_str(), result->width,
+                 result->height, result->png.size(), result->backend.c_str(),
+                 needs_gl ? service.value()->context()->gl_renderer().c_str() : "float64 CPU",
+                 total);
+  }
+  if (stats) {
+    const RenderStats& s = result->stats;
+    std::fprintf(stderr,
+                 "stats: scene %.2f ms, compile %.2f ms, upload %.2f ms, draw %.2f ms, readback "
+                 "%.2f ms, encode %.2f ms; shaders %d hit / %d miss, shader cache %d hit / %d "
+                 "miss, meshes %d hit / %d miss, %llu triangles (%llu hidden, not drawn), %d draws "
+                 "with inlined lighting\n",
+                 s.scene_ms, s.compile_ms, s.upload_ms, s.draw_ms, s.readback_ms, result->encode_ms,
+                 s.shader_hits, s.shader_misses, s.shader_cache_hits, s.shader_cache_misses,
+                 s.mesh_hits, s.mesh_misses, static_cast<unsigned long long>(s.triangles),
+                 static_cast<unsigned long long>(s.hidden_triangles), s.inlined_draws);
+  }
+  return kExitOk;
+}
+
+}  // namespace shadepipe::server

@@ -1,0 +1,144 @@
+// `shadepipe serve`: the rendering service on stdin/stdout and/or sockets (api/PROTOCOL.md).
+// This file only reads the command line; supervisor.hpp holds the service.
+#include <charconv>
+#include <cstdio>
+#include <string>
+#include <string_view>
+
+#include "commands/commands.hpp"
+#include "service/cli_options.hpp"
+#include "service/exit_codes.hpp"
+#include "service/supervisor.hpp"
+
+namespace shadepipe::server {
+
+namespace {
+
+constexpr const char* kServeHelp =
+    R"(Usage: shadepipe serve [--listen unix:PATH|tcp:HOST:PORT]... [options]
+
+Serves render requests framed as in api/PROTOCOL.md: each message is one line of JSON
+(the header) followed by the binary blobs its "blobs" field lists; each reply is framed
+the same way and carries the PNG as a blob (or as base64 in the header on request).
+Replies on one stream come in request order; clients may pipeline.
+
+Without --listen it serves stdin/stdout and exits 0 when stdin ends, after answering
+every request it has read. With --listen it serves each address (the option may be
+repeated; add --stdio to serve stdin/stdout as well) until SIGTERM or SIGINT, which stop
+it accepting, finish and answer every request already read, and exit 0; a second signal
+stops it at once.
+
+A supervisor process owns the streams and never touches OpenGL; --workers render worker
+processes each keep a warm GL context and caches. A worker that crashes or runs past
+--timeout-ms costs only its own request an error reply (worker_crashed, timeout); it is
+replaced, with a growing delay (up to 5 s) while crashes repeat.
+
+Transports:
+  --listen ADDR       also serve ADDR: unix:PATH (a stale socket file is replaced and the
+                      file removed at exit) or tcp:HOST:PORT (port 0 picks a free port);
+                      each address is printed on stderr as "listening on ADDR"
+  --stdio             serve stdin/stdout too when --listen is given
+Service:
+  --workers N         render worker processes (default 1). With fewer workers than
+                      cores, each worker compresses a large PNG on two threads
+  --render-threads N  rasteriser threads per worker (llvmpipe; 1: the worker's own
+                      thread). Default: the cores divided among the workers, so that
+                      busy workers do not share cores (with --workers 2 on 2 cores, one
+                      thread each: two clients get up to twice the throughput of one, and
+                      one client alone renders more slowly than on a 2-thread worker). An
+                      LP_NUM_THREADS in the environment wins
+  --timeout-ms N      render deadline of one request, from the moment a worker takes it;
+                      past it the worker is killed and the request gets a timeout error
+                      (default 10000)
+  --max-requests N    replace a worker after it has served N requests; 0 never does
+                      (default 10000)
+  --max-queue N       requests waiting for a worker; past it a request gets an
+                      overloaded error at once (default 256). One stream is read at most
+                      64 requests ahead of its replies, so a pipelining client is slowed
+                      down rather than refused
+  --max-header-bytes N  longest header line; a longer one gets header_too_large and is
+                      skipped up to its end of line (default 1048576)
+  --worker-memory-mb N  cap each worker's address space at N MiB (RLIMIT_AS, set once its
+                      contexts exist; never below the idle worker's own size plus 64 MiB):
+                      a shader whose compilation eats memory then fails or kills its
+                      worker (worker_crashed) instead of the host. 0: no cap (default)
+  -q, --quiet         log nothing on stderr but the listening addresses
+  -h, --help          this text
+)";
+
+bool parse_int(std::string_view s, int& out) {
+  const char* end = s.data() + s.size();
+  auto [p, ec] = std::from_chars(s.data(), end, out);
+  return ec == std::errc() && p == end;
+}
+
+}  // namespace
+
+int run_serve(std::span<char*> args) {
+  ServeOptions options;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string_view a = args[i];
+    std::string error;
+    auto value = [&]() -> const char* {
+      if (i + 1 >= args.size()) {
+        error = std::string(a) + " needs a value";
+        return nullptr;
+      }
+      return args[++i];
+    };
+    auto number = [&](int& target, int min) {
+      const char* v = value();
+      if (!v) return;
+      int n = 0;
+      if (!parse_int(v, n) || n < min) {
+        error = std::string(a) + " needs an integer of at least " + std::to_string(min) +
+                ", got \"" + v + "\"";
+      } else {
+        target = n;
+      }
+    };
+    if (a == "-h" || a == "--help") {
+      std::printf("%s\n%s", kServeHelp, kCommonOptionsHelp);
+      return kExitOk;
+    } else if (a == "--listen") {
+      if (const char* v = value()) options.listen.emplace_back(v);
+    } else if (a == "--stdio") {
+      options.stdio = true;
+    } else if (a == "--workers") {
+      number(options.workers, 1);
+    } else if (a == "--render-threads") {
+      number(options.render_threads, 1);
+    } else if (a == "--timeout-ms") {
+      number(options.timeout_ms, 1);
+    } else if (a == "--max-requests") {
+      number(options.max_requests, 0);
+    } else if (a == "--max-queue") {
+      number(options.max_queue, 1);
+    } else if (a == "--worker-memory-mb") {
+      number(options.worker_memory_mb, 0);
+    } else if (a == "--max-header-bytes") {
+      int n = 0;
+      number(n, 1);
+      if (error.empty()) options.max_header_bytes = static_cast<std::size_t>(n);
+    } else if (a == "-q" || a == "--quiet") {
+      options.quiet = true;
+    } else if (!parse_common_option(args, i, options.common, error)) {
+      std::fprintf(stderr, "shadepipe serve: unknown option \"%s\"; see shadepipe serve --help\n",
+                   args[i]);
+      return kExitUsage;
+    }
+    if (!error.empty()) {
+      std::fprintf(stderr, "shadepipe serve: %s\n", error.c_str());
+      return kExitUsage;
+    }
+  }
+
+  auto supervisor = Supervisor::create(options);
+  if (!supervisor) {
+    std::fprintf(stderr, "shadepipe serve: %s\n", supervisor.error().message.c_str());
+    return supervisor.error().code == ErrorCode::invalid_request ? kExitUsage : kExitIo;
+  }
+  return supervisor.value()->run();
+}
+
+}  // namespace shadepipe::server

@@ -1,0 +1,108 @@
+// The request layer: a request's JSON (api/REQUEST.md, api/schema/request.schema.json) mapped
+// onto the library's scene model, with every value checked on the way in. Whatever passes
+// parse_request is a Scene the renderers can draw; whatever fails gets an Error naming the
+// offending field by JSON pointer, so a client can fix its request without guessing.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include <shadepipe/error.hpp>
+#include <shadepipe/gltf.hpp>
+#include <shadepipe/png.hpp>
+#include <shadepipe/scene.hpp>
+
+#include "protocol/request_shaders.hpp"
+
+namespace shadepipe::server {
+
+/// How the reply carries the rendered image.
+struct OutputOptions {
+  std::string format = "png";  ///< the only format so far
+  int compression = 1;         ///< libdeflate level, 0..12
+  PngFilter filter = PngFilter::up;
+  enum class Encoding {
+    binary,  ///< a blob after the reply header
+    base64,  ///< a base64 string inside the reply header
+  } encoding = Encoding::binary;
+};
+
+/// The PNG encoder options an OutputOptions asks for.
+PngOptions png_options(const OutputOptions& output);
+
+/// What a request asks the service to do.
+enum class Op {
+  render,   ///< render the scene, reply with an image
+  info,     ///< report version, backend, GL renderer and limits
+  compare,  ///< render a candidate and a reference configuration, reply with metrics
+};
+
+/// Limits on what one request may ask for; the server sets them from its flags
+/// (--max-width, --max-height, --max-msaa, --max-triangles, --max-lights, --max-objects).
+/// A request past one fails with limit_exceeded.
+struct RequestLimits {
+  int max_width = 8192;
+  int max_height = 8192;
+  int max_msaa = 16;
+  std::uint64_t max_triangles = 8'000'000;  ///< summed over all objects
+  int max_lights = 64;
+  int max_objects = 4096;
+  std::size_t max_shader_bytes = 64 * 1024;  ///< per custom shader stage (--max-shader-bytes)
+  /// A glTF asset (blob or file), and each external buffer it names (--max-asset-bytes).
+  std::size_t max_asset_bytes = std::size_t{256} << 20;
+};
+
+/// The binary blobs that followed the request's header line, in order (PROTOCOL.md,
+/// framing); `{"gltf": {"blob": N}}` names blobs[N].
+using Blobs = std::span<const std::span<const std::uint8_t>>;
+
+/// What a request may reach besides its own JSON. The defaults refuse every file reference
+/// and parse each glTF asset afresh.
+struct ParseContext {
+  /// The server's --asset-root: `{"gltf": {"file": PATH}}` and the external URIs of glTF
+  /// assets resolve beneath it (no `..`, no absolute paths, no symlinks leading out).
+  /// Empty: file references fail with asset_denied.
+  std::string asset_root;
+  /// Parsed glTF assets kept between requests, so one model sent for many requests is
+  /// parsed once. Owned by the caller (one per worker; not thread-safe); nullptr: no cache.
+  GltfCache* gltf_cache = nullptr;
+};
+
+/// A parsed, validated request.
+struct Request {
+  nlohmann::json id;  ///< the client's token (string, number or null), echoed back
+  Op op = Op::render;
+  Scene scene;
+  OutputOptions output;
+  std::string backend;  ///< "" = the service's context; "reference" = float64 reference renderer
+  std::optional<CompareSpec> compare;  ///< for Op::compare
+  /// For each scene object, the index in the request's "objects" it came from: an object
+  /// whose mesh is a glTF asset expands into one scene object per primitive instance.
+  std::vector<std::size_t> object_sources;
+};
+
+/// Maps a request's JSON onto a Request, checking every field: unknown fields (with a "did
+/// you mean" hint), types, array lengths, ranges, references between objects, lights and
+/// materials, and `limits`. Absent fields take the defaults of api/REQUEST.md, so `{}` is the
+/// default scene (shadepipe::default_scene()).
+///
+/// glTF meshes are loaded from `blobs` or from files beneath context.asset_root and
+/// expanded into one object per primitive instance (api/REQUEST.md, "glTF").
+///
+/// Fails with invalid_request, or limit_exceeded when a value is well formed but past one
+/// of `limits`; Error::path is the JSON pointer of the offending value. A glTF asset can
+/// also fail with invalid_gltf (the message names the glTF path at fault, e.g.
+/// "/accessors/3/byteOffset"), asset_denied or io_error, with the pointer of its "blob" or
+/// "file" field.
+Result<Request> parse_request(const nlohmann::json& j, const RequestLimits& limits = {},
+                              Blobs blobs = {}, const ParseContext& context = {});
+
+/// The request's "id" when it has a usable one (a string or a number), else null: for error
+/// replies to requests that parse_request rejected.
+nlohmann::json request_id(const nlohmann::json& j);
+
+}  // namespace shadepipe::server

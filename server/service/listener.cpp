@@ -1,0 +1,155 @@
+#include "service/listener.hpp"
+
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace shadepipe::server {
+
+void UniqueFd::reset(int fd) {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = fd;
+}
+
+bool set_nonblocking(int fd) {
+  const int flags = ::fcntl(fd, F_GETFL);
+  return flags >= 0 && ::fcntl(fd, F_SETFL, flags | O_NONBLOCK) == 0;
+}
+
+namespace {
+
+std::string errno_text() {
+  return std::strerror(errno);
+}
+
+Error bind_error(std::string_view spec, const std::string& what) {
+  return make_error(ErrorCode::io_error, "cannot listen on " + std::string(spec) + ": " + what);
+}
+
+Result<std::unique_ptr<Listener>> fail_spec(std::string_view spec) {
+  return make_error(ErrorCode::invalid_request,
+                    "--listen wants unix:PATH or tcp:HOST:PORT, got \"" + std::string(spec) + "\"");
+}
+
+}  // namespace
+
+Listener::Listener(UniqueFd fd, std::string description, std::string unix_path)
+    : fd_(std::move(fd)), description_(std::move(description)), unix_path_(std::move(unix_path)) {}
+
+Listener::~Listener() {
+  if (!unix_path_.empty()) ::unlink(unix_path_.c_str());
+}
+
+Result<std::unique_ptr<Listener>> Listener::open(std::string_view spec) {
+  if (spec.starts_with("unix:")) {
+    const std::string path(spec.substr(5));
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    if (path.empty() || path.size() >= sizeof(addr.sun_path)) {
+      return bind_error(spec, "the socket path must have 1 to " +
+                                  std::to_string(sizeof(addr.sun_path) - 1) + " bytes");
+    }
+    std::memcpy(addr.sun_path, path.data(), path.size());
+    UniqueFd fd(::socket(AF_UNIX, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
+    if (!fd) return bind_error(spec, errno_text());
+    struct stat st {};
+    if (::lstat(path.c_str(), &st) == 0) {
+      if (!S_ISSOCK(st.st_mode))
+        return bind_error(spec, "the path exists and is not a socket; refusing to replace it");
+      // A socket nobody accepts on is left over from an earlier run: replace it. One that
+      // answers belongs to a live server, which we must not steal from.
+      UniqueFd probe(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0));
+      if (probe &&
+          ::connect(probe.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) == 0) {
+        return bind_error(spec, "another server is listening there");
+      }
+      ::unlink(path.c_str());
+    }
+    if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0)
+      return bind_error(spec, errno_text());
+    if (::listen(fd.get(), SOMAXCONN) != 0) {
+      const std::string why = errno_text();
+      ::unlink(path.c_str());
+      return bind_error(spec, why);
+    }
+    return std::unique_ptr<Listener>(new Listener(std::move(fd), "unix:" + path, path));
+  }
+
+  if (spec.starts_with("tcp:")) {
+    const std::string_view rest = spec.substr(4);
+    const auto colon = rest.rfind(':');
+    if (colon == std::string_view::npos || colon + 1 == rest.size()) return fail_spec(spec);
+    std::string host(rest.substr(0, colon));
+    const std::string port(rest.substr(colon + 1));
+    if (host.size() >= 2 && host.front() == '[' && host.back() == ']')
+      host = host.substr(1, host.size() - 2);
+    if (host.empty()) return fail_spec(spec);
+    addrinfo hints{};
+    hints.ai_family = AF_UNSPEC;
+    hints.ai_socktype = SOCK_STREAM;
+    hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+    addrinfo* found = nullptr;
+    if (const int rc = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &found); rc != 0)
+      return bind_error(spec, ::gai_strerror(rc));
+    std::string last_error = "no address";
+    UniqueFd fd;
+    for (addrinfo* ai = found; ai; ai = ai->ai_next) {
+      UniqueFd s(
+          ::socket(ai->ai_family, ai->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, ai->ai_protocol));
+      if (!s) {
+        last_error = errno_text();
+        continue;
+      }
+      const int one = 1;
+      ::setsockopt(s.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+      if (::bind(s.get(), ai->ai_addr, ai->ai_addrlen) != 0 || ::listen(s.get(), SOMAXCONN) != 0) {
+        last_error = errno_text();
+        continue;
+      }
+      fd = std::move(s);
+      break;
+    }
+    ::freeaddrinfo(found);
+    if (!fd) return bind_error(spec, last_error);
+    sockaddr_storage bound{};
+    socklen_t len = sizeof(bound);
+    ::getsockname(fd.get(), reinterpret_cast<sockaddr*>(&bound), &len);
+    char name[NI_MAXHOST] = {}, serv[NI_MAXSERV] = {};
+    ::getnameinfo(reinterpret_cast<const sockaddr*>(&bound), len, name, sizeof(name), serv,
+                  sizeof(serv), NI_NUMERICHOST | NI_NUMERICSERV);
+    const bool v6 = bound.ss_family == AF_INET6;
+    std::string description =
+        std::string("tcp:") + (v6 ? "[" : "") + name + (v6 ? "]" : "") + ":" + serv;
+    return std::unique_ptr<Listener>(new Listener(std::move(fd), std::move(description), {}));
+  }
+  return fail_spec(spec);
+}
+
+UniqueFd Listener::accept(std::string& error) {
+  for (;;) {
+    const int fd = ::accept4(fd_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+    if (fd >= 0) {
+      if (unix_path_.empty()) {
+        // Replies are written whole; small ones should not wait for Nagle's timer.
+        const int one = 1;
+        ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+      }
+      return UniqueFd(fd);
+    }
+    if (errno == EINTR) continue;
+    // The peer may have gone between poll and accept; that is no error of ours.
+    if (errno != EAGAIN && errno != EWOULDBLOCK && errno != ECONNABORTED)
+      error = "accept on " + description_ + ": " + errno_text();
+    return UniqueFd();
+  }
+}
+
+}  // namespace shadepipe::server

@@ -1,0 +1,82 @@
+// What a render worker does with a parsed request: render it on its warm context (or with
+// the float64 reference renderer when the request asks) and encode the PNG; for "op":
+// "compare", render the candidate and the reference configuration and compare them. Shared
+// by the one-shot `render` and `compare` commands and the service's workers.
+//
+// Custom shaders choose the context profile (shadepipe::required_profile): the service
+// holds its core context from the start and creates a compatibility one of the same backend
+// the first time a request's shaders need it (no #version, a version below 140, or the
+// compatibility keyword), then keeps both warm.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <shadepipe/compare.hpp>
+#include <shadepipe/context.hpp>
+#include <shadepipe/png.hpp>
+#include <shadepipe/renderer.hpp>
+
+#include "protocol/render_result.hpp"
+#include "protocol/request.hpp"
+
+namespace shadepipe::server {
+
+class RenderService {
+ public:
+  /// Creates the GL context now (so start-up failures surface at once), unless
+  /// `with_context` is false: then only "backend": "reference" requests can be served.
+  /// `renderer` configures both renderers (the shader cache).
+  static Result<std::unique_ptr<RenderService>> create(const ContextOptions& options,
+                                                       bool with_context = true,
+                                                       const RendererOptions& renderer = {});
+  ~RenderService();
+  RenderService(const RenderService&) = delete;
+  RenderService& operator=(const RenderService&) = delete;
+
+  Result<RenderResult> render(const Request& request);
+  /// Renders request.scene and request.compare->reference and compares them. Fails as
+  /// render does (the reference's errors with paths under "/reference"), and when the two
+  /// configurations render images of different sizes.
+  Result<CompareOutcome> compare(const Request& request);
+
+  /// Creates the context of `profile` now rather than on first need (the compatibility one;
+  /// the core one always exists). Fails as a request needing it would.
+  Status prepare(GlProfile profile);
+
+  /// The GL context, or nullptr when created without one.
+  Context* context() { return context_.get(); }
+
+  /// Whether PNG encoding may use a helper thread (PngOptions::parallel; on by default).
+  /// A service whose workers already fill every core turns it off.
+  void set_parallel_encode(bool on) { parallel_encode_ = on; }
+
+ private:
+  RenderService(std::unique_ptr<Context> context, const ContextOptions& options,
+                const RendererOptions& renderer);
+  /// Draws a scene with `backend` ("" or "reference") into outputs_[slot] and returns its
+  /// image (valid until the next draw into that slot); fills the result's stats, backend,
+  /// profile and warnings, not its PNG.
+  Result<const Image*> draw(const Scene& scene, const std::string& backend, RenderResult& result,
+                            int slot);
+  /// The renderer for a scene's profile, made current; creates the compatibility one lazily.
+  Result<Renderer*> renderer_for(const Scene& scene, std::string& profile);
+  Status encode(const Image& image, const OutputOptions& output, RenderResult& result);
+
+  ContextOptions options_;
+  RendererOptions renderer_options_;
+  std::unique_ptr<Context> context_;
+  std::unique_ptr<Renderer> renderer_;
+  std::unique_ptr<Context> compat_context_;  ///< created on first need
+  std::unique_ptr<Renderer> compat_renderer_;
+  Context* current_ = nullptr;  ///< the context made current last
+  PngEncoder encoder_;          ///< keeps its buffers warm between requests
+  bool parallel_encode_ = true;
+  /// The images of the last render (slot 0) and of a compare's reference (slot 1), kept so
+  /// that the next request of the same size renders into memory already faulted in.
+  RenderOutput outputs_[2];
+};
+
+}  // namespace shadepipe::server

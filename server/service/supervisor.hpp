@@ -1,0 +1,70 @@
+// The supervisor of `shadepipe serve`: one process, one thread, one poll() loop that owns
+// every transport (stdin/stdout, Unix and TCP listeners and their connections), the
+// framing, request validation, the queue and its limits, and the render workers' lives.
+//
+// It never creates a GL context or encodes an image: that is the workers' job, each a
+// process of its own (worker.hpp), so that a crash or a runaway render costs one request
+// and one process, never the service. The supervisor forks workers before anything GL has
+// happened in it, hands each one validated request at a time, kills one with SIGKILL when
+// it passes --timeout-ms, and starts a replacement (with a growing delay when crashes
+// repeat).
+//
+// Signals are not handled asynchronously: SIGTERM, SIGINT and SIGCHLD are blocked and read
+// from a signalfd the supervisor owns, as one more event of the loop. There is no global
+// state.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <shadepipe/error.hpp>
+
+#include "service/cli_options.hpp"
+
+namespace shadepipe::server {
+
+/// Everything `shadepipe serve` can be told on its command line.
+struct ServeOptions {
+  CommonOptions common;             ///< backend and request limits, as for `render`
+  std::vector<std::string> listen;  ///< "unix:PATH" / "tcp:HOST:PORT"
+  bool stdio = false;               ///< also serve stdin/stdout (implied without --listen)
+  int workers = 1;                  ///< render worker processes
+  /// Rasteriser threads of each worker (llvmpipe's LP_NUM_THREADS; 1: the worker's own
+  /// thread); 0: the cores divided among the workers. LP_NUM_THREADS set in the
+  /// environment wins.
+  int render_threads = 0;
+  int timeout_ms = 10000;    ///< per-request render deadline
+  int max_requests = 10000;  ///< recycle a worker after this many (0: never)
+  int max_queue = 256;       ///< requests waiting for a worker before `overloaded`
+  int worker_memory_mb = 0;  ///< address-space cap (RLIMIT_AS) of each worker; 0: none
+  std::size_t max_header_bytes = std::size_t{1} << 20;  ///< one header line
+  bool quiet = false;                                   ///< no log lines on stderr except errors
+};
+
+class Supervisor {
+ public:
+  /// Blocks SIGTERM/SIGINT/SIGCHLD into a signalfd, ignores SIGPIPE, and opens every
+  /// listener (so a bad address fails at once, before any worker exists). Fails with
+  /// io_error naming the address that could not be bound.
+  static Result<std::unique_ptr<Supervisor>> create(const ServeOptions& options);
+
+  ~Supervisor();
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+
+  /// Serves until stdin ends (stdio mode without listeners) or SIGTERM/SIGINT arrives, then
+  /// finishes and answers every request already read, stops the workers, and returns 0. A
+  /// second SIGTERM/SIGINT while finishing stops at once (in-flight requests are lost).
+  int run();
+
+  struct State;
+
+ private:
+  explicit Supervisor(std::unique_ptr<State> state);
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace shadepipe::server
