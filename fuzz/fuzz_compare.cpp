@@ -1,4 +1,4 @@
-// libFuzzer target: the compare metrics (render/src/compare.cpp) on two images and tolerances
+// libFuzzer target: the compare metrics (render/src/image/compare.cpp) on two images and tolerances
 // from the input.
 //
 // Input, read with FuzzedDataProvider: width and height (1..32; one input in 8 gives the

@@ -1,4 +1,4 @@
-// libFuzzer target: the wire framing (server/framing.hpp) on arbitrary byte streams.
+// libFuzzer target: the wire framing (server/protocol/framing.hpp) on arbitrary byte streams.
 //
 // Input: 3 bytes of settings, then the stream.
 //   byte 0  bit 7: small limits (bytes 1 and 2 give them); bit 6: leave the stream open (no

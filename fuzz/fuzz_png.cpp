@@ -1,4 +1,4 @@
-// libFuzzer target: the PNG encoder (render/src/png.cpp, our writer over libdeflate) and, for
+// libFuzzer target: the PNG encoder (render/src/image/png.cpp, our writer over libdeflate) and, for
 // a round trip, the libpng decoder behind decode_png.
 //
 // Input: byte 0 picks the mode; the rest is read with FuzzedDataProvider.

@@ -1,5 +1,5 @@
 // libFuzzer target: a request's header line and blobs through the validation the supervisor
-// runs before a request reaches a worker (server/supervisor.cpp, on_header and on_message):
+// runs before a request reaches a worker (server/service/supervisor.cpp, on_header and on_message):
 // the UTF-8 check, parse_json_text, the object check, request_id, declared_blob_lengths and
 // parse_request with an asset root (fuzz_support.hpp) and a glTF cache.
 //

@@ -1,8 +1,8 @@
 // Writes the seed corpora of the fuzz targets: `fuzz_make_seeds OUT_DIR SOURCE_DIR` fills
 // OUT_DIR/{framing,request,gltf,png,compare}/ (scripts/fuzz.sh runs it into the build
 // directory, so no corpus is committed). The seeds are the repository's own inputs: the
-// requests of examples/ and the canonical scenes (bench/scenes/), the student
-// shaders of examples/grading, the regression vectors of tests/unit/*_test.cpp and
+// requests of examples/ and the canonical scenes (bench/scenes/), the student shaders of
+// examples/grading, the regression vectors of tests/{render,server}/unit/*_test.cpp and
 // tests/protocol/*.py (rebuilt here, since they are code there), framed transcripts of the
 // protocol, glTF assets built with tests/gltf_builder.hpp (sound ones, and each hostile
 // vector of gltf_test.cpp), and PNGs of our own encoder.
@@ -67,7 +67,7 @@ GltfBuilder external_buffer(const std::string& uri) {
   return out;
 }
 
-/// Sound assets and every hostile vector of tests/unit/gltf_test.cpp, by name.
+/// Sound assets and every hostile vector of tests/render/unit/gltf_test.cpp, by name.
 std::vector<std::pair<std::string, Bytes>> gltf_assets() {
   std::vector<std::pair<std::string, Bytes>> out;
   const auto add = [&](const std::string& name, Bytes bytes) {

@@ -8,8 +8,9 @@
 #
 # Each request is rendered on every backend of BACKENDS (default "egl-surfaceless osmesa"),
 # once with the defaults and once with each renderer path forced (inlined lighting always;
-# uniforms and every triangle drawn). The hashes hold for one Mesa
-# build: bench/results/image-hashes.txt names the one it was made with.
+# uniforms and every triangle drawn). The hashes hold for one Mesa build:
+# bench/results/image-hashes.txt was made on Debian 12's Mesa 22.3.6 (llvmpipe), before the
+# reorganisation of issue 14, and every refactoring since is checked against it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build/server/shadepipe}"

@@ -1,6 +1,6 @@
 // The modified Phong reflection model of docs/MODEL.md, in eye space. Shared by the
 // vertex stage (gouraud, flat) and the fragment stage (phong). Every extreme has the answer
-// api/NUMERICS.md gives, identical to the float64 reference (render/src/lighting.hpp).
+// api/NUMERICS.md gives, identical to the float64 reference (render/src/reference/lighting.hpp).
 
 struct SpMaterial {
   vec3 ambient;
@@ -45,7 +45,7 @@ struct SpSpotLight {
 #if SP_CONST_LIGHTING
 // The material and the lights compiled in: SP_CONSTANTS declares uMaterial, uGlobalAmbient,
 // uPoint, uParallel and uSpot as constants of these types, so the compiler folds every
-// product and test of them (render/src/inline_lighting.cpp).
+// product and test of them (render/src/renderer/inline_lighting.cpp).
 SP_CONSTANTS
 #else
 uniform SpMaterial uMaterial;

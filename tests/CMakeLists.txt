@@ -50,6 +50,11 @@ shadepipe_add_server_gtest(shadepipe_server_gl_tests gl ${server_gl_sources})
 # Golden images: examples/ parsed as the service parses them, rendered and compared with
 # tests/golden/*.png.
 shadepipe_add_server_gtest(shadepipe_golden_tests "gl;golden" golden/golden_test.cpp)
+# The PNG bytes of examples/ and bench/scenes/ against bench/results/image-hashes.txt.
+add_test(NAME golden_image_bytes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/golden/image_bytes.sh $<TARGET_FILE:shadepipe>
+          ${PROJECT_SOURCE_DIR})
+set_tests_properties(golden_image_bytes PROPERTIES LABELS "gl;golden" SKIP_RETURN_CODE 77)
 
 # Packaging: an outside project finds the installed shadepipe and links shadepipe::render.
 add_test(NAME package_find_package_consumer

@@ -15,7 +15,7 @@ fallback is RLIMIT_FSIZE 0 with SIGXFSZ ignored: every write to a regular file f
 EFBIG (SHADEPIPE_FULL_DISK_MODE=fsize forces it).
 
 This found that Mesa 22.3 maps a sparse cache index and dies of SIGBUS on a full disk;
-server/mesa_disk_cache.hpp is the fix (the index is allocated for real first, or Mesa's
+server/service/mesa_disk_cache.hpp is the fix (the index is allocated for real first, or Mesa's
 disk cache turned off)."""
 
 import json

@@ -1,6 +1,6 @@
 // Hidden back faces (render/src/hidden_faces.*): welding, the closedness of the primitives
 // the renderer culls, and what visible_triangles keeps and refuses. The images themselves
-// are compared byte for byte in tests/gl/hidden_faces_test.cpp.
+// are compared byte for byte in tests/render/gl/hidden_faces_test.cpp.
 #include "renderer/hidden_faces.hpp"
 
 #include <shadepipe/mesh.hpp>

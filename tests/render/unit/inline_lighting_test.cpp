@@ -1,4 +1,4 @@
-// Unit tier: the GLSL constants of inlined lighting (render/src/inline_lighting.cpp): each
+// Unit tier: the GLSL constants of inlined lighting (render/src/renderer/inline_lighting.cpp): each
 // value written as the shortest decimal that reads back as the float a uniform would hold,
 // always a GLSL float literal, and no constants at all for values a literal cannot carry.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Replies and the translation of errors into them (server/reply.hpp): codes, one-line
+// Replies and the translation of errors into them (server/protocol/reply.hpp): codes, one-line
 // headers, base64, and the blob lengths a header declares.
 #include <gtest/gtest.h>
 
