@@ -15,22 +15,6 @@ namespace shadepipe::detail {
 
 namespace {
 
-std::string info_log(const gl::Api& gl, GLuint object, bool program) {
-  GLint len = 0;
-  if (program)
-    gl.GetProgramiv(object, GL_INFO_LOG_LENGTH, &len);
-  else
-    gl.GetShaderiv(object, GL_INFO_LOG_LENGTH, &len);
-  if (len <= 1) return {};
-  std::string log(static_cast<std::size_t>(len), '\0');
-  if (program)
-    gl.GetProgramInfoLog(object, len, nullptr, log.data());
-  else
-    gl.GetShaderInfoLog(object, len, nullptr, log.data());
-  log.resize(std::char_traits<char>::length(log.c_str()));
-  return log;
-}
-
 std::string located(const ShaderDiagnostic& d) {
   std::string where;
   if (d.line > 0)
@@ -93,22 +77,6 @@ std::string capped(const std::string& source, int newest, const std::string& sta
                      ", so it is compiled as " + version_text(newest) +
                      " (its #version line is rewritten in place; line numbers are unchanged)");
   return out;
-}
-
-Result<gl::Shader> compile_stage(const gl::Api& gl, GLenum type, const std::string& source,
-                                 const std::string& stage, const std::string& path,
-                                 std::vector<std::string>& warnings) {
-  gl::Shader shader(gl, gl.CreateShader(type));
-  const char* text = source.c_str();
-  const GLint length = static_cast<GLint>(source.size());
-  gl.ShaderSource(shader.get(), 1, &text, &length);
-  gl.CompileShader(shader.get());
-  GLint ok = GL_FALSE;
-  gl.GetShaderiv(shader.get(), GL_COMPILE_STATUS, &ok);
-  const std::string log = info_log(gl, shader.get(), false);
-  if (ok != GL_TRUE) return compile_failure(stage, log, path);
-  collect_warnings(stage + " shader", log, warnings);
-  return shader;
 }
 
 /// Reads a uniform element's current value as doubles.
@@ -212,35 +180,6 @@ std::string display_name(const DeclaredUniform& u) {
   return u.name + (u.array ? "[" + std::to_string(u.size) + "]" : "");
 }
 
-/// Compiles and links; appends the compile and link warnings to `warnings`.
-Result<gl::Program> compile_and_link(const gl::Api& gl, const CustomShaders& shaders,
-                                     const std::string& vertex, const std::string& fragment,
-                                     const ProgramBinaryCache& cache,
-                                     std::vector<std::string>& warnings) {
-  auto vs =
-      compile_stage(gl, GL_VERTEX_SHADER, vertex, "vertex", shaders.path + "/vertex", warnings);
-  if (!vs) return vs.error();
-  auto fs = compile_stage(gl, GL_FRAGMENT_SHADER, fragment, "fragment", shaders.path + "/fragment",
-                          warnings);
-  if (!fs) return fs.error();
-  gl::Program program = gl::Program::create(gl);
-  const GLuint p = program.get();
-  gl.AttachShader(p, vs->get());
-  gl.AttachShader(p, fs->get());
-  gl.BindAttribLocation(p, 0, shaders.attribute(VertexSemantic::position).c_str());
-  gl.BindAttribLocation(p, 1, shaders.attribute(VertexSemantic::normal).c_str());
-  cache.prepare_for_link(p);
-  gl.LinkProgram(p);
-  GLint ok = GL_FALSE;
-  gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
-  const std::string log = info_log(gl, p, true);
-  if (ok != GL_TRUE) return compile_failure("link", log, shaders.path);
-  collect_warnings("link", log, warnings);
-  gl.DetachShader(p, vs->get());
-  gl.DetachShader(p, fs->get());
-  return program;
-}
-
 std::string joined(const std::vector<std::string>& lines, std::size_t from) {
   std::string out;
   for (std::size_t i = from; i < lines.size(); ++i) {
@@ -271,24 +210,29 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
   const std::string normal_name = shaders.attribute(VertexSemantic::normal);
   // Warnings from here on are the driver's: what a cached binary has to say again.
   const std::size_t first_driver_warning = out.warnings.size();
-  Sha256Digest key{};
-  if (cache.enabled()) {
-    key = cache.key({"custom", vertex, fragment, position_name, normal_name});
-    if (auto cached = cache.load(key, use.earlier_errors)) {
-      use.hit = true;
-      out.program = std::move(cached->program);
-      append_lines(cached->notes, out.warnings);
-    } else {
-      use.miss = true;
+  const std::string_view key[] = {"custom", vertex, fragment, position_name, normal_name};
+  const AttributeBinding attributes[] = {{0, position_name.c_str()}, {1, normal_name.c_str()}};
+  // Linked from source: the driver's warnings, which are also what a cache hit reports.
+  const BuildNotes driver_warnings = [&](const BuildLogs& logs) {
+    collect_warnings("vertex shader", logs.vertex, out.warnings);
+    collect_warnings("fragment shader", logs.fragment, out.warnings);
+    collect_warnings("link", logs.link, out.warnings);
+    return joined(out.warnings, first_driver_warning);
+  };
+  auto built = build_program(gl, cache, {key, vertex, fragment, attributes}, use, driver_warnings);
+  if (!built) return built.error();
+  if (built->failed) {
+    switch (*built->failed) {
+      case BuildStep::vertex:
+        return compile_failure("vertex", built->logs.vertex, shaders.path + "/vertex");
+      case BuildStep::fragment:
+        return compile_failure("fragment", built->logs.fragment, shaders.path + "/fragment");
+      case BuildStep::link:
+        return compile_failure("link", built->logs.link, shaders.path);
     }
   }
-  if (!out.program) {
-    auto linked = compile_and_link(gl, shaders, vertex, fragment, cache, out.warnings);
-    if (!linked) return linked.error();
-    out.program = std::move(linked.value());
-    if (cache.enabled())
-      use.warning = cache.store(key, out.program.get(), joined(out.warnings, first_driver_warning));
-  }
+  out.program = std::move(built->program);
+  if (use.hit) append_lines(built->notes, out.warnings);
   const GLuint p = out.program.get();
 
   // Attributes: the two the renderer feeds, and a warning for any other.

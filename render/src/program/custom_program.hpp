@@ -14,6 +14,7 @@
 #include "gl/gl_api.hpp"
 #include "gl/handles.hpp"
 #include "program/custom_interface.hpp"
+#include "program/program_builder.hpp"
 #include "program/program_cache.hpp"
 
 namespace shadepipe::detail {
@@ -39,14 +40,6 @@ struct CustomProgram {
   std::vector<std::string> warnings;
 };
 
-/// What build_custom_program did with the program binary cache.
-struct CacheUse {
-  bool hit = false;            ///< the program came from the cache
-  bool miss = false;           ///< the cache is on but did not have it (compiled, then stored)
-  std::string warning;         ///< a store that failed, once per cache
-  std::string earlier_errors;  ///< GL errors pending before the cache was asked
-};
-
 /// Compiles and links the sources, binding the position attribute to location 0 and the
 /// normal to 1 unless the program places them itself. Fails with shader_compile and an
 /// Error::shader detail (stage, diagnostics on the caller's lines, the driver's log); the
@@ -54,7 +47,8 @@ struct CacheUse {
 /// `newest_glsl` (e.g. 450; 0 for no limit) lowers a newer #version to it, with a warning.
 /// With an enabled `cache`, a program linked before (same sources, attribute names and
 /// driver) is loaded from its binary instead, with the compile warnings it had then;
-/// failures are never cached.
+/// failures are never cached (program_builder.hpp). Fails with gl_error when GL errors were
+/// pending before the cache was asked.
 Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShaders& shaders,
                                            int newest_glsl, ProgramBinaryCache& cache,
                                            CacheUse& use);

@@ -119,7 +119,7 @@ ProgramBinaryCache::ProgramBinaryCache(const gl::Api& gl, std::string dir, std::
   gl_ = &gl;
 }
 
-Sha256Digest ProgramBinaryCache::key(std::initializer_list<std::string_view> parts) const {
+Sha256Digest ProgramBinaryCache::key(std::span<const std::string_view> parts) const {
   Sha256 h;
   h.field("shadepipe program binary " + std::to_string(kFormatVersion));
   h.field(driver_);

@@ -24,8 +24,8 @@
 #pragma once
 
 #include <cstdint>
-#include <initializer_list>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -53,7 +53,7 @@ class ProgramBinaryCache {
 
   /// The key of a program: the format version, the driver strings, then each part as a
   /// length-prefixed field.
-  Sha256Digest key(std::initializer_list<std::string_view> parts) const;
+  Sha256Digest key(std::span<const std::string_view> parts) const;
 
   struct Loaded {
     gl::Program program;  ///< linked
