@@ -1,8 +1,8 @@
 // Custom programs on GL: compiling and linking caller-supplied GLSL with failures mapped to
 // structured diagnostics, asking the linked program what it declares (active attributes and
 // uniforms), and setting every declared uniform for one draw from the request's values and
-// the documented interface (custom_interface.hpp). The renderer caches CustomPrograms by
-// their sources.
+// the documented interface (custom_interface.hpp). CustomPrograms (custom_programs.hpp) keeps
+// them by their sources.
 #pragma once
 
 #include <string>

@@ -1,3 +1,6 @@
+// The custom program set (custom_programs.hpp). Its key is the whole of both sources and the
+// attribute names, NUL-separated, rather than a digest of them, so that two different
+// programs can never share a key.
 #include "program/custom_programs.hpp"
 
 #include "renderer/stopwatch.hpp"

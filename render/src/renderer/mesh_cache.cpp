@@ -1,5 +1,6 @@
 // The mesh cache (mesh_cache.hpp): building the three layouts from a MeshData, uploading
-// them, and the hidden-face draw of a closed mesh.
+// them, and the hidden-face draw of a closed mesh. The cache is bounded by count: when it is
+// full it is emptied, and the meshes the next draws need are built again.
 #include "renderer/mesh_cache.hpp"
 
 #include <string>

@@ -1,4 +1,6 @@
 // The render target (render_target.hpp): its framebuffers, the resolve and the readbacks.
+// A framebuffer that comes out incomplete leaves the target empty, so the next render
+// creates it again rather than drawing into a half-made one.
 #include "renderer/render_target.hpp"
 
 #include <cstring>
