@@ -1,6 +1,7 @@
 // `shadepipe compare`: two PNG files, or one "op": "compare" request rendered in this
 // process, compared with idiff's tolerances (api/COMPARE.md).
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -16,6 +17,7 @@
 #include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "protocol/shader_errors.hpp"
+#include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
 #include "service/render_service.hpp"
@@ -129,81 +131,74 @@ int finish(const CompareResult& r, const CompareOptions& o, bool json, bool quie
   return r.verdict == Verdict::pass ? kExitOk : r.verdict == Verdict::warn ? kExitWarn : kExitFail;
 }
 
+/// Reads the value of a tolerance, --shift or --diff-scale: a non-negative number, the whole
+/// argument in strtod's syntax.
+template <class Out>
+bool non_negative(ArgumentCursor& args, Out& out) {
+  return args.read(out, "a non-negative number", [](std::string_view v) -> std::optional<double> {
+    const std::string text(v);
+    char* end = nullptr;
+    const double x = std::strtod(text.c_str(), &end);
+    if (end == text.c_str() || *end != '\0' || !(x >= 0.0)) return std::nullopt;
+    return x;
+  });
+}
+
 }  // namespace
 
-int run_compare(std::span<char*> args) {
+int run_compare(std::span<char*> arguments) {
   CommonOptions common;
   Overrides over;
   std::vector<std::string> inputs;
   std::string diff_path, candidate_path, reference_path;
   double diff_scale = 0.0;
   bool json = false, quiet = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view a = args[i];
-    std::string error;
-    auto value = [&]() -> const char* {
-      if (i + 1 >= args.size()) {
-        error = std::string(a) + " needs a value";
-        return nullptr;
-      }
-      return args[++i];
-    };
-    auto number = [&](std::optional<double>& target) {
-      const char* v = value();
-      if (!v) return;
-      char* end = nullptr;
-      const double x = std::strtod(v, &end);
-      if (end == v || *end != '\0' || !(x >= 0.0))
-        error = std::string(a) + " needs a non-negative number, got \"" + v + "\"";
-      else
-        target = x;
-    };
+  ArgumentCursor args(arguments);
+  while (!args.done()) {
+    const std::string_view a = args.next();
     if (a == "-h" || a == "--help") {
-      std::printf("%s\n%s", kCompareHelp, kCommonOptionsHelp);
+      std::printf("%s\n%s", kCompareHelp, common_options_help().c_str());
       return kExitOk;
     } else if (a == "--fail") {
-      number(over.fail);
+      non_negative(args, over.fail);
     } else if (a == "--fail-percent") {
-      number(over.fail_percent);
+      non_negative(args, over.fail_percent);
     } else if (a == "--hard-fail") {
-      number(over.hard_fail);
+      non_negative(args, over.hard_fail);
     } else if (a == "--warn") {
-      number(over.warn);
+      non_negative(args, over.warn);
     } else if (a == "--warn-percent") {
-      number(over.warn_percent);
+      non_negative(args, over.warn_percent);
     } else if (a == "--hard-warn") {
-      number(over.hard_warn);
+      non_negative(args, over.hard_warn);
     } else if (a == "--shift") {
-      std::optional<double> s;
-      number(s);
-      if (s) over.shift = static_cast<int>(*s);
+      double s = 0.0;
+      if (non_negative(args, s)) over.shift = static_cast<int>(s);
     } else if (a == "--no-alpha") {
       over.no_alpha = true;
     } else if (a == "--diff") {
-      if (const char* v = value()) diff_path = v;
+      if (const auto v = args.value()) diff_path = *v;
     } else if (a == "--diff-scale") {
-      std::optional<double> s;
-      number(s);
-      if (s) diff_scale = *s;
+      non_negative(args, diff_scale);
     } else if (a == "-o" || a == "--output") {
-      if (const char* v = value()) candidate_path = v;
+      if (const auto v = args.value()) candidate_path = *v;
     } else if (a == "--reference-out") {
-      if (const char* v = value()) reference_path = v;
+      if (const auto v = args.value()) reference_path = *v;
     } else if (a == "--json") {
       json = true;
     } else if (a == "-q" || a == "--quiet") {
       quiet = true;
-    } else if (parse_common_option(args, i, common, error)) {
+    } else if (parse_common_option(args, common)) {
     } else if (a.empty() || a[0] != '-') {
       inputs.emplace_back(a);
     } else {
       std::fprintf(stderr,
                    "shadepipe compare: unknown option \"%s\"; see shadepipe compare --help\n",
-                   args[i]);
+                   std::string(a).c_str());
       return kExitUsage;
     }
-    if (!error.empty()) {
-      std::fprintf(stderr, "shadepipe compare: %s\n", error.c_str());
+    if (args.failed()) {
+      std::fprintf(stderr, "shadepipe compare: %s\n", args.error().c_str());
       return kExitUsage;
     }
   }

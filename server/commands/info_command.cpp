@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands/commands.hpp"
+#include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
 #include "service/mesa_disk_cache.hpp"
@@ -24,19 +25,19 @@ Options:
 )";
 }  // namespace
 
-int run_info(std::span<char*> args) {
+int run_info(std::span<char*> arguments) {
   CommonOptions common;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view a = args[i];
-    std::string error;
+  ArgumentCursor args(arguments);
+  while (!args.done()) {
+    const std::string_view a = args.next();
     if (a == "-h" || a == "--help") {
-      std::printf("%s\n%s", kInfoHelp, kCommonOptionsHelp);
+      std::printf("%s\n%s", kInfoHelp, common_options_help().c_str());
       return kExitOk;
     }
-    if (!parse_common_option(args, i, common, error) || !error.empty()) {
-      std::fprintf(
-          stderr, "shadepipe info: %s\n",
-          error.empty() ? ("unknown option \"" + std::string(a) + "\"").c_str() : error.c_str());
+    if (!parse_common_option(args, common) || args.failed()) {
+      std::fprintf(stderr, "shadepipe info: %s\n",
+                   args.failed() ? args.error().c_str()
+                                 : ("unknown option \"" + std::string(a) + "\"").c_str());
       return kExitUsage;
     }
   }
@@ -64,17 +65,7 @@ int run_info(std::span<char*> args) {
   out["glsl_version"] = c.glsl_version();
   out["max_samples"] = c.max_samples();
   out["max_image_size"] = c.max_image_size();
-  const RequestLimits& l = common.limits;
-  out["limits"] = {{"max_width", l.max_width},
-                   {"max_height", l.max_height},
-                   {"max_msaa", l.max_msaa},
-                   {"max_triangles", l.max_triangles},
-                   {"max_lights", l.max_lights},
-                   {"max_objects", l.max_objects},
-                   {"max_shader_bytes", l.max_shader_bytes},
-                   {"max_asset_bytes", l.max_asset_bytes},
-                   {"max_request_bytes", common.json.max_bytes},
-                   {"max_json_depth", common.json.max_depth}};
+  out["limits"] = limits_json(common);
   out["renderer"] = renderer_json(common);
   std::printf("%s\n", out.dump(2).c_str());
   return kExitOk;

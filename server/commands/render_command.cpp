@@ -11,6 +11,7 @@
 #include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "protocol/shader_errors.hpp"
+#include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
 #include "service/render_service.hpp"
@@ -56,36 +57,32 @@ int fail(const Error& e, const std::string& source) {
 
 }  // namespace
 
-int run_render(std::span<char*> args) {
+int run_render(std::span<char*> arguments) {
   CommonOptions common;
   std::string request_path, output = "shadepipe.png";
   bool quiet = false, stats = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view a = args[i];
-    std::string error;
+  ArgumentCursor args(arguments);
+  while (!args.done()) {
+    const std::string_view a = args.next();
     if (a == "-h" || a == "--help") {
-      std::printf("%s\n%s", kRenderHelp, kCommonOptionsHelp);
+      std::printf("%s\n%s", kRenderHelp, common_options_help().c_str());
       return kExitOk;
     } else if (a == "-o" || a == "--output") {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "shadepipe render: %s needs a file name\n", args[i]);
-        return kExitUsage;
-      }
-      output = args[++i];
+      if (const auto v = args.value("a file name")) output = *v;
     } else if (a == "-q" || a == "--quiet") {
       quiet = true;
     } else if (a == "--stats") {
       stats = true;
-    } else if (parse_common_option(args, i, common, error)) {
-      if (!error.empty()) {
-        std::fprintf(stderr, "shadepipe render: %s\n", error.c_str());
-        return kExitUsage;
-      }
+    } else if (parse_common_option(args, common)) {
     } else if ((a.empty() || a[0] != '-' || a == "-") && request_path.empty()) {
       request_path = a;
     } else {
       std::fprintf(stderr, "shadepipe render: unknown option \"%s\"; see shadepipe render --help\n",
-                   args[i]);
+                   std::string(a).c_str());
+      return kExitUsage;
+    }
+    if (args.failed()) {
+      std::fprintf(stderr, "shadepipe render: %s\n", args.error().c_str());
       return kExitUsage;
     }
   }

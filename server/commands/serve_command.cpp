@@ -1,11 +1,11 @@
 // `shadepipe serve`: the rendering service on stdin/stdout and/or sockets (api/PROTOCOL.md).
 // This file only reads the command line; supervisor.hpp holds the service.
-#include <charconv>
 #include <cstdio>
 #include <string>
 #include <string_view>
 
 #include "commands/commands.hpp"
+#include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
 #include "service/supervisor.hpp"
@@ -66,69 +66,50 @@ Service:
   -h, --help          this text
 )";
 
-bool parse_int(std::string_view s, int& out) {
-  const char* end = s.data() + s.size();
-  auto [p, ec] = std::from_chars(s.data(), end, out);
-  return ec == std::errc() && p == end;
+/// Reads a numeric option of serve: an integer of at least `min`.
+void at_least(ArgumentCursor& args, int& target, int min) {
+  args.integer(target, min, "an integer of at least " + std::to_string(min));
 }
 
 }  // namespace
 
-int run_serve(std::span<char*> args) {
+int run_serve(std::span<char*> arguments) {
   ServeOptions options;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view a = args[i];
-    std::string error;
-    auto value = [&]() -> const char* {
-      if (i + 1 >= args.size()) {
-        error = std::string(a) + " needs a value";
-        return nullptr;
-      }
-      return args[++i];
-    };
-    auto number = [&](int& target, int min) {
-      const char* v = value();
-      if (!v) return;
-      int n = 0;
-      if (!parse_int(v, n) || n < min) {
-        error = std::string(a) + " needs an integer of at least " + std::to_string(min) +
-                ", got \"" + v + "\"";
-      } else {
-        target = n;
-      }
-    };
+  ArgumentCursor args(arguments);
+  while (!args.done()) {
+    const std::string_view a = args.next();
     if (a == "-h" || a == "--help") {
-      std::printf("%s\n%s", kServeHelp, kCommonOptionsHelp);
+      std::printf("%s\n%s", kServeHelp, common_options_help().c_str());
       return kExitOk;
     } else if (a == "--listen") {
-      if (const char* v = value()) options.listen.emplace_back(v);
+      if (const auto v = args.value()) options.listen.emplace_back(*v);
     } else if (a == "--stdio") {
       options.stdio = true;
     } else if (a == "--workers") {
-      number(options.workers, 1);
+      at_least(args, options.workers, 1);
     } else if (a == "--render-threads") {
-      number(options.render_threads, 1);
+      at_least(args, options.render_threads, 1);
     } else if (a == "--timeout-ms") {
-      number(options.timeout_ms, 1);
+      at_least(args, options.timeout_ms, 1);
     } else if (a == "--max-requests") {
-      number(options.max_requests, 0);
+      at_least(args, options.max_requests, 0);
     } else if (a == "--max-queue") {
-      number(options.max_queue, 1);
+      at_least(args, options.max_queue, 1);
     } else if (a == "--worker-memory-mb") {
-      number(options.worker_memory_mb, 0);
+      at_least(args, options.worker_memory_mb, 0);
     } else if (a == "--max-header-bytes") {
       int n = 0;
-      number(n, 1);
-      if (error.empty()) options.max_header_bytes = static_cast<std::size_t>(n);
+      at_least(args, n, 1);
+      if (!args.failed()) options.max_header_bytes = static_cast<std::size_t>(n);
     } else if (a == "-q" || a == "--quiet") {
       options.quiet = true;
-    } else if (!parse_common_option(args, i, options.common, error)) {
+    } else if (!parse_common_option(args, options.common)) {
       std::fprintf(stderr, "shadepipe serve: unknown option \"%s\"; see shadepipe serve --help\n",
-                   args[i]);
+                   std::string(a).c_str());
       return kExitUsage;
     }
-    if (!error.empty()) {
-      std::fprintf(stderr, "shadepipe serve: %s\n", error.c_str());
+    if (args.failed()) {
+      std::fprintf(stderr, "shadepipe serve: %s\n", args.error().c_str());
       return kExitUsage;
     }
   }

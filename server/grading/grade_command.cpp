@@ -33,6 +33,7 @@
 #include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "protocol/shader_errors.hpp"
+#include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
 #include "service/render_service.hpp"
@@ -231,58 +232,51 @@ int usage(const char* message) {
 
 }  // namespace
 
-int run_grade(std::span<char*> args) {
+int run_grade(std::span<char*> arguments) {
   CommonOptions common;
   std::vector<std::string> positional, only;
   fs::path out_dir = "grading-results";
   int jobs = 2, timeout_ms = 10000, memory_mb = 0;
   bool in_process_mode = false, images = true, quiet = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string_view a = args[i];
-    std::string error;
-    auto value = [&]() -> const char* {
-      if (i + 1 >= args.size()) {
-        error = std::string(a) + " needs a value";
-        return nullptr;
-      }
-      return args[++i];
-    };
-    auto number = [&](int& target) {
-      const char* v = value();
-      if (!v) return;
+  ArgumentCursor args(arguments);
+  // --jobs, --timeout-ms, --worker-memory-mb: 1 to 10^9 in strtol's syntax.
+  auto count = [&args](int& target) {
+    args.read(target, "a positive integer", [](std::string_view v) -> std::optional<int> {
+      const std::string text(v);
       char* end = nullptr;
-      const long n = std::strtol(v, &end, 10);
-      if (end == v || *end != '\0' || n < 1 || n > 1'000'000'000)
-        error = std::string(a) + " needs a positive integer, got \"" + v + "\"";
-      else
-        target = static_cast<int>(n);
-    };
+      const long n = std::strtol(text.c_str(), &end, 10);
+      if (end == text.c_str() || *end != '\0' || n < 1 || n > 1'000'000'000) return std::nullopt;
+      return static_cast<int>(n);
+    });
+  };
+  while (!args.done()) {
+    const std::string_view a = args.next();
     if (a == "-h" || a == "--help") {
-      std::printf("%s\n%s", kGradeHelp, kCommonOptionsHelp);
+      std::printf("%s\n%s", kGradeHelp, common_options_help().c_str());
       return kExitOk;
     } else if (a == "-o" || a == "--output") {
-      if (const char* v = value()) out_dir = v;
+      if (const auto v = args.value()) out_dir = *v;
     } else if (a == "--only") {
-      if (const char* v = value()) only.emplace_back(v);
+      if (const auto v = args.value()) only.emplace_back(*v);
     } else if (a == "--jobs") {
-      number(jobs);
+      count(jobs);
     } else if (a == "--timeout-ms") {
-      number(timeout_ms);
+      count(timeout_ms);
     } else if (a == "--worker-memory-mb") {
-      number(memory_mb);
+      count(memory_mb);
     } else if (a == "--in-process") {
       in_process_mode = true;
     } else if (a == "--no-images") {
       images = false;
     } else if (a == "-q" || a == "--quiet") {
       quiet = true;
-    } else if (parse_common_option(args, i, common, error)) {
+    } else if (parse_common_option(args, common)) {
     } else if (a.empty() || a[0] != '-') {
       positional.emplace_back(a);
     } else {
       return usage(("unknown option \"" + std::string(a) + "\"").c_str());
     }
-    if (!error.empty()) return usage(error.c_str());
+    if (args.failed()) return usage(args.error().c_str());
   }
   if (positional.size() != 2) return usage("give ASSIGNMENT.json and SUBMISSIONS_DIR");
   if (common.reference) return usage("--backend reference cannot run custom shaders");

@@ -1,15 +1,18 @@
 #include "service/cli_options.hpp"
 
-#include <charconv>
 #include <cstdint>
 #include <cstdlib>
+#include <limits>
+#include <optional>
 #include <type_traits>
 
 #include "service/mesa_disk_cache.hpp"
 
 namespace shadepipe::server {
 
-const char* const kCommonOptionsHelp =
+namespace {
+
+constexpr const char* kContextAndAssetsHelp =
     R"(Context:
   --backend NAME      auto (default), egl-device, egl-surfaceless or osmesa; auto tries
                       them in that order and reports which one served. `reference`
@@ -35,26 +38,71 @@ Assets:
                       URIs of glTF assets) resolve beneath DIR only (no `..`, absolute
                       paths or symlinks leading out); without it they get asset_denied
 Limits (a request past one gets a limit_exceeded error naming the field):
-  --max-width N       largest image width (default 8192)
-  --max-height N      largest image height (default 8192)
-  --max-msaa N        most MSAA samples (default 16)
-  --max-triangles N   most triangles in one scene (default 8000000)
-  --max-lights N      most lights in one scene (default 64)
-  --max-objects N     most objects in one scene (default 4096)
-  --max-shader-bytes N  longest custom shader source, per stage (default 65536)
-  --max-asset-bytes N  largest glTF asset, and largest file an asset reads (default
-                      268435456)
-  --max-request-bytes N  largest request text (default 67108864)
-  --max-json-depth N  deepest JSON nesting (default 64)
 )";
 
-namespace {
+/// The row of the limit `Group::*Member` of CommonOptions (e.g. limits.max_width).
+template <auto Group, auto Member>
+constexpr LimitOption limit(std::string_view flag, std::string_view key, std::string_view help) {
+  using T = std::remove_cvref_t<decltype(std::declval<CommonOptions&>().*Group.*Member)>;
+  static_assert(std::is_integral_v<T> && sizeof(T) <= sizeof(std::uint64_t));
+  return {flag,
+          key,
+          help,
+          static_cast<std::uint64_t>(std::numeric_limits<T>::max()),
+          [](const CommonOptions& o) { return static_cast<std::uint64_t>(o.*Group.*Member); },
+          [](CommonOptions& o, std::uint64_t v) { o.*Group.*Member = static_cast<T>(v); }};
+}
 
-template <class T>
-bool parse_number(std::string_view s, T& out) {
-  const char* end = s.data() + s.size();
-  auto [p, ec] = std::from_chars(s.data(), end, out);
-  return ec == std::errc() && p == end;
+constexpr auto kRequest = &CommonOptions::limits;
+constexpr auto kJson = &CommonOptions::json;
+
+constexpr LimitOption kLimitOptions[] = {
+    limit<kRequest, &RequestLimits::max_width>("--max-width", "max_width", "largest image width"),
+    limit<kRequest, &RequestLimits::max_height>("--max-height", "max_height",
+                                                "largest image height"),
+    limit<kRequest, &RequestLimits::max_msaa>("--max-msaa", "max_msaa", "most MSAA samples"),
+    limit<kRequest, &RequestLimits::max_triangles>("--max-triangles", "max_triangles",
+                                                   "most triangles in one scene"),
+    limit<kRequest, &RequestLimits::max_lights>("--max-lights", "max_lights",
+                                                "most lights in one scene"),
+    limit<kRequest, &RequestLimits::max_objects>("--max-objects", "max_objects",
+                                                 "most objects in one scene"),
+    limit<kRequest, &RequestLimits::max_shader_bytes>("--max-shader-bytes", "max_shader_bytes",
+                                                      "longest custom shader source, per stage"),
+    limit<kRequest, &RequestLimits::max_asset_bytes>(
+        "--max-asset-bytes", "max_asset_bytes",
+        "largest glTF asset, and largest file an asset reads"),
+    limit<kJson, &JsonLimits::max_bytes>("--max-request-bytes", "max_request_bytes",
+                                         "largest request text"),
+    limit<kJson, &JsonLimits::max_depth>("--max-json-depth", "max_json_depth",
+                                         "deepest JSON nesting"),
+};
+
+/// The help lines of one option: "  FLAG ARG" in a 20-column field (or longer, then two
+/// blanks), its text from column 22, wrapped at column 90 with continuation lines indented
+/// to column 22, as the hand-written lines above are.
+std::string option_help(std::string_view usage, std::string_view text) {
+  constexpr std::size_t kIndent = 22, kWidth = 90;
+  std::string out = "  " + std::string(usage);
+  out.append(out.size() < kIndent - 2 ? kIndent - out.size() : 2, ' ');
+  std::size_t line_start = 0, column = out.size();
+  bool first_word = true;
+  while (!text.empty()) {
+    const std::size_t blank = text.find(' ');
+    const std::string_view word = text.substr(0, blank);
+    text = blank == std::string_view::npos ? std::string_view() : text.substr(blank + 1);
+    if (!first_word && column + 1 + word.size() > kWidth) {
+      out += '\n';
+      line_start = out.size();
+      out.append(kIndent, ' ');
+    } else if (!first_word) {
+      out += ' ';
+    }
+    out += word;
+    column = out.size() - line_start;
+    first_word = false;
+  }
+  return out + '\n';
 }
 
 /// The spellings of an option's enumerated values, for parsing and for naming them back.
@@ -69,19 +117,18 @@ constexpr Choice<InlineLighting> kInlineLightingChoices[] = {{"auto", InlineLigh
 constexpr Choice<HiddenFaces> kCullHiddenChoices[] = {{"auto", HiddenFaces::automatic},
                                                       {"never", HiddenFaces::never}};
 
-/// Sets `out` to the value spelled `v`, or `error` to "FLAG needs a, b or c, got "v"".
+/// Reads the value of args.flag() as one of `choices`, or records
+/// "FLAG needs a, b or c, got "v"".
 template <class E, std::size_t N>
-void parse_choice(std::string_view flag, std::string_view v, const Choice<E> (&choices)[N], E& out,
-                  std::string& error) {
-  for (const Choice<E>& c : choices)
-    if (v == c.name) {
-      out = c.value;
-      return;
-    }
-  error = std::string(flag) + " needs ";
+void parse_choice(ArgumentCursor& args, const Choice<E> (&choices)[N], E& out) {
+  std::string need;
   for (std::size_t i = 0; i < N; ++i)
-    error += std::string(i == 0 ? "" : i + 1 == N ? " or " : ", ") + choices[i].name;
-  error += ", got \"" + std::string(v) + "\"";
+    need += std::string(i == 0 ? "" : i + 1 == N ? " or " : ", ") + choices[i].name;
+  args.read(out, need, [&choices](std::string_view v) -> std::optional<E> {
+    for (const Choice<E>& c : choices)
+      if (v == c.name) return c.value;
+    return std::nullopt;
+  });
 }
 
 template <class E, std::size_t N>
@@ -93,28 +140,29 @@ std::string choice_name(const Choice<E> (&choices)[N], E value) {
 
 }  // namespace
 
-bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& options,
-                         std::string& error) {
-  const std::string_view name = args[i];
-  auto value = [&]() -> std::optional<std::string_view> {
-    if (i + 1 >= args.size()) {
-      error = std::string(name) + " needs a value";
-      return std::nullopt;
-    }
-    return std::string_view(args[++i]);
-  };
-  auto positive = [&](auto& target) {
-    auto v = value();
-    if (!v) return true;
-    std::remove_reference_t<decltype(target)> n{};
-    if (!parse_number(*v, n) || n < 1)
-      error = std::string(name) + " needs a positive integer, got \"" + std::string(*v) + "\"";
-    else
-      target = n;
+std::span<const LimitOption> limit_options() {
+  return kLimitOptions;
+}
+
+std::string common_options_help() {
+  std::string help = kContextAndAssetsHelp;
+  const CommonOptions defaults;
+  for (const LimitOption& row : kLimitOptions)
+    help += option_help(std::string(row.flag) + " N", std::string(row.help) + " (default " +
+                                                          std::to_string(row.get(defaults)) + ")");
+  return help;
+}
+
+bool parse_common_option(ArgumentCursor& args, CommonOptions& options) {
+  const std::string_view name = args.flag();
+  for (const LimitOption& row : kLimitOptions) {
+    if (name != row.flag) continue;
+    std::uint64_t n = 0;
+    if (args.integer(n, std::uint64_t{1}, "a positive integer", row.max)) row.set(options, n);
     return true;
-  };
+  }
   if (name == "--backend") {
-    auto v = value();
+    const std::optional<std::string_view> v = args.value();
     if (!v) return true;
     if (*v == "reference") {
       options.reference = true;
@@ -122,35 +170,22 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
     }
     auto b = parse_backend(*v);
     if (!b)
-      error = b.error().message;
+      args.fail(b.error().message);
     else
       options.context.backend = b.value();
     return true;
   }
   if (name == "--device") {
-    auto v = value();
-    if (!v) return true;
-    int n = 0;
-    if (!parse_number(*v, n) || n < 0)
-      error = "--device needs a device index (0, 1, ...), got \"" + std::string(*v) + "\"";
-    else
-      options.context.device = n;
+    args.integer(options.context.device, 0, "a device index (0, 1, ...)");
     return true;
   }
-  if (name == "--asset-root") {
-    auto v = value();
-    if (!v) return true;
-    if (v->empty())
-      error = "--asset-root needs a directory";
-    else
-      options.asset_root = std::string(*v);
-    return true;
-  }
-  if (name == "--shader-cache") {
-    auto v = value();
+  if (name == "--asset-root" || name == "--shader-cache") {
+    const std::optional<std::string_view> v = args.value();
     if (!v) return true;
     if (v->empty()) {
-      error = "--shader-cache needs a directory";
+      args.fail(std::string(name) + " needs a directory");
+    } else if (name == "--asset-root") {
+      options.asset_root = std::string(*v);
     } else {
       options.shader_cache = std::string(*v);
       options.renderer.shader_cache_dir = options.shader_cache + "/programs";
@@ -158,31 +193,19 @@ bool parse_common_option(std::span<char*> args, std::size_t& i, CommonOptions& o
     return true;
   }
   if (name == "--inline-lighting") {
-    if (auto v = value())
-      parse_choice(name, *v, kInlineLightingChoices, options.renderer.inline_lighting, error);
+    parse_choice(args, kInlineLightingChoices, options.renderer.inline_lighting);
     return true;
   }
   if (name == "--cull-hidden") {
-    if (auto v = value())
-      parse_choice(name, *v, kCullHiddenChoices, options.renderer.cull_hidden, error);
+    parse_choice(args, kCullHiddenChoices, options.renderer.cull_hidden);
     return true;
   }
   if (name == "--shader-cache-max-mb") {
     int mb = 0;
-    positive(mb);
-    if (error.empty()) options.renderer.shader_cache_max_bytes = std::uint64_t(mb) << 20;
+    if (args.integer(mb, 1, "a positive integer"))
+      options.renderer.shader_cache_max_bytes = std::uint64_t(mb) << 20;
     return true;
   }
-  if (name == "--max-width") return positive(options.limits.max_width);
-  if (name == "--max-height") return positive(options.limits.max_height);
-  if (name == "--max-msaa") return positive(options.limits.max_msaa);
-  if (name == "--max-triangles") return positive(options.limits.max_triangles);
-  if (name == "--max-lights") return positive(options.limits.max_lights);
-  if (name == "--max-objects") return positive(options.limits.max_objects);
-  if (name == "--max-shader-bytes") return positive(options.limits.max_shader_bytes);
-  if (name == "--max-asset-bytes") return positive(options.limits.max_asset_bytes);
-  if (name == "--max-request-bytes") return positive(options.json.max_bytes);
-  if (name == "--max-json-depth") return positive(options.json.max_depth);
   return false;
 }
 
@@ -198,6 +221,17 @@ void apply_shader_cache_environment(const CommonOptions& options) {
   make_mesa_disk_cache_safe();
 }
 
+nlohmann::ordered_json limits_json(const CommonOptions& options,
+                                   const nlohmann::ordered_json& message_limits) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  for (const LimitOption& row : kLimitOptions) {
+    out[std::string(row.key)] = row.get(options);
+    if (row.key == "max_request_bytes")
+      for (const auto& [key, value] : message_limits.items()) out[key] = value;
+  }
+  return out;
+}
+
 nlohmann::ordered_json renderer_json(const CommonOptions& options) {
   using ojson = nlohmann::ordered_json;
   return {
@@ -209,33 +243,21 @@ nlohmann::ordered_json renderer_json(const CommonOptions& options) {
 
 std::vector<std::string> common_arguments(const CommonOptions& options) {
   std::vector<std::string> args;
-  auto add = [&args](const char* name, const auto& value) {
+  auto add = [&args](std::string_view name, std::string value) {
     args.emplace_back(name);
-    if constexpr (std::is_convertible_v<decltype(value), std::string>)
-      args.emplace_back(value);
-    else
-      args.push_back(std::to_string(value));
+    args.push_back(std::move(value));
   };
   if (options.reference)
-    add("--backend", std::string("reference"));
+    add("--backend", "reference");
   else if (options.context.backend != Backend::automatic)
     add("--backend", std::string(to_string(options.context.backend)));
-  if (options.context.device != 0) add("--device", options.context.device);
+  if (options.context.device != 0) add("--device", std::to_string(options.context.device));
   if (!options.asset_root.empty()) add("--asset-root", options.asset_root);
-  const RequestLimits& l = options.limits;
-  add("--max-width", l.max_width);
-  add("--max-height", l.max_height);
-  add("--max-msaa", l.max_msaa);
-  add("--max-triangles", l.max_triangles);
-  add("--max-lights", l.max_lights);
-  add("--max-objects", l.max_objects);
-  add("--max-shader-bytes", l.max_shader_bytes);
-  add("--max-asset-bytes", l.max_asset_bytes);
-  add("--max-request-bytes", options.json.max_bytes);
-  add("--max-json-depth", options.json.max_depth);
-  if (!options.shader_cache.empty())
-    args.insert(args.end(), {"--shader-cache", options.shader_cache, "--shader-cache-max-mb",
-                             std::to_string(options.renderer.shader_cache_max_bytes >> 20)});
+  for (const LimitOption& row : kLimitOptions) add(row.flag, std::to_string(row.get(options)));
+  if (!options.shader_cache.empty()) {
+    add("--shader-cache", options.shader_cache);
+    add("--shader-cache-max-mb", std::to_string(options.renderer.shader_cache_max_bytes >> 20));
+  }
   add("--inline-lighting", choice_name(kInlineLightingChoices, options.renderer.inline_lighting));
   add("--cull-hidden", choice_name(kCullHiddenChoices, options.renderer.cull_hidden));
   return args;

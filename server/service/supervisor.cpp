@@ -445,22 +445,12 @@ struct Supervisor::State {
                             "max_samples", "max_image_size"}) {
       if (gl_info.contains(key)) fields[key] = gl_info[key];
     }
-    const RequestLimits& l = options.common.limits;
-    fields["limits"] = {{"max_width", l.max_width},
-                        {"max_height", l.max_height},
-                        {"max_msaa", l.max_msaa},
-                        {"max_triangles", l.max_triangles},
-                        {"max_lights", l.max_lights},
-                        {"max_objects", l.max_objects},
-                        {"max_shader_bytes", l.max_shader_bytes},
-                        {"max_asset_bytes", l.max_asset_bytes},
-                        {"max_request_bytes", options.common.json.max_bytes},
-                        {"max_header_bytes", options.max_header_bytes},
-                        {"max_json_depth", options.common.json.max_depth},
-                        {"max_queue", options.max_queue},
-                        {"timeout_ms", options.timeout_ms},
-                        {"max_requests", options.max_requests},
-                        {"worker_memory_mb", options.worker_memory_mb}};
+    ojson limits = limits_json(options.common, {{"max_header_bytes", options.max_header_bytes}});
+    limits["max_queue"] = options.max_queue;
+    limits["timeout_ms"] = options.timeout_ms;
+    limits["max_requests"] = options.max_requests;
+    limits["worker_memory_mb"] = options.worker_memory_mb;
+    fields["limits"] = std::move(limits);
     fields["renderer"] = renderer_json(options.common);
     fields["renderer"]["render_threads"] = effective_render_threads(worker_config);
     ojson list = ojson::array();
