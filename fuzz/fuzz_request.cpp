@@ -1,7 +1,8 @@
 // libFuzzer target: a request's header line and blobs through the validation the supervisor
-// runs before a request reaches a worker (server/supervisor.cpp, on_header and on_message):
-// the UTF-8 check, parse_json_text, the object check, request_id, declared_blob_lengths and
-// parse_request with an asset root (fuzz_support.hpp) and a glTF cache.
+// runs before a request reaches a worker (server/service/client_streams.cpp, on_header and
+// on_message): the UTF-8 check, parse_json_text, the object check, request_id,
+// declared_blob_lengths and parse_request with an asset root (fuzz_support.hpp) and a glTF
+// cache.
 //
 // Input: the header line up to the first "\n" (all of it when there is none), then the
 // blob bytes, cut into the lengths the header declares (the last blobs come up short when

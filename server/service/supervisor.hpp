@@ -1,6 +1,9 @@
 // The supervisor of `shadepipe serve`: one process, one thread, one poll() loop that owns
 // every transport (stdin/stdout, Unix and TCP listeners and their connections), the
 // framing, request validation, the queue and its limits, and the render workers' lives.
+// The client streams (framing, validation, replies in order) are client_streams.hpp, the
+// workers and their queue worker_pool.hpp; this class is the loop, the signals, the
+// listeners and the glue between the two.
 //
 // It never creates a GL context or encodes an image: that is the workers' job, each a
 // process of its own (worker.hpp), so that a crash or a runaway render costs one request
