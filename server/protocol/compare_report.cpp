@@ -17,30 +17,6 @@ double tidy(double v) {
   return std::round(v * scale) / scale;
 }
 
-/// Standard base64 with padding (RFC 4648).
-std::string base64(const std::string& in) {
-  static constexpr char kAlphabet[] =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  std::size_t i = 0;
-  for (; i + 2 < in.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(in[i]) << 16) |
-                       (static_cast<unsigned char>(in[i + 1]) << 8) |
-                       static_cast<unsigned char>(in[i + 2]);
-    for (int k = 3; k >= 0; --k) out.push_back(kAlphabet[(v >> (6 * k)) & 63]);
-  }
-  if (i < in.size()) {
-    unsigned v = static_cast<unsigned char>(in[i]) << 16;
-    if (i + 1 < in.size()) v |= static_cast<unsigned char>(in[i + 1]) << 8;
-    out.push_back(kAlphabet[(v >> 18) & 63]);
-    out.push_back(kAlphabet[(v >> 12) & 63]);
-    out.push_back(i + 1 < in.size() ? kAlphabet[(v >> 6) & 63] : '=');
-    out.push_back('=');
-  }
-  return out;
-}
-
 }  // namespace
 
 ojson metrics_json(const CompareResult& r) {
@@ -75,59 +51,15 @@ ojson tolerance_json(const CompareOptions& o) {
   return j;
 }
 
-CompareReplyParts compare_reply_parts(const CompareOutcome& o, const CompareSpec& spec,
-                                      OutputOptions::Encoding encoding) {
-  CompareReplyParts parts;
-  ojson& h = parts.header;
-  h["verdict"] = std::string(to_string(o.metrics.verdict));
-  h["metrics"] = metrics_json(o.metrics);
-  h["tolerance"] = tolerance_json(spec.tolerance);
-  h["warnings"] = o.candidate.warnings;
-  const auto side = [](const RenderResult& r) {
-    ojson j = {{"backend", r.backend}};
-    if (!r.profile.empty()) j["profile"] = r.profile;
-    return j;
-  };
-  h["candidate"] = side(o.candidate);
-  h["reference"] = side(o.reference);
-  std::vector<std::pair<const char*, const std::vector<std::uint8_t>*>> images = {
-      {"image", &o.candidate.png}};
-  if (spec.heatmap) images.emplace_back("diff", &o.heatmap);
-  if (spec.reference_image) images.emplace_back("reference", &o.reference.png);
-  ojson descriptors = ojson::array();
-  for (const auto& [name, bytes] : images) {
-    std::string data(bytes->begin(), bytes->end());
-    if (encoding == OutputOptions::Encoding::base64) {
-      h[name] = base64(data);
-    } else {
-      descriptors.push_back({{"name", name}, {"type", "image/png"}, {"bytes", data.size()}});
-      parts.blobs.push_back(std::move(data));
-    }
-  }
-  h["blobs"] = std::move(descriptors);
-  return parts;
-}
-
-RenderResult combined_stats(const CompareOutcome& o) {
-  RenderResult r = o.candidate;
-  const RenderStats& b = o.reference.stats;
-  RenderStats& a = r.stats;
-  a.scene_ms += b.scene_ms;
-  a.compile_ms += b.compile_ms;
-  a.upload_ms += b.upload_ms;
-  a.draw_ms += b.draw_ms;
-  a.readback_ms += b.readback_ms;
-  a.shader_hits += b.shader_hits;
-  a.shader_misses += b.shader_misses;
-  a.shader_cache_hits += b.shader_cache_hits;
-  a.shader_cache_misses += b.shader_cache_misses;
-  a.mesh_hits += b.mesh_hits;
-  a.mesh_misses += b.mesh_misses;
-  a.triangles += b.triangles;
-  a.inlined_draws += b.inlined_draws;
-  a.hidden_triangles += b.hidden_triangles;
-  r.encode_ms += o.reference.encode_ms;
-  return r;
+ReplyBody compare_reply_body(const CompareOutcome& o, const CompareOptions& tolerance) {
+  ReplyBody body = render_reply_body(o.candidate);
+  body.fields["verdict"] = std::string(to_string(o.metrics.verdict));
+  body.fields["metrics"] = metrics_json(o.metrics);
+  body.fields["tolerance"] = tolerance_json(tolerance);
+  if (!o.heatmap.empty()) body.images.push_back({"heatmap", {o.heatmap.begin(), o.heatmap.end()}});
+  if (!o.reference.png.empty())
+    body.images.push_back({"reference", {o.reference.png.begin(), o.reference.png.end()}});
+  return body;
 }
 
 void print_report(std::FILE* out, const CompareResult& r, const CompareOptions& o) {

@@ -98,8 +98,21 @@ Reply header_only(const ojson& header) {
 
 }  // namespace
 
+ojson error_header(const ojson& id, const ReplyError& error) {
+  return {{"id", id}, {"ok", false}, {"error", to_json(error)}};
+}
+
 Reply error_reply(const ojson& id, const ReplyError& error) {
-  return header_only({{"id", id}, {"ok", false}, {"error", to_json(error)}});
+  return header_only(error_header(id, error));
+}
+
+ReplyBody render_reply_body(const RenderResult& r) {
+  ReplyBody body;
+  body.fields = {{"width", r.width}, {"height", r.height}, {"backend", r.backend}};
+  if (!r.profile.empty()) body.fields["profile"] = r.profile;
+  if (!r.warnings.empty()) body.fields["warnings"] = r.warnings;
+  body.images.push_back({"image", std::string(r.png.begin(), r.png.end())});
+  return body;
 }
 
 ojson worker_stats_json(std::initializer_list<const RenderResult*> results, double parse_ms,
@@ -143,8 +156,8 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
           {"worker_pid", worker_pid}};
 }
 
-Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage> images,
-                    OutputOptions::Encoding encoding, const SupervisorTimings& timings) {
+ReplyMessage success_message(const ojson& id, const ojson& result, std::vector<ReplyImage> images,
+                             OutputOptions::Encoding encoding, const SupervisorTimings& timings) {
   // Microseconds are as fine as these clocks mean anything; more digits are noise.
   auto ms = [](double v) { return std::round(v * 1000.0) / 1000.0; };
   const ojson worker = result.value("stats", ojson::object());
@@ -164,11 +177,12 @@ Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage
     stats[key] = worker.value(key, 0);
   }
 
-  ojson header = {{"id", id}, {"ok", true}};
+  ReplyMessage r;
+  ojson& header = r.header;
+  header = {{"id", id}, {"ok", true}};
   if (const auto fields = result.find("fields"); fields != result.end() && fields->is_object()) {
     for (const auto& [key, value] : fields->items()) header[key] = value;
   }
-  Reply r;
   if (encoding == OutputOptions::Encoding::base64) {
     header["blobs"] = ojson::array();
     for (const ReplyImage& image : images)
@@ -182,8 +196,16 @@ Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage
     header["blobs"] = std::move(blobs);
   }
   header["stats"] = std::move(stats);
-  r.header = dump_line(header);
+  return r;
+}
+
+Reply success_reply(const ojson& id, const ojson& result, std::vector<ReplyImage> images,
+                    OutputOptions::Encoding encoding, const SupervisorTimings& timings) {
+  ReplyMessage m = success_message(id, result, std::move(images), encoding, timings);
+  Reply r;
+  r.header = dump_line(m.header);
   r.header.push_back('\n');
+  r.blobs = std::move(m.blobs);
   return r;
 }
 

@@ -76,7 +76,15 @@ struct Reply {
 /// their bad bytes replaced, so a reply is always valid JSON.
 std::string dump_line(const ReplyJson& header);
 
-/// {"id": id, "ok": false, "error": {...}}
+/// A reply before it is serialised: its header and the blobs that follow it.
+struct ReplyMessage {
+  ReplyJson header;
+  std::vector<std::string> blobs;
+};
+
+/// {"id": id, "ok": false, "error": {...}}, as a header.
+ReplyJson error_header(const ReplyJson& id, const ReplyError& error);
+/// error_header, serialised.
 Reply error_reply(const ReplyJson& id, const ReplyError& error);
 
 /// What the supervisor adds to a worker's stats: its own phases.
@@ -98,11 +106,26 @@ struct ReplyImage {
   std::string png;
 };
 
+/// What a worker makes of a render or a compare, before the service adds "id", "ok",
+/// "blobs" and "stats": the reply's fields in order, and its images in order.
+struct ReplyBody {
+  ReplyJson fields;
+  std::vector<ReplyImage> images;
+};
+
+/// A render's body: {"width", "height", "backend", "profile" (when any), "warnings" (when
+/// any)} and the image.
+ReplyBody render_reply_body(const RenderResult& result);
+
 /// A render's or a compare's success reply. `result` is the worker's result header: its
 /// "fields" (width, height, backend, and for compare verdict, metrics, ...) are copied in
 /// order, and its "stats" completed with the supervisor's timings. The images go after the
 /// header as blobs, or with Encoding::base64 into the header, each under its own name as
 /// {"type": "image/png", "base64": ...}, with "blobs": [].
+ReplyMessage success_message(const ReplyJson& id, const ReplyJson& result,
+                             std::vector<ReplyImage> images, OutputOptions::Encoding encoding,
+                             const SupervisorTimings& timings);
+/// success_message, serialised.
 Reply success_reply(const ReplyJson& id, const ReplyJson& result, std::vector<ReplyImage> images,
                     OutputOptions::Encoding encoding, const SupervisorTimings& timings);
 

@@ -48,29 +48,16 @@ bool send(int fd, const ojson& header, const std::vector<ReplyImage>& images = {
   return true;
 }
 
-std::string as_bytes(const std::vector<std::uint8_t>& png) {
-  return {png.begin(), png.end()};
-}
-
-/// A result message: the reply fields, the stats, and the images (sent as blobs).
-std::pair<ojson, std::vector<ReplyImage>> result_message(ojson fields, ojson stats,
-                                                         std::vector<ReplyImage> images) {
+/// A result message: the reply body's fields, the stats, and the images (sent as blobs).
+std::pair<ojson, std::vector<ReplyImage>> result_message(ReplyBody body, ojson stats) {
   ojson names = ojson::array(), lengths = ojson::array();
-  for (const ReplyImage& image : images) {
+  for (const ReplyImage& image : body.images) {
     names.push_back(image.name);
     lengths.push_back(image.png.size());
   }
-  ojson out = {{"kind", "result"},          {"ok", true},      {"fields", std::move(fields)},
+  ojson out = {{"kind", "result"},          {"ok", true},      {"fields", std::move(body.fields)},
                {"stats", std::move(stats)}, {"images", names}, {"blobs", lengths}};
-  return {std::move(out), std::move(images)};
-}
-
-/// The reply fields every image reply has.
-ojson image_fields(const RenderResult& r) {
-  ojson fields = {{"width", r.width}, {"height", r.height}, {"backend", r.backend}};
-  if (!r.profile.empty()) fields["profile"] = r.profile;
-  if (!r.warnings.empty()) fields["warnings"] = r.warnings;
-  return fields;
+  return {std::move(out), std::move(body.images)};
 }
 
 /// Serves one forwarded request: the result header and the images that follow it.
@@ -94,25 +81,14 @@ std::pair<ojson, std::vector<ReplyImage>> serve_one(RenderService& service,
   if (request->op == Op::compare) {
     auto outcome = service.compare(request.value());
     if (!outcome) return fail(outcome.error());
-    CompareOutcome& out = outcome.value();
-    ojson fields = image_fields(out.candidate);
-    fields["verdict"] = std::string(to_string(out.metrics.verdict));
-    fields["metrics"] = metrics_json(out.metrics);
-    fields["tolerance"] = tolerance_json(request->compare->tolerance);
-    std::vector<ReplyImage> images;
-    images.push_back({"image", as_bytes(out.candidate.png)});
-    if (!out.heatmap.empty()) images.push_back({"heatmap", as_bytes(out.heatmap)});
-    if (!out.reference.png.empty()) images.push_back({"reference", as_bytes(out.reference.png)});
-    return result_message(std::move(fields),
-                          worker_stats_json({&out.candidate, &out.reference}, parse_ms, pid),
-                          std::move(images));
+    const CompareOutcome& out = outcome.value();
+    return result_message(compare_reply_body(out, request->compare->tolerance),
+                          worker_stats_json({&out.candidate, &out.reference}, parse_ms, pid));
   }
   auto result = service.render(request.value());
   if (!result) return fail(result.error());
-  std::vector<ReplyImage> images;
-  images.push_back({"image", as_bytes(result->png)});
-  return result_message(image_fields(result.value()),
-                        worker_stats_json({&result.value()}, parse_ms, pid), std::move(images));
+  return result_message(render_reply_body(result.value()),
+                        worker_stats_json({&result.value()}, parse_ms, pid));
 }
 
 /// The address space this process maps now, in bytes (the first field of /proc/self/statm).
