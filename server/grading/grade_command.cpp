@@ -4,9 +4,12 @@
 // grading_client.hpp (a child `shadepipe serve`, or `--in-process`), and become results
 // and a table in grade_report.hpp.
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <optional>
+#include <span>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -128,7 +131,6 @@ std::optional<int> parse_grade_arguments(std::span<char*> args, GradeArguments& 
   }
   if (positional.size() != 2) return usage("give ASSIGNMENT.json and SUBMISSIONS_DIR");
   if (common.reference) return usage("--backend reference cannot run custom shaders");
-
   return std::nullopt;
 }
 

@@ -6,8 +6,9 @@
 // paths).
 //
 // This file holds what needs no process or GL: reading the assignment, building the compare
-// requests, and scoring replies. grade_command.cpp sends the requests (to a child
-// `shadepipe serve`, or in-process) and writes the results.
+// requests, and scoring replies. submissions.hpp finds what to grade, grading_client.hpp
+// sends the requests (to a child `shadepipe serve`, or in-process) and grade_report.hpp
+// writes the results.
 #pragma once
 
 #include <filesystem>
