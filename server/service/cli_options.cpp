@@ -12,72 +12,6 @@ namespace shadepipe::server {
 
 namespace {
 
-constexpr const char* kContextAndAssetsHelp =
-    R"(Context:
-  --backend NAME      auto (default), egl-device, egl-surfaceless or osmesa; auto tries
-                      them in that order and reports which one served. `reference`
-                      renders with the float64 CPU reference renderer instead (no GL)
-  --device N          EGL device index for egl-device (default 0; see `shadepipe info`)
-  --shader-cache DIR  keep linked shader programs in DIR/programs (GL program binaries)
-                      and Mesa's own shader cache in DIR/mesa, so that the next process
-                      skips GLSL compilation; processes may share DIR. Created if
-                      missing; a DIR that cannot be written costs a warning, not a render.
-                      The driver loads what it finds there: keep DIR private
-  --shader-cache-max-mb N  bound of each of the two caches (default 64)
-  --inline-lighting WHEN  compile the material and lights of built-in shaders in as
-                      constants: auto (default: per-fragment draws when width x height x
-                      lights >= 2^21 per distinct material, up to 8 materials), always,
-                      or never. Compiled in, a many-light phong draw costs about half;
-                      each new set of values costs a compile
-  --cull-hidden WHEN  leave out the triangles of closed primitives (tessellated spheres,
-                      cubes, tori) that are surely hidden behind their own near side:
-                      auto (default) or never. The image is the same; a sphere draws in
-                      about half the time
-Assets:
-  --asset-root DIR    glTF file references ({"gltf": {"file": PATH}} and the external
-                      URIs of glTF assets) resolve beneath DIR only (no `..`, absolute
-                      paths or symlinks leading out); without it they get asset_denied
-Limits (a request past one gets a limit_exceeded error naming the field):
-)";
-
-/// The row of the limit `Group::*Member` of CommonOptions (e.g. limits.max_width).
-template <auto Group, auto Member>
-constexpr LimitOption limit(std::string_view flag, std::string_view key, std::string_view help) {
-  using T = std::remove_cvref_t<decltype(std::declval<CommonOptions&>().*Group.*Member)>;
-  static_assert(std::is_integral_v<T> && sizeof(T) <= sizeof(std::uint64_t));
-  return {flag,
-          key,
-          help,
-          static_cast<std::uint64_t>(std::numeric_limits<T>::max()),
-          [](const CommonOptions& o) { return static_cast<std::uint64_t>(o.*Group.*Member); },
-          [](CommonOptions& o, std::uint64_t v) { o.*Group.*Member = static_cast<T>(v); }};
-}
-
-constexpr auto kRequest = &CommonOptions::limits;
-constexpr auto kJson = &CommonOptions::json;
-
-constexpr LimitOption kLimitOptions[] = {
-    limit<kRequest, &RequestLimits::max_width>("--max-width", "max_width", "largest image width"),
-    limit<kRequest, &RequestLimits::max_height>("--max-height", "max_height",
-                                                "largest image height"),
-    limit<kRequest, &RequestLimits::max_msaa>("--max-msaa", "max_msaa", "most MSAA samples"),
-    limit<kRequest, &RequestLimits::max_triangles>("--max-triangles", "max_triangles",
-                                                   "most triangles in one scene"),
-    limit<kRequest, &RequestLimits::max_lights>("--max-lights", "max_lights",
-                                                "most lights in one scene"),
-    limit<kRequest, &RequestLimits::max_objects>("--max-objects", "max_objects",
-                                                 "most objects in one scene"),
-    limit<kRequest, &RequestLimits::max_shader_bytes>("--max-shader-bytes", "max_shader_bytes",
-                                                      "longest custom shader source, per stage"),
-    limit<kRequest, &RequestLimits::max_asset_bytes>(
-        "--max-asset-bytes", "max_asset_bytes",
-        "largest glTF asset, and largest file an asset reads"),
-    limit<kJson, &JsonLimits::max_bytes>("--max-request-bytes", "max_request_bytes",
-                                         "largest request text"),
-    limit<kJson, &JsonLimits::max_depth>("--max-json-depth", "max_json_depth",
-                                         "deepest JSON nesting"),
-};
-
 /// The help lines of one option: "  FLAG ARG" in a 20-column field (or longer, then two
 /// blanks), its text from column 22, wrapped at column 90 with continuation lines indented
 /// to column 22, as the hand-written lines above are.
@@ -138,72 +72,236 @@ std::string choice_name(const Choice<E> (&choices)[N], E value) {
   return choices[0].name;
 }
 
+constexpr std::string_view kContext = "Context:";
+constexpr std::string_view kAssets = "Assets:";
+constexpr std::string_view kLimits =
+    "Limits (a request past one gets a limit_exceeded error naming the field):";
+
+using ojson = nlohmann::ordered_json;
+using Argument = std::optional<std::string>;
+
+/// The row of the limit `Group::*Member` of CommonOptions (e.g. limits.max_width): a
+/// positive integer no larger than its member's type holds.
+template <auto Group, auto Member>
+constexpr CommonOption limit(std::string_view flag, std::string_view key, std::string_view help) {
+  using T = std::remove_cvref_t<decltype(std::declval<CommonOptions&>().*Group.*Member)>;
+  static_assert(std::is_integral_v<T> && sizeof(T) <= sizeof(std::uint64_t));
+  return {
+      flag,
+      "N",
+      kLimits,
+      InfoSection::limits,
+      key,
+      help,
+      true,
+      [](ArgumentCursor& args, CommonOptions& o) {
+        constexpr auto kMax = static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+        std::uint64_t n = 0;
+        if (args.integer(n, std::uint64_t{1}, "a positive integer", kMax))
+          o.*Group.*Member = static_cast<T>(n);
+      },
+      [](const CommonOptions& o) { return ojson(static_cast<std::uint64_t>(o.*Group.*Member)); },
+      [](const CommonOptions& o) -> Argument { return std::to_string(o.*Group.*Member); }};
+}
+
+/// Reads a directory argument ("--asset-root DIR"); an empty one is refused.
+std::optional<std::string> directory(ArgumentCursor& args) {
+  const std::optional<std::string_view> v = args.value();
+  if (!v) return std::nullopt;
+  if (v->empty()) {
+    args.fail(std::string(args.flag()) + " needs a directory");
+    return std::nullopt;
+  }
+  return std::string(*v);
+}
+
+constexpr auto kRequest = &CommonOptions::limits;
+constexpr auto kJson = &CommonOptions::json;
+
+constexpr CommonOption kCommonOptions[] = {
+    {"--backend", "NAME", kContext, InfoSection::none, "",
+     "auto (default), egl-device, egl-surfaceless or osmesa; auto tries\n"
+     "them in that order and reports which one served. `reference`\n"
+     "renders with the float64 CPU reference renderer instead (no GL)",
+     false,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       const std::optional<std::string_view> v = args.value();
+       if (!v) return;
+       if (*v == "reference") {
+         o.reference = true;
+         return;
+       }
+       auto b = parse_backend(*v);
+       if (!b)
+         args.fail(b.error().message);
+       else
+         o.context.backend = b.value();
+     },
+     [](const CommonOptions& o) {
+       return ojson(o.reference ? "reference" : std::string(to_string(o.context.backend)));
+     },
+     [](const CommonOptions& o) -> Argument {
+       if (o.reference) return "reference";
+       if (o.context.backend == Backend::automatic) return std::nullopt;
+       return std::string(to_string(o.context.backend));
+     }},
+    {"--device", "N", kContext, InfoSection::none, "",
+     "EGL device index for egl-device (default 0; see `shadepipe info`)", false,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       args.integer(o.context.device, 0, "a device index (0, 1, ...)");
+     },
+     [](const CommonOptions& o) { return ojson(o.context.device); },
+     [](const CommonOptions& o) -> Argument {
+       if (o.context.device == 0) return std::nullopt;
+       return std::to_string(o.context.device);
+     }},
+    {"--inline-lighting", "WHEN", kContext, InfoSection::renderer, "inline_lighting",
+     "compile the material and lights of built-in shaders in as\n"
+     "constants: auto (default: per-fragment draws when width x height x\n"
+     "lights >= 2^21 per distinct material, up to 8 materials), always,\n"
+     "or never. Compiled in, a many-light phong draw costs about half;\n"
+     "each new set of values costs a compile",
+     false,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       parse_choice(args, kInlineLightingChoices, o.renderer.inline_lighting);
+     },
+     [](const CommonOptions& o) {
+       return ojson(choice_name(kInlineLightingChoices, o.renderer.inline_lighting));
+     },
+     [](const CommonOptions& o) -> Argument {
+       return choice_name(kInlineLightingChoices, o.renderer.inline_lighting);
+     }},
+    {"--cull-hidden", "WHEN", kContext, InfoSection::renderer, "cull_hidden",
+     "leave out the triangles of closed primitives (tessellated spheres,\n"
+     "cubes, tori) that are surely hidden behind their own near side:\n"
+     "auto (default) or never. The image is the same; a sphere draws in\n"
+     "about half the time",
+     false,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       parse_choice(args, kCullHiddenChoices, o.renderer.cull_hidden);
+     },
+     [](const CommonOptions& o) {
+       return ojson(choice_name(kCullHiddenChoices, o.renderer.cull_hidden));
+     },
+     [](const CommonOptions& o) -> Argument {
+       return choice_name(kCullHiddenChoices, o.renderer.cull_hidden);
+     }},
+    {"--shader-cache", "DIR", kContext, InfoSection::renderer, "shader_cache",
+     "keep linked shader programs in DIR/programs (GL program binaries)\n"
+     "and Mesa's own shader cache in DIR/mesa, so that the next process\n"
+     "skips GLSL compilation; processes may share DIR. Created if\n"
+     "missing; a DIR that cannot be written costs a warning, not a render.\n"
+     "The driver loads what it finds there: keep DIR private",
+     false,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       if (auto dir = directory(args)) {
+         o.shader_cache = std::move(*dir);
+         o.renderer.shader_cache_dir = o.shader_cache + "/programs";
+       }
+     },
+     [](const CommonOptions& o) {
+       return o.shader_cache.empty() ? ojson(nullptr) : ojson(o.shader_cache);
+     },
+     [](const CommonOptions& o) -> Argument {
+       if (o.shader_cache.empty()) return std::nullopt;
+       return o.shader_cache;
+     }},
+    {"--shader-cache-max-mb", "N", kContext, InfoSection::none, "",
+     "bound of each of the two caches", true,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       int mb = 0;
+       if (args.integer(mb, 1, "a positive integer"))
+         o.renderer.shader_cache_max_bytes = std::uint64_t(mb) << 20;
+     },
+     [](const CommonOptions& o) { return ojson(o.renderer.shader_cache_max_bytes >> 20); },
+     [](const CommonOptions& o) -> Argument {
+       if (o.shader_cache.empty()) return std::nullopt;
+       return std::to_string(o.renderer.shader_cache_max_bytes >> 20);
+     }},
+    {"--asset-root", "DIR", kAssets, InfoSection::none, "",
+     "glTF file references ({\"gltf\": {\"file\": PATH}} and the external\n"
+     "URIs of glTF assets) resolve beneath DIR only (no `..`, absolute\n"
+     "paths or symlinks leading out); without it they get asset_denied",
+     false,
+     [](ArgumentCursor& args, CommonOptions& o) {
+       if (auto dir = directory(args)) o.asset_root = std::move(*dir);
+     },
+     [](const CommonOptions& o) {
+       return o.asset_root.empty() ? ojson(nullptr) : ojson(o.asset_root);
+     },
+     [](const CommonOptions& o) -> Argument {
+       if (o.asset_root.empty()) return std::nullopt;
+       return o.asset_root;
+     }},
+    limit<kRequest, &RequestLimits::max_width>("--max-width", "max_width", "largest image width"),
+    limit<kRequest, &RequestLimits::max_height>("--max-height", "max_height",
+                                                "largest image height"),
+    limit<kRequest, &RequestLimits::max_msaa>("--max-msaa", "max_msaa", "most MSAA samples"),
+    limit<kRequest, &RequestLimits::max_triangles>("--max-triangles", "max_triangles",
+                                                   "most triangles in one scene"),
+    limit<kRequest, &RequestLimits::max_lights>("--max-lights", "max_lights",
+                                                "most lights in one scene"),
+    limit<kRequest, &RequestLimits::max_objects>("--max-objects", "max_objects",
+                                                 "most objects in one scene"),
+    limit<kRequest, &RequestLimits::max_shader_bytes>("--max-shader-bytes", "max_shader_bytes",
+                                                      "longest custom shader source, per stage"),
+    limit<kRequest, &RequestLimits::max_asset_bytes>(
+        "--max-asset-bytes", "max_asset_bytes",
+        "largest glTF asset, and largest file an asset reads"),
+    limit<kJson, &JsonLimits::max_bytes>("--max-request-bytes", "max_request_bytes",
+                                         "largest request text"),
+    limit<kJson, &JsonLimits::max_depth>("--max-json-depth", "max_json_depth",
+                                         "deepest JSON nesting"),
+};
+
+/// A value as the help shows it: numbers and strings without quotes.
+std::string shown(const ojson& v) {
+  return v.is_string() ? v.get<std::string>() : v.dump();
+}
+
+/// The help lines of a row whose text is laid out by hand: the usage in a 20-column field
+/// (or longer, then two blanks), each line of the text from column 22.
+std::string laid_out_help(std::string_view usage, std::string_view text) {
+  constexpr std::size_t kIndent = 22;
+  std::string out = "  " + std::string(usage);
+  out.append(out.size() < kIndent - 2 ? kIndent - out.size() : 2, ' ');
+  for (std::size_t start = 0;;) {
+    const std::size_t end = text.find('\n', start);
+    out += text.substr(start, end - start);
+    out += '\n';
+    if (end == std::string_view::npos) return out;
+    out.append(kIndent, ' ');
+    start = end + 1;
+  }
+}
+
 }  // namespace
 
-std::span<const LimitOption> limit_options() {
-  return kLimitOptions;
+std::span<const CommonOption> common_options() {
+  return kCommonOptions;
 }
 
 std::string common_options_help() {
-  std::string help = kContextAndAssetsHelp;
+  std::string help;
+  std::string_view heading;
   const CommonOptions defaults;
-  for (const LimitOption& row : kLimitOptions)
-    help += option_help(std::string(row.flag) + " N", std::string(row.help) + " (default " +
-                                                          std::to_string(row.get(defaults)) + ")");
+  for (const CommonOption& row : kCommonOptions) {
+    if (row.heading != heading) {
+      heading = row.heading;
+      help += std::string(heading) + "\n";
+    }
+    const std::string usage = std::string(row.flag) + " " + std::string(row.arg);
+    help += row.show_default ? option_help(usage, std::string(row.help) + " (default " +
+                                                      shown(row.value(defaults)) + ")")
+                             : laid_out_help(usage, row.help);
+  }
   return help;
 }
 
 bool parse_common_option(ArgumentCursor& args, CommonOptions& options) {
-  const std::string_view name = args.flag();
-  for (const LimitOption& row : kLimitOptions) {
-    if (name != row.flag) continue;
-    std::uint64_t n = 0;
-    if (args.integer(n, std::uint64_t{1}, "a positive integer", row.max)) row.set(options, n);
-    return true;
-  }
-  if (name == "--backend") {
-    const std::optional<std::string_view> v = args.value();
-    if (!v) return true;
-    if (*v == "reference") {
-      options.reference = true;
-      return true;
-    }
-    auto b = parse_backend(*v);
-    if (!b)
-      args.fail(b.error().message);
-    else
-      options.context.backend = b.value();
-    return true;
-  }
-  if (name == "--device") {
-    args.integer(options.context.device, 0, "a device index (0, 1, ...)");
-    return true;
-  }
-  if (name == "--asset-root" || name == "--shader-cache") {
-    const std::optional<std::string_view> v = args.value();
-    if (!v) return true;
-    if (v->empty()) {
-      args.fail(std::string(name) + " needs a directory");
-    } else if (name == "--asset-root") {
-      options.asset_root = std::string(*v);
-    } else {
-      options.shader_cache = std::string(*v);
-      options.renderer.shader_cache_dir = options.shader_cache + "/programs";
-    }
-    return true;
-  }
-  if (name == "--inline-lighting") {
-    parse_choice(args, kInlineLightingChoices, options.renderer.inline_lighting);
-    return true;
-  }
-  if (name == "--cull-hidden") {
-    parse_choice(args, kCullHiddenChoices, options.renderer.cull_hidden);
-    return true;
-  }
-  if (name == "--shader-cache-max-mb") {
-    int mb = 0;
-    if (args.integer(mb, 1, "a positive integer"))
-      options.renderer.shader_cache_max_bytes = std::uint64_t(mb) << 20;
+  for (const CommonOption& row : kCommonOptions) {
+    if (args.flag() != row.flag) continue;
+    row.parse(args, options);
     return true;
   }
   return false;
@@ -221,46 +319,40 @@ void apply_shader_cache_environment(const CommonOptions& options) {
   make_mesa_disk_cache_safe();
 }
 
-nlohmann::ordered_json limits_json(const CommonOptions& options,
-                                   const nlohmann::ordered_json& message_limits) {
+namespace {
+
+/// The fields of the rows `info` reports in `section`, in the table's order.
+nlohmann::ordered_json info_fields(const CommonOptions& options, InfoSection section,
+                                   const nlohmann::ordered_json& after_request_bytes) {
   nlohmann::ordered_json out = nlohmann::ordered_json::object();
-  for (const LimitOption& row : kLimitOptions) {
-    out[std::string(row.key)] = row.get(options);
+  for (const CommonOption& row : kCommonOptions) {
+    if (row.info != section) continue;
+    out[std::string(row.key)] = row.value(options);
     if (row.key == "max_request_bytes")
-      for (const auto& [key, value] : message_limits.items()) out[key] = value;
+      for (const auto& [key, value] : after_request_bytes.items()) out[key] = value;
   }
   return out;
 }
 
+}  // namespace
+
+nlohmann::ordered_json limits_json(const CommonOptions& options,
+                                   const nlohmann::ordered_json& message_limits) {
+  return info_fields(options, InfoSection::limits, message_limits);
+}
+
 nlohmann::ordered_json renderer_json(const CommonOptions& options) {
-  using ojson = nlohmann::ordered_json;
-  return {
-      {"inline_lighting", choice_name(kInlineLightingChoices, options.renderer.inline_lighting)},
-      {"cull_hidden", choice_name(kCullHiddenChoices, options.renderer.cull_hidden)},
-      {"shader_cache",
-       options.shader_cache.empty() ? ojson(nullptr) : ojson(options.shader_cache)}};
+  return info_fields(options, InfoSection::renderer, nlohmann::ordered_json::object());
 }
 
 std::vector<std::string> common_arguments(const CommonOptions& options) {
   std::vector<std::string> args;
-  auto add = [&args](std::string_view name, std::string value) {
-    args.emplace_back(name);
-    args.push_back(std::move(value));
-  };
-  if (options.reference)
-    add("--backend", "reference");
-  else if (options.context.backend != Backend::automatic)
-    add("--backend", std::string(to_string(options.context.backend)));
-  if (options.context.device != 0) add("--device", std::to_string(options.context.device));
-  if (!options.asset_root.empty()) add("--asset-root", options.asset_root);
-  for (const LimitOption& row : kLimitOptions) add(row.flag, std::to_string(row.get(options)));
-  if (!options.shader_cache.empty()) {
-    add("--shader-cache", options.shader_cache);
-    add("--shader-cache-max-mb", std::to_string(options.renderer.shader_cache_max_bytes >> 20));
+  for (const CommonOption& row : kCommonOptions) {
+    if (std::optional<std::string> value = row.argument(options)) {
+      args.emplace_back(row.flag);
+      args.push_back(std::move(*value));
+    }
   }
-  add("--inline-lighting", choice_name(kInlineLightingChoices, options.renderer.inline_lighting));
-  add("--cull-hidden", choice_name(kCullHiddenChoices, options.renderer.cull_hidden));
   return args;
 }
-
 }  // namespace shadepipe::server

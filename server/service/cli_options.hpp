@@ -1,10 +1,12 @@
-// Options shared by the commands that create a context and accept requests: backend choice
-// and request limits. One parser, so `render`, `info` and `serve` spell them the same way;
-// one table of the limits (limit_options()), from which the help text, the parser, `info`'s
-// "limits" and the arguments of a child `shadepipe serve` all come.
+// Options shared by the commands that create a context and accept requests: backend choice,
+// renderer options, the asset root and request limits. One table of them (common_options()),
+// from which the help text, the parser, `info` (the command and the service's op) and the
+// arguments of a child `shadepipe serve` all come, so that every command spells them the
+// same way.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -35,22 +37,35 @@ struct CommonOptions {
   std::string shader_cache;  ///< DIR as given; empty: no shader cache
 };
 
-/// One row of the table of limits: `--max-width N` (a positive integer) sets one member of
-/// CommonOptions, which `info` reports as "max_width". The members differ in type (int,
-/// std::uint64_t, std::size_t); the row reaches its member through get and set, which
-/// carry every value as std::uint64_t, and `max` is the largest value the member holds.
-/// The default is the member's own initialiser: get(CommonOptions{}).
-struct LimitOption {
-  std::string_view flag;  ///< "--max-width"
-  std::string_view key;   ///< "max_width": its field in `info`'s "limits"
-  std::string_view help;  ///< "largest image width"; the help text adds "(default 8192)"
-  std::uint64_t max;      ///< the member type's largest value
-  std::uint64_t (*get)(const CommonOptions&);
-  void (*set)(CommonOptions&, std::uint64_t);
+/// Where `info` reports a common option: under "limits", under "renderer", or not at all.
+enum class InfoSection { none, limits, renderer };
+
+/// One row of the table of common options: the flag, the word its help shows for the value,
+/// the help heading it is listed under, where and under which key `info` reports it, its
+/// help text, and how it reads, reports and passes on the member of CommonOptions it sets.
+/// Defaults are the members' own initialisers: value(CommonOptions{}).
+struct CommonOption {
+  std::string_view flag;     ///< "--max-width"
+  std::string_view arg;      ///< "N": the help's "--max-width N"
+  std::string_view heading;  ///< the help section it is listed in: "Context", "Assets", "Limits"
+  InfoSection info;          ///< where `info` reports it
+  std::string_view key;      ///< its field there ("max_width"); "" when `info` leaves it out
+  /// Help text. With show_default, one paragraph that the help wraps and ends with
+  /// "(default V)"; without, lines as they are shown, "\n" between them.
+  std::string_view help;
+  bool show_default;
+  /// Reads the value after the flag into the options; a bad value is recorded in the cursor.
+  void (*parse)(ArgumentCursor& args, CommonOptions& options);
+  /// The value as `info` reports it (and as the help shows the default).
+  nlohmann::ordered_json (*value)(const CommonOptions& options);
+  /// The value to hand a child `shadepipe serve` after the flag; nullopt leaves the flag
+  /// out (the child's default is the same).
+  std::optional<std::string> (*argument)(const CommonOptions& options);
 };
 
-/// The limits, in the order in which the help text, `info` and common_arguments list them.
-std::span<const LimitOption> limit_options();
+/// Every common option, in the order of the help text; `info` and common_arguments list
+/// them in the same order.
+std::span<const CommonOption> common_options();
 
 /// Help text for the options CommonOptions understands (the tail of every command's --help).
 std::string common_options_help();
@@ -67,15 +82,16 @@ bool parse_common_option(ArgumentCursor& args, CommonOptions& options);
 void apply_shader_cache_environment(const CommonOptions& options);
 
 /// {"max_width": N, ..., "max_json_depth": N}: the limits in force as `info` reports them,
-/// one field per row of limit_options(), in its order. `message_limits` are the fields of a
-/// caller that also bound one message (serve's "max_header_bytes"); they follow
+/// one field per row of common_options() reported under "limits", in its order. `message_limits`
+/// are the fields of a caller that also bound one message (serve's "max_header_bytes"); they follow
 /// "max_request_bytes", the bound on its size.
 nlohmann::ordered_json limits_json(
     const CommonOptions& options,
     const nlohmann::ordered_json& message_limits = nlohmann::ordered_json::object());
 
 /// {"inline_lighting": "auto"|"always"|"never", "cull_hidden": "auto"|"never",
-/// "shader_cache": DIR or null}: what `info` reports of the renderer options.
+/// "shader_cache": DIR or null}: what `info` reports of the renderer options, one field per
+/// row of common_options() reported under "renderer".
 nlohmann::ordered_json renderer_json(const CommonOptions& options);
 
 /// The command-line arguments that pass every common option (context, assets, limits,

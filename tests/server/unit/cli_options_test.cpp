@@ -137,17 +137,22 @@ TEST(CommonOptions, MessagesForBadValues) {
 }
 
 TEST(CommonOptions, EveryLimitParsesIntoItsMemberAndIsReportedUnderItsKey) {
-  for (const LimitOption& row : limit_options()) {
+  int limits = 0;
+  for (const CommonOption& row : common_options()) {
+    if (row.info != InfoSection::limits) continue;
+    ++limits;
     CommonOptions options;
     ASSERT_EQ(parse({std::string(row.flag), "12345"}, options), "") << row.flag;
-    EXPECT_EQ(row.get(options), 12345u) << row.flag;
+    EXPECT_EQ(row.value(options), 12345) << row.flag;
     EXPECT_EQ(limits_json(options)[std::string(row.key)], 12345) << row.flag;
-    for (const LimitOption& other : limit_options()) {
+    EXPECT_EQ(row.argument(options), std::optional<std::string>("12345")) << row.flag;
+    for (const CommonOption& other : common_options()) {
       if (&other != &row) {
-        EXPECT_EQ(other.get(options), other.get(CommonOptions{})) << other.flag;
+        EXPECT_EQ(other.value(options), other.value(CommonOptions{})) << other.flag;
       }
     }
   }
+  EXPECT_EQ(limits, 10);
   CommonOptions options;
   ASSERT_EQ(parse({"--max-width", "100", "--max-triangles", "5", "--max-request-bytes", "9",
                    "--max-json-depth", "3"},
@@ -206,6 +211,14 @@ TEST(CommonOptions, ChildArgumentsParseBackToTheSameOptions) {
                                             "osmesa",
                                             "--device",
                                             "2",
+                                            "--inline-lighting",
+                                            "never",
+                                            "--cull-hidden",
+                                            "never",
+                                            "--shader-cache",
+                                            "/tmp/sc",
+                                            "--shader-cache-max-mb",
+                                            "3",
                                             "--asset-root",
                                             "/srv/assets",
                                             "--max-width",
@@ -227,20 +240,41 @@ TEST(CommonOptions, ChildArgumentsParseBackToTheSameOptions) {
                                             "--max-request-bytes",
                                             "67108864",
                                             "--max-json-depth",
-                                            "64",
-                                            "--shader-cache",
-                                            "/tmp/sc",
-                                            "--shader-cache-max-mb",
-                                            "3",
-                                            "--inline-lighting",
-                                            "never",
-                                            "--cull-hidden",
-                                            "never"}));
+                                            "64"}));
   CommonOptions again;
   ASSERT_EQ(parse(args, again), "");
   EXPECT_EQ(common_arguments(again), args);
   EXPECT_EQ(renderer_json(again).dump(),
             R"({"inline_lighting":"never","cull_hidden":"never","shader_cache":"/tmp/sc"})");
+}
+
+TEST(CommonOptions, DefaultsAreLeftOutOfTheChildArgumentsWhereTheChildHasThemToo) {
+  const std::vector<std::string> args = common_arguments(CommonOptions{});
+  EXPECT_EQ(std::vector<std::string>(args.begin(), args.begin() + 4),
+            (std::vector<std::string>{"--inline-lighting", "auto", "--cull-hidden", "auto"}));
+  EXPECT_EQ(args[4], "--max-width") << "no --backend, --device, --shader-cache or --asset-root";
+  CommonOptions reference;
+  ASSERT_EQ(parse({"--backend", "reference"}, reference), "");
+  EXPECT_EQ(common_arguments(reference)[1], "reference");
+}
+
+TEST(CommonOptions, EveryRowIsInTheHelpUnderItsHeading) {
+  const std::string help = common_options_help();
+  std::size_t at = 0;
+  for (const CommonOption& row : common_options()) {
+    const std::size_t heading = help.find(std::string(row.heading) + "\n");
+    ASSERT_NE(heading, std::string::npos) << row.heading;
+    const std::size_t usage =
+        help.find("  " + std::string(row.flag) + " " + std::string(row.arg) + " ", at);
+    ASSERT_NE(usage, std::string::npos) << row.flag;
+    EXPECT_GT(usage, heading) << row.flag;
+    at = usage;
+  }
+  EXPECT_NE(help.find("  --shader-cache-max-mb N  bound of each of the two caches (default 64)\n"),
+            std::string::npos);
+  EXPECT_NE(help.find("  --device N          EGL device index for egl-device (default 0; see "
+                      "`shadepipe info`)\n"),
+            std::string::npos);
 }
 
 }  // namespace
