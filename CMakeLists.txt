@@ -42,6 +42,7 @@ if(SHADEPIPE_WITH_OSMESA)
   pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
 endif()
 
+add_subdirectory(json)
 add_subdirectory(render)
 add_subdirectory(server)
 

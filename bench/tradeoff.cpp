@@ -33,11 +33,11 @@
 #include <shadepipe/context.hpp>
 #include <shadepipe/error.hpp>
 #include <shadepipe/image.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/reference.hpp>
 #include <shadepipe/renderer.hpp>
 #include <shadepipe/scene.hpp>
 
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 
 namespace shadepipe::bench {
@@ -310,7 +310,7 @@ Result<std::string> read_file(const std::string& path) {
 Result<Study> load_study(const std::string& path) {
   auto text = read_file(path);
   if (!text) return text.error();
-  auto json = server::parse_json_text(text.value());
+  auto json = parse_json_text(text.value());
   if (!json) return json.error();
   auto request = server::parse_request(json.value());
   if (!request) return request.error();

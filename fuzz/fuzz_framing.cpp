@@ -20,9 +20,10 @@
 #include <variant>
 #include <vector>
 
+#include <shadepipe/json/json_text.hpp>
+
 #include "fuzz_support.hpp"
 #include "protocol/framing.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/reply.hpp"
 
 namespace {

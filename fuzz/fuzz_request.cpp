@@ -19,11 +19,11 @@
 #include <vector>
 
 #include <shadepipe/gltf.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/mesh.hpp>
 #include <shadepipe/scene.hpp>
 
 #include "fuzz_support.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/reply.hpp"
 #include "protocol/request.hpp"
 

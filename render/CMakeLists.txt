@@ -18,7 +18,9 @@ file(GLOB_RECURSE render_sources CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")
 
 # One object library: compiled once, linked into the installed library and into the tests
-# (which may also reach internal headers under src/).
+# (which may also reach internal headers under src/). The glTF checks read JSON with
+# shadepipe_json (json/), linked in privately: its symbols are hidden, so the installed
+# library neither exports it nor needs it at link time.
 add_library(shadepipe_render_obj OBJECT ${render_sources} ${embedded})
 target_include_directories(shadepipe_render_obj
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -29,7 +31,8 @@ find_package(Threads REQUIRED)
 target_link_libraries(shadepipe_render_obj
   PUBLIC glm::glm
   PRIVATE shadepipe_warnings shadepipe_sanitizers PkgConfig::EGL PkgConfig::DEFLATE PNG::PNG
-          ZLIB::ZLIB Threads::Threads nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+          ZLIB::ZLIB Threads::Threads nlohmann_json::nlohmann_json shadepipe_json
+          ${CMAKE_DL_LIBS})
 
 # glTF: Debian's header-only tinygltf (libtinygltf-dev), compiled once in
 # src/gltf/tinygltf_impl.cpp with image decoding and its own file access compiled out

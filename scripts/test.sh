@@ -32,7 +32,8 @@ CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWit
   "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
   "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only" \
   -DSHADEPIPE_SANITIZE=ON -DSHADEPIPE_FUZZ=ON -DSHADEPIPE_BUILD_BENCH=OFF >/dev/null
-cmake --build build-asan --target shadepipe shadepipe_render_unit_tests shadepipe_server_unit_tests shadepipe_stability_tests \
+cmake --build build-asan --target shadepipe shadepipe_json_unit_tests shadepipe_render_unit_tests \
+  shadepipe_server_unit_tests shadepipe_stability_tests \
   fuzz_make_seeds fuzz_framing fuzz_request fuzz_gltf fuzz_png fuzz_compare
 export UBSAN_OPTIONS=print_stacktrace=1
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -L 'unit|fuzz'

@@ -1,9 +1,11 @@
 # The shadepipe executable, in layers whose includes point down:
-#   protocol/  the wire: framing, request parsing, replies (no GL, no processes)
+#   protocol/  the wire: framing, request parsing (request.cpp and its parts in request/),
+#              replies (no GL, no processes)
 #   service/   rendering a request, workers, the supervisor, transports, the common options
 #   commands/  the command line: render, info, serve, compare (and main)
 #   grading/   grade: assignments, the child service, reports
-# It reaches the renderer only through shadepipe::render's public headers.
+# It reaches the renderer only through shadepipe::render's public headers, and reads JSON
+# with its own copy of shadepipe_json (json/).
 file(GLOB_RECURSE server_sources CONFIGURE_DEPENDS protocol/*.cpp service/*.cpp commands/*.cpp
                                                    grading/*.cpp)
 list(FILTER server_sources EXCLUDE REGEX "/main\\.cpp$")
@@ -12,7 +14,7 @@ list(FILTER server_sources EXCLUDE REGEX "/main\\.cpp$")
 add_library(shadepipe_server_core STATIC ${server_sources})
 target_include_directories(shadepipe_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(shadepipe_server_core
-  PUBLIC shadepipe::render nlohmann_json::nlohmann_json
+  PUBLIC shadepipe::render shadepipe_json nlohmann_json::nlohmann_json
   PRIVATE shadepipe_warnings shadepipe_sanitizers)
 
 add_executable(shadepipe commands/main.cpp)

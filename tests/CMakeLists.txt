@@ -1,7 +1,7 @@
 # Test tiers, visible as CTest labels: unit (no GL), gl (needs a context; skips cleanly
-# without one), golden, protocol, stability, fault, reliability. Folders: render/ and server/
-# (unit and gl tests of each), golden/, stability/, protocol/, grading/, reliability/,
-# schema/, consumer/.
+# without one), golden, protocol, stability, fault, reliability. Folders: json/ (the JSON
+# reader library), render/ and server/ (unit and gl tests of each), golden/, stability/,
+# protocol/, grading/, reliability/, schema/, consumer/.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -36,6 +36,13 @@ function(shadepipe_add_server_gtest name labels)
     GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
   shadepipe_test_target(${name} "${labels}")
 endfunction()
+
+# The JSON reader library on its own (json/): nothing of render or the server.
+file(GLOB json_unit_sources CONFIGURE_DEPENDS json/*_test.cpp)
+add_executable(shadepipe_json_unit_tests ${json_unit_sources})
+target_link_libraries(shadepipe_json_unit_tests PRIVATE shadepipe_json
+  GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+gtest_discover_tests(shadepipe_json_unit_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit)
 
 file(GLOB render_unit_sources CONFIGURE_DEPENDS render/unit/*_test.cpp)
 shadepipe_add_render_gtest(shadepipe_render_unit_tests unit ${render_unit_sources})

@@ -9,11 +9,11 @@
 #include <vector>
 
 #include <shadepipe/compare.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/png.hpp>
 
 #include "commands/commands.hpp"
 #include "protocol/compare_report.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "protocol/shader_errors.hpp"
 #include "service/cli_options.hpp"

@@ -7,8 +7,9 @@
 #include <sstream>
 #include <string>
 
+#include <shadepipe/json/json_text.hpp>
+
 #include "commands/commands.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "protocol/shader_errors.hpp"
 #include "service/cli_options.hpp"

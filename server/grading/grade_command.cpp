@@ -27,10 +27,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <shadepipe/json/json_text.hpp>
+
 #include "commands/commands.hpp"
 #include "grading/grading.hpp"
 #include "protocol/compare_report.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "protocol/shader_errors.hpp"
 #include "service/cli_options.hpp"

@@ -1,12 +1,15 @@
 // Assignments and scoring for `shadepipe grade` (grading.hpp).
 #include "grading/grading.hpp"
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <string_view>
 
-#include "protocol/json_text.hpp"
+#include <shadepipe/json/json_text.hpp>
+#include <shadepipe/json/reader.hpp>
 
 namespace shadepipe::server {
 
@@ -15,12 +18,23 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-struct Failure {
-  Error error;
-};
+using json_reader::Field;
+using json_reader::Fields;
+using json_reader::invalid;
+using json_reader::JsonFailure;
+using json_reader::kPlainWording;
+using json_reader::wrong_type;
+using namespace std::string_view_literals;
 
-[[noreturn]] void invalid(const std::string& message, const std::string& path) {
-  throw Failure{make_error(ErrorCode::invalid_request, message, path)};
+constexpr std::array kAssignmentFields{"title"sv,     "programs"sv,    "tolerance"sv,
+                                       "reference"sv, "warn_credit"sv, "scenes"sv};
+constexpr std::array kProgramFields{"vertex"sv, "fragment"sv, "uniforms"sv, "attributes"sv};
+constexpr std::array kSceneFields{"name"sv,      "program"sv,   "points"sv, "request"sv,
+                                  "tolerance"sv, "reference"sv, "hint"sv};
+
+/// The value `v` at `path`; assignments are worded plainly (no hints).
+Field plain(const json& v, std::string path) {
+  return Field{&v, std::move(path), &kPlainWording};
 }
 
 Result<std::string> read_text(const fs::path& file) {
@@ -33,41 +47,25 @@ Result<std::string> read_text(const fs::path& file) {
 
 json read_json(const fs::path& file, const std::string& path) {
   auto text = read_text(file);
-  if (!text) throw Failure{text.error()};
+  if (!text) throw JsonFailure{text.error()};
   auto doc = parse_json_text(text.value());
   if (!doc) {
     Error e = doc.error();
     e.message = file.string() + ": " + e.message;
     if (!path.empty()) e.path = path;
-    throw Failure{e};
+    throw JsonFailure{e};
   }
   return std::move(doc.value());
 }
 
-void known(const json& v, const std::string& path, std::initializer_list<const char*> fields) {
-  if (!v.is_object()) invalid("expected an object at " + path, path);
-  for (const auto& [key, value] : v.items()) {
-    bool ok = false;
-    for (const char* f : fields) ok = ok || key == f;
-    if (!ok) {
-      std::string list;
-      for (const char* f : fields) list += (list.empty() ? "" : ", ") + std::string(f);
-      invalid("unknown field \"" + key + "\" at " + path + "; known fields: " + list,
-              pointer_append(path, key));
-    }
-  }
-}
-
-std::string text_at(const json& v, const char* key, const std::string& path, bool required) {
-  const auto it = v.find(key);
-  if (it == v.end()) {
+std::string text_at(const Fields& in, const char* key, const std::string& path, bool required) {
+  const Field f = in[key];
+  if (!f) {
     if (required) invalid(path + " needs \"" + key + "\"", pointer_append(path, key));
     return {};
   }
-  if (!it->is_string() || it->get<std::string>().empty())
-    invalid("expected a non-empty string at " + pointer_append(path, key),
-            pointer_append(path, key));
-  return it->get<std::string>();
+  if (!f->is_string() || f->get<std::string>().empty()) wrong_type(f, "a non-empty string");
+  return f->get<std::string>();
 }
 
 /// A file name inside a submission folder: no directories, nothing hidden.
@@ -88,19 +86,19 @@ double Assignment::max_score() const {
 Result<Assignment> load_assignment(const fs::path& file) {
   try {
     const json j = read_json(file, "");
-    known(j, "", {"title", "programs", "tolerance", "reference", "warn_credit", "scenes"});
+    const Fields in(plain(j, ""), kAssignmentFields);
     Assignment a;
     a.file = file;
-    a.title = j.contains("title") ? text_at(j, "title", "", false) : file.stem().string();
+    a.title = j.contains("title") ? text_at(in, "title", "", false) : file.stem().string();
     const auto programs = j.find("programs");
     if (programs == j.end() || !programs->is_object() || programs->empty())
       invalid("an assignment needs \"programs\": the shader files a submission holds", "/programs");
     for (const auto& [name, p] : programs->items()) {
       const std::string path = pointer_append("/programs", name);
-      known(p, path, {"vertex", "fragment", "uniforms", "attributes"});
+      const Fields program(plain(p, path), kProgramFields);
       GradedProgram g;
-      g.vertex_file = text_at(p, "vertex", path, true);
-      g.fragment_file = text_at(p, "fragment", path, true);
+      g.vertex_file = text_at(program, "vertex", path, true);
+      g.fragment_file = text_at(program, "fragment", path, true);
       check_file_name(g.vertex_file, path + "/vertex");
       check_file_name(g.fragment_file, path + "/fragment");
       if (p.contains("uniforms")) g.uniforms = p["uniforms"];
@@ -108,7 +106,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
       a.programs.emplace(name, std::move(g));
     }
     const json tolerance = j.value("tolerance", json::object());
-    if (!tolerance.is_object()) invalid("expected an object at /tolerance", "/tolerance");
+    if (!tolerance.is_object()) wrong_type(plain(tolerance, "/tolerance"), "an object");
     const json reference = j.value("reference", json());
     if (const auto w = j.find("warn_credit"); w != j.end()) {
       if (!w->is_number() || !(w->get<double>() >= 0.0 && w->get<double>() <= 1.0))
@@ -122,14 +120,14 @@ Result<Assignment> load_assignment(const fs::path& file) {
     for (std::size_t i = 0; i < scenes->size(); ++i) {
       const json& sc = (*scenes)[i];
       const std::string path = pointer_append("/scenes", i);
-      known(sc, path, {"name", "program", "points", "request", "tolerance", "reference", "hint"});
+      const Fields scene(plain(sc, path), kSceneFields);
       GradedScene s;
-      s.name = text_at(sc, "name", path, true);
+      s.name = text_at(scene, "name", path, true);
       check_file_name(s.name, path + "/name");
       if (!names.insert(s.name).second)
         invalid("scene name \"" + s.name + "\" is used twice", path + "/name");
-      s.program =
-          sc.contains("program") ? text_at(sc, "program", path, false) : a.programs.begin()->first;
+      s.program = sc.contains("program") ? text_at(scene, "program", path, false)
+                                         : a.programs.begin()->first;
       if (!a.programs.contains(s.program))
         invalid("scene " + s.name + " names no program \"" + s.program + "\"", path + "/program");
       if (const auto p = sc.find("points"); p != sc.end()) {
@@ -146,7 +144,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
         s.request = *request;
       }
       if (!s.request.is_object())
-        invalid("expected a request object at " + path + "/request", path + "/request");
+        wrong_type(plain(s.request, path + "/request"), "a request object");
       for (const char* key : {"op", "shaders", "reference", "tolerance", "heatmap"})
         if (s.request.contains(key))
           invalid("a scene's request must not set \"" + std::string(key) +
@@ -154,19 +152,17 @@ Result<Assignment> load_assignment(const fs::path& file) {
                   path + "/request/" + key);
       s.tolerance = tolerance;
       if (const auto t = sc.find("tolerance"); t != sc.end()) {
-        if (!t->is_object())
-          invalid("expected an object at " + path + "/tolerance", path + "/tolerance");
+        if (!t->is_object()) wrong_type(plain(*t, path + "/tolerance"), "an object");
         s.tolerance.merge_patch(*t);
       }
       s.reference = sc.contains("reference") ? sc["reference"] : reference;
       if (!s.reference.is_null() && !s.reference.is_object())
-        invalid("expected an object (a merge patch) at " + path + "/reference",
-                path + "/reference");
-      s.hint = sc.contains("hint") ? text_at(sc, "hint", path, false) : std::string();
+        wrong_type(plain(s.reference, path + "/reference"), "an object (a merge patch)");
+      s.hint = sc.contains("hint") ? text_at(scene, "hint", path, false) : std::string();
       a.scenes.push_back(std::move(s));
     }
     return a;
-  } catch (Failure& f) {
+  } catch (JsonFailure& f) {
     if (f.error.code == ErrorCode::invalid_request)
       f.error.message = file.string() + ": " + f.error.message;
     return std::move(f.error);

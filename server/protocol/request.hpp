@@ -16,7 +16,7 @@
 #include <shadepipe/png.hpp>
 #include <shadepipe/scene.hpp>
 
-#include "protocol/request_shaders.hpp"
+#include "protocol/request/compare_fields.hpp"
 
 namespace shadepipe::server {
 

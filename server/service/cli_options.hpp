@@ -11,9 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include <shadepipe/context.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/renderer.hpp>
 
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 
 namespace shadepipe::server {

@@ -30,9 +30,9 @@
 #include <nlohmann/json.hpp>
 
 #include <shadepipe/gltf.hpp>
+#include <shadepipe/json/json_text.hpp>
 
 #include "protocol/framing.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/reply.hpp"
 #include "protocol/request.hpp"
 #include "service/listener.hpp"

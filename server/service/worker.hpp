@@ -26,10 +26,10 @@
 #include <cstdint>
 
 #include <shadepipe/context.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/renderer.hpp>
 
 #include "protocol/framing.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 
 namespace shadepipe::server {

@@ -3,6 +3,7 @@
 // SHADEPIPE_UPDATE_GOLDEN=1 to (re)write them after an intended change, then look at them.
 #include <gtest/gtest.h>
 
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/png.hpp>
 #include <shadepipe/renderer.hpp>
 
@@ -12,7 +13,6 @@
 #include <tuple>
 
 #include "gl_fixture.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 
 namespace shadepipe {
@@ -48,7 +48,7 @@ TEST_P(Golden, MatchesBaseline) {
       std::string(SHADEPIPE_SOURCE_DIR) + "/examples/" + name + ".json";
   const std::string golden_path =
       std::string(SHADEPIPE_SOURCE_DIR) + "/tests/golden/" + name + ".png";
-  auto json = server::parse_json_text(read_text(request_path));
+  auto json = parse_json_text(read_text(request_path));
   ASSERT_TRUE(json) << request_path << ": " << json.error().message;
   auto request = server::parse_request(json.value());
   ASSERT_TRUE(request) << request_path << ": " << request.error().message << " at "

@@ -1,10 +1,11 @@
 // The checks that stand between client bytes and tinygltf (see gltf_document.hpp).
 //
-// The checks throw a private Failure that parse_document turns into its Error, as the
-// request parser does: the JSON has dozens of places where a value can be refused. Every
-// check names the JSON pointer of the value it refuses. Integer fields must be written as
-// integers (`12`, not `12.0` or `1.2e1`): tinygltf reads those as absent, so accepting them
-// would let the checked value and the parsed one differ.
+// The checks throw the JSON reader's JsonFailure (shadepipe/json/reader.hpp), which
+// parse_document turns into its Error, as the request parser does: the JSON has dozens of
+// places where a value can be refused. Every check names the JSON pointer of the value it
+// refuses, first ("/accessors/3/count: must be at least 1": json_reader::kGltfWording).
+// Integer fields must be written as integers (`12`, not `12.0` or `1.2e1`): tinygltf reads those as
+// absent, so accepting them would let the checked value and the parsed one differ.
 #include "gltf/gltf_document.hpp"
 
 #include <algorithm>
@@ -23,40 +24,27 @@
 
 #include <nlohmann/json.hpp>
 
+#include <shadepipe/json/reader.hpp>
+
 namespace shadepipe::gltf_detail {
 namespace {
 
 using json = nlohmann::json;
 using namespace std::string_view_literals;
 
-struct Failure {
-  Error error;
-};
+using json_reader::fail;
+using json_reader::JsonFailure;
+using json_reader::kGltfWording;
 
-[[noreturn]] void fail(ErrorCode code, std::string message, std::string path) {
-  throw Failure{make_error(code, std::move(message), std::move(path))};
-}
-
+/// The refusal of the value at `path`: "PATH: MESSAGE" ("glTF: MESSAGE" at the root),
+/// invalid_gltf.
 [[noreturn]] void bad(const std::string& path, const std::string& message) {
-  fail(ErrorCode::invalid_gltf, (path.empty() ? std::string("glTF") : path) + ": " + message, path);
+  kGltfWording.refuse(path, message);
 }
 
-std::string at(const std::string& path, std::string_view key) {
-  std::string out = path + "/";
-  for (const char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-std::string at(const std::string& path, std::size_t index) {
-  return path + "/" + std::to_string(index);
+/// The value `v` at `path`, for the library's readers.
+json_reader::Field field(const json& v, const std::string& path) {
+  return json_reader::Field{&v, path, &kGltfWording};
 }
 
 // ---- the GLB container ---------------------------------------------------------------
@@ -154,29 +142,8 @@ std::vector<std::uint8_t> assemble_glb(const std::string& json_text,
 
 // ---- field readers -------------------------------------------------------------------
 
-std::string type_name(const json& v) {
-  switch (v.type()) {
-    case json::value_t::null:
-      return "null";
-    case json::value_t::boolean:
-      return "a boolean";
-    case json::value_t::number_integer:
-    case json::value_t::number_unsigned:
-    case json::value_t::number_float:
-      return "a number";
-    case json::value_t::string:
-      return "a string";
-    case json::value_t::array:
-      return "an array";
-    case json::value_t::object:
-      return "an object";
-    default:
-      return "binary data";
-  }
-}
-
 [[noreturn]] void wrong_type(const json& v, const std::string& path, std::string_view expected) {
-  bad(path, "expected " + std::string(expected) + ", got " + type_name(v));
+  json_reader::wrong_type(field(v, path), expected);
 }
 
 const json* member(const json& o, std::string_view key) {
@@ -185,7 +152,7 @@ const json* member(const json& o, std::string_view key) {
 }
 
 void expect_object(const json& v, const std::string& path) {
-  if (!v.is_object()) wrong_type(v, path, "an object");
+  json_reader::expect_object(field(v, path));
 }
 
 /// A non-negative integer written as one, at most `max`.
@@ -205,13 +172,13 @@ std::optional<std::uint64_t> uint_field(const json& o, std::string_view key,
                                         const std::string& path, std::uint64_t max) {
   const json* v = member(o, key);
   if (v == nullptr) return std::nullopt;
-  return uint_value(*v, at(path, key), max);
+  return uint_value(*v, pointer_append(path, key), max);
 }
 
 std::uint64_t required_uint(const json& o, std::string_view key, const std::string& path,
                             std::uint64_t max) {
   const auto v = uint_field(o, key, path, max);
-  if (!v) bad(at(path, key), "is required");
+  if (!v) bad(pointer_append(path, key), "is required");
   return *v;
 }
 
@@ -228,24 +195,21 @@ int index_field(const json& o, std::string_view key, const std::string& path, st
                 std::string_view what, bool required = false) {
   const json* v = member(o, key);
   if (v == nullptr) {
-    if (required) bad(at(path, key), "is required");
+    if (required) bad(pointer_append(path, key), "is required");
     return -1;
   }
-  return index_value(*v, at(path, key), count, what);
+  return index_value(*v, pointer_append(path, key), count, what);
 }
 
 double number_value(const json& v, const std::string& path) {
-  if (!v.is_number()) wrong_type(v, path, "a number");
-  const double x = v.get<double>();
-  if (!std::isfinite(x)) bad(path, "is not a finite number");
-  return x;
+  return json_reader::number(field(v, path));
 }
 
 std::optional<double> number_field(const json& o, std::string_view key, const std::string& path,
                                    double lo, double hi) {
   const json* v = member(o, key);
   if (v == nullptr) return std::nullopt;
-  const std::string p = at(path, key);
+  const std::string p = pointer_append(path, key);
   const double x = number_value(*v, p);
   if (x < lo || x > hi)
     bad(p, "must be in [" + json(lo).dump() + ", " + json(hi).dump() + "], got " + v->dump());
@@ -258,32 +222,33 @@ void numbers_field(const json& o, std::string_view key, const std::string& path,
                    double hi = std::numeric_limits<double>::max()) {
   const json* v = member(o, key);
   if (v == nullptr) return;
-  const std::string p = at(path, key);
+  const std::string p = pointer_append(path, key);
   if (!v->is_array() || v->size() != n)
     bad(p, "expected an array of " + std::to_string(n) + " numbers, got " +
-               (v->is_array() ? std::to_string(v->size()) + " elements" : type_name(*v)));
+               (v->is_array() ? std::to_string(v->size()) + " elements"
+                              : std::string(json_reader::type_name(*v))));
   for (std::size_t i = 0; i < n; ++i) {
-    const double x = number_value((*v)[i], at(p, i));
+    const double x = number_value((*v)[i], pointer_append(p, i));
     if (x < lo || x > hi)
-      bad(at(p, i),
+      bad(pointer_append(p, i),
           "must be in [" + json(lo).dump() + ", " + json(hi).dump() + "], got " + (*v)[i].dump());
   }
 }
 
 void string_field(const json& o, std::string_view key, const std::string& path) {
   const json* v = member(o, key);
-  if (v != nullptr && !v->is_string()) wrong_type(*v, at(path, key), "a string");
+  if (v != nullptr && !v->is_string()) wrong_type(*v, pointer_append(path, key), "a string");
 }
 
 void bool_field(const json& o, std::string_view key, const std::string& path) {
   const json* v = member(o, key);
-  if (v != nullptr && !v->is_boolean()) wrong_type(*v, at(path, key), "a boolean");
+  if (v != nullptr && !v->is_boolean()) wrong_type(*v, pointer_append(path, key), "a boolean");
 }
 
 std::string enum_field(const json& o, std::string_view key, const std::string& path,
                        std::span<const std::string_view> allowed, bool required) {
   const json* v = member(o, key);
-  const std::string p = at(path, key);
+  const std::string p = pointer_append(path, key);
   if (v == nullptr) {
     if (required) bad(p, "is required");
     return {};
@@ -305,10 +270,10 @@ const json* array_field(const json& o, std::string_view key, const std::string& 
                         bool objects) {
   const json* v = member(o, key);
   if (v == nullptr) return nullptr;
-  const std::string p = at(path, key);
+  const std::string p = pointer_append(path, key);
   if (!v->is_array()) wrong_type(*v, p, "an array");
   if (objects)
-    for (std::size_t i = 0; i < v->size(); ++i) expect_object((*v)[i], at(p, i));
+    for (std::size_t i = 0; i < v->size(); ++i) expect_object((*v)[i], pointer_append(p, i));
   return v;
 }
 
@@ -442,10 +407,11 @@ class Checker {
   void check_extensions_required() {
     const json* used = array_field(doc_, "extensionsUsed", "", false);
     for (std::size_t i = 0; i < count_of(used); ++i)
-      if (!(*used)[i].is_string()) wrong_type((*used)[i], at("/extensionsUsed", i), "a string");
+      if (!(*used)[i].is_string())
+        wrong_type((*used)[i], pointer_append("/extensionsUsed", i), "a string");
     const json* required = array_field(doc_, "extensionsRequired", "", false);
     for (std::size_t i = 0; i < count_of(required); ++i) {
-      const std::string p = at("/extensionsRequired", i);
+      const std::string p = pointer_append("/extensionsRequired", i);
       if (!(*required)[i].is_string()) wrong_type((*required)[i], p, "a string");
       const auto name = (*required)[i].get<std::string>();
       if (std::find(kSupportedRequired.begin(), kSupportedRequired.end(), name) ==
@@ -470,23 +436,26 @@ class Checker {
   void check_buffers() {
     for (std::size_t i = 0; i < n_.buffers; ++i) {
       const json& b = (*buffers_)[i];
-      const std::string p = at("/buffers", i);
+      const std::string p = pointer_append("/buffers", i);
       const std::uint64_t length = required_uint(b, "byteLength", p, options_.limits.max_bytes);
-      if (length == 0) bad(at(p, "byteLength"), "must be at least 1");
+      if (length == 0) bad(pointer_append(p, "byteLength"), "must be at least 1");
       string_field(b, "name", p);
       const json* uri = member(b, "uri");
       if (uri == nullptr) {
         if (!container_.binary)
-          bad(at(p, "uri"), "is required in a .gltf (only a GLB's buffer 0 may omit it)");
+          bad(pointer_append(p, "uri"),
+              "is required in a .gltf (only a GLB's buffer 0 may omit it)");
         if (i != 0)
-          bad(at(p, "uri"), "is required: only buffer 0 of a GLB refers to its BIN chunk");
+          bad(pointer_append(p, "uri"),
+              "is required: only buffer 0 of a GLB refers to its BIN chunk");
         if (!container_.has_bin) bad(p, "refers to the GLB's BIN chunk, but the GLB has none");
         if (length > container_.bin.size())
-          bad(at(p, "byteLength"), "is " + std::to_string(length) + ", but the BIN chunk has " +
-                                       std::to_string(container_.bin.size()) + " bytes");
+          bad(pointer_append(p, "byteLength"),
+              "is " + std::to_string(length) + ", but the BIN chunk has " +
+                  std::to_string(container_.bin.size()) + " bytes");
         continue;
       }
-      const std::string up = at(p, "uri");
+      const std::string up = pointer_append(p, "uri");
       if (!uri->is_string()) wrong_type(*uri, up, "a string");
       const auto text = uri->get<std::string>();
       if (text.starts_with("data:")) {
@@ -498,8 +467,9 @@ class Checker {
               "or application/gltf-buffer");
         const std::uint64_t decoded = base64_length(std::string_view(text).substr(prefix->size()));
         if (decoded != length)
-          bad(at(p, "byteLength"), "is " + std::to_string(length) + ", but the data: URI holds " +
-                                       std::to_string(decoded) + " bytes");
+          bad(pointer_append(p, "byteLength"), "is " + std::to_string(length) +
+                                                   ", but the data: URI holds " +
+                                                   std::to_string(decoded) + " bytes");
         continue;
       }
       if (root_ == nullptr)
@@ -521,25 +491,25 @@ class Checker {
   void check_views() {
     for (std::size_t i = 0; i < n_.views; ++i) {
       const json& v = (*views_)[i];
-      const std::string p = at("/bufferViews", i);
+      const std::string p = pointer_append("/bufferViews", i);
       const int buffer = index_field(v, "buffer", p, n_.buffers, "buffer", true);
       const std::uint64_t offset = uint_field(v, "byteOffset", p, UINT64_MAX / 4).value_or(0);
       const std::uint64_t length = required_uint(v, "byteLength", p, UINT64_MAX / 4);
-      if (length == 0) bad(at(p, "byteLength"), "must be at least 1");
+      if (length == 0) bad(pointer_append(p, "byteLength"), "must be at least 1");
       if (const auto stride = uint_field(v, "byteStride", p, 252)) {
         if (*stride < 4 || *stride % 4 != 0)
-          bad(at(p, "byteStride"),
+          bad(pointer_append(p, "byteStride"),
               "must be a multiple of 4 in [4, 252], got " + std::to_string(*stride));
       }
       (void)uint_field(v, "target", p, INT_MAX);
       string_field(v, "name", p);
       const std::uint64_t size = (*buffers_)[static_cast<std::size_t>(buffer)]["byteLength"];
       if (offset >= size)
-        bad(at(p, "byteOffset"), "is " + std::to_string(offset) + ", beyond the end of buffer " +
-                                     std::to_string(buffer) + " (" + std::to_string(size) +
-                                     " bytes)");
+        bad(pointer_append(p, "byteOffset"),
+            "is " + std::to_string(offset) + ", beyond the end of buffer " +
+                std::to_string(buffer) + " (" + std::to_string(size) + " bytes)");
       if (length > size - offset)
-        bad(at(p, "byteLength"),
+        bad(pointer_append(p, "byteLength"),
             "is " + std::to_string(length) + ": offset " + std::to_string(offset) +
                 " + length runs past the end of "
                 "buffer " +
@@ -550,54 +520,58 @@ class Checker {
   void check_accessors() {
     for (std::size_t i = 0; i < n_.accessors; ++i) {
       const json& a = (*accessors_)[i];
-      const std::string p = at("/accessors", i);
+      const std::string p = pointer_append("/accessors", i);
       (void)index_field(a, "bufferView", p, n_.views, "bufferView");
       (void)uint_field(a, "byteOffset", p, UINT64_MAX / 4);
       const std::uint64_t type = required_uint(a, "componentType", p, INT_MAX);
       if (std::find(kComponentTypes.begin(), kComponentTypes.end(), type) == kComponentTypes.end())
-        bad(at(p, "componentType"), "is " + std::to_string(type) +
-                                        ", not one of 5120 (BYTE), "
-                                        "5121 (UNSIGNED_BYTE), 5122 (SHORT), 5123 "
-                                        "(UNSIGNED_SHORT), 5125 (UNSIGNED_INT), 5126 (FLOAT)");
+        bad(pointer_append(p, "componentType"),
+            "is " + std::to_string(type) +
+                ", not one of 5120 (BYTE), "
+                "5121 (UNSIGNED_BYTE), 5122 (SHORT), 5123 "
+                "(UNSIGNED_SHORT), 5125 (UNSIGNED_INT), 5126 (FLOAT)");
       bool_field(a, "normalized", p);
       const std::uint64_t count = required_uint(a, "count", p, UINT64_MAX / 4);
-      if (count == 0) bad(at(p, "count"), "must be at least 1");
+      if (count == 0) bad(pointer_append(p, "count"), "must be at least 1");
       (void)enum_field(a, "type", p, kAccessorTypes, true);
       string_field(a, "name", p);
       check_bounds_array(a, "min", p);
       check_bounds_array(a, "max", p);
-      if (const json* sparse = member(a, "sparse")) check_sparse(*sparse, at(p, "sparse"), count);
+      if (const json* sparse = member(a, "sparse"))
+        check_sparse(*sparse, pointer_append(p, "sparse"), count);
     }
   }
 
   void check_bounds_array(const json& a, std::string_view key, const std::string& p) {
     const json* v = member(a, key);
     if (v == nullptr) return;
-    if (!v->is_array() || v->size() > 16) wrong_type(*v, at(p, key), "an array of 1 to 16 numbers");
-    for (std::size_t k = 0; k < v->size(); ++k) (void)number_value((*v)[k], at(at(p, key), k));
+    if (!v->is_array() || v->size() > 16)
+      wrong_type(*v, pointer_append(p, key), "an array of 1 to 16 numbers");
+    for (std::size_t k = 0; k < v->size(); ++k)
+      (void)number_value((*v)[k], pointer_append(pointer_append(p, key), k));
   }
 
   void check_sparse(const json& s, const std::string& p, std::uint64_t accessor_count) {
     expect_object(s, p);
     const std::uint64_t count = required_uint(s, "count", p, INT_MAX);
     if (count == 0 || count > accessor_count)
-      bad(at(p, "count"), "must be in [1, " + std::to_string(accessor_count) +
-                              "] (the accessor's count), got " + std::to_string(count));
+      bad(pointer_append(p, "count"), "must be in [1, " + std::to_string(accessor_count) +
+                                          "] (the accessor's count), got " + std::to_string(count));
     const json* indices = member(s, "indices");
-    if (indices == nullptr) bad(at(p, "indices"), "is required");
-    const std::string ip = at(p, "indices");
+    if (indices == nullptr) bad(pointer_append(p, "indices"), "is required");
+    const std::string ip = pointer_append(p, "indices");
     expect_object(*indices, ip);
     (void)index_field(*indices, "bufferView", ip, n_.views, "bufferView", true);
     (void)uint_field(*indices, "byteOffset", ip, INT_MAX);
     const std::uint64_t type = required_uint(*indices, "componentType", ip, INT_MAX);
     if (type != 5121 && type != 5123 && type != 5125)
-      bad(at(ip, "componentType"), "is " + std::to_string(type) +
-                                       ", not one of 5121 "
-                                       "(UNSIGNED_BYTE), 5123 (UNSIGNED_SHORT), 5125 "
-                                       "(UNSIGNED_INT)");
+      bad(pointer_append(ip, "componentType"), "is " + std::to_string(type) +
+                                                   ", not one of 5121 "
+                                                   "(UNSIGNED_BYTE), 5123 (UNSIGNED_SHORT), 5125 "
+                                                   "(UNSIGNED_INT)");
     const json* values = member(s, "values");
-    if (values == nullptr) bad(at(p, "values"), "is required");
-    const std::string vp = at(p, "values");
+    if (values == nullptr) bad(pointer_append(p, "values"), "is required");
+    const std::string vp = pointer_append(p, "values");
     expect_object(*values, vp);
     (void)index_field(*values, "bufferView", vp, n_.views, "bufferView", true);
     (void)uint_field(*values, "byteOffset", vp, INT_MAX);
@@ -606,28 +580,30 @@ class Checker {
   void check_meshes() {
     for (std::size_t m = 0; m < n_.meshes; ++m) {
       const json& mesh = (*meshes_)[m];
-      const std::string p = at("/meshes", m);
+      const std::string p = pointer_append("/meshes", m);
       string_field(mesh, "name", p);
       const json* prims = array_field(mesh, "primitives", p, true);
       if (prims == nullptr || prims->empty())
-        bad(at(p, "primitives"), "needs at least one primitive");
+        bad(pointer_append(p, "primitives"), "needs at least one primitive");
       for (std::size_t k = 0; k < prims->size(); ++k) {
         const json& prim = (*prims)[k];
-        const std::string pp = at(at(p, "primitives"), k);
+        const std::string pp = pointer_append(pointer_append(p, "primitives"), k);
         const json* attributes = member(prim, "attributes");
-        if (attributes == nullptr) bad(at(pp, "attributes"), "is required");
-        expect_object(*attributes, at(pp, "attributes"));
+        if (attributes == nullptr) bad(pointer_append(pp, "attributes"), "is required");
+        expect_object(*attributes, pointer_append(pp, "attributes"));
         for (const auto& [name, value] : attributes->items())
-          (void)index_value(value, at(at(pp, "attributes"), name), n_.accessors, "accessor");
+          (void)index_value(value, pointer_append(pointer_append(pp, "attributes"), name),
+                            n_.accessors, "accessor");
         (void)index_field(prim, "indices", pp, n_.accessors, "accessor");
         (void)index_field(prim, "material", pp, n_.materials, "material");
         if (const auto mode = uint_field(prim, "mode", pp, INT_MAX); mode && *mode > 6)
-          bad(at(pp, "mode"), "must be in [0, 6], got " + std::to_string(*mode));
+          bad(pointer_append(pp, "mode"), "must be in [0, 6], got " + std::to_string(*mode));
         if (const json* targets = array_field(prim, "targets", pp, true)) {
           for (std::size_t t = 0; t < targets->size(); ++t)
             for (const auto& [name, value] : (*targets)[t].items())
-              (void)index_value(value, at(at(at(pp, "targets"), t), name), n_.accessors,
-                                "accessor");
+              (void)index_value(
+                  value, pointer_append(pointer_append(pointer_append(pp, "targets"), t), name),
+                  n_.accessors, "accessor");
         }
       }
     }
@@ -636,11 +612,12 @@ class Checker {
   void check_nodes() {
     for (std::size_t n = 0; n < n_.nodes; ++n) {
       const json& node = (*nodes_)[n];
-      const std::string p = at("/nodes", n);
+      const std::string p = pointer_append("/nodes", n);
       string_field(node, "name", p);
       if (const json* children = array_field(node, "children", p, false)) {
         for (std::size_t c = 0; c < children->size(); ++c)
-          (void)index_value((*children)[c], at(at(p, "children"), c), n_.nodes, "node");
+          (void)index_value((*children)[c], pointer_append(pointer_append(p, "children"), c),
+                            n_.nodes, "node");
       }
       (void)index_field(node, "mesh", p, n_.meshes, "mesh");
       (void)index_field(node, "camera", p, n_.cameras, "camera");
@@ -651,11 +628,13 @@ class Checker {
       numbers_field(node, "scale", p, 3);
       if (member(node, "matrix") != nullptr &&
           (member(node, "translation") || member(node, "rotation") || member(node, "scale")))
-        bad(at(p, "matrix"), "a node has either a matrix or translation/rotation/scale, not both");
+        bad(pointer_append(p, "matrix"),
+            "a node has either a matrix or translation/rotation/scale, not both");
       if (const json* ext = member(node, "extensions")) {
-        expect_object(*ext, at(p, "extensions"));
+        expect_object(*ext, pointer_append(p, "extensions"));
         if (const json* khr = member(*ext, "KHR_lights_punctual")) {
-          const std::string kp = at(at(p, "extensions"), "KHR_lights_punctual");
+          const std::string kp =
+              pointer_append(pointer_append(p, "extensions"), "KHR_lights_punctual");
           expect_object(*khr, kp);
           (void)index_field(*khr, "light", kp, n_.lights, "light", true);
         }
@@ -666,11 +645,12 @@ class Checker {
   void check_scenes() {
     for (std::size_t s = 0; s < n_.scenes; ++s) {
       const json& scene = (*scenes_)[s];
-      const std::string p = at("/scenes", s);
+      const std::string p = pointer_append("/scenes", s);
       string_field(scene, "name", p);
       if (const json* roots = array_field(scene, "nodes", p, false)) {
         for (std::size_t r = 0; r < roots->size(); ++r)
-          (void)index_value((*roots)[r], at(at(p, "nodes"), r), n_.nodes, "node");
+          (void)index_value((*roots)[r], pointer_append(pointer_append(p, "nodes"), r), n_.nodes,
+                            "node");
       }
     }
     (void)index_field(doc_, "scene", "", n_.scenes, "scene");
@@ -680,33 +660,35 @@ class Checker {
     constexpr double kMax = std::numeric_limits<double>::max();
     for (std::size_t c = 0; c < n_.cameras; ++c) {
       const json& cam = (*cameras_)[c];
-      const std::string p = at("/cameras", c);
+      const std::string p = pointer_append("/cameras", c);
       string_field(cam, "name", p);
       const std::string type = enum_field(cam, "type", p, kCameraTypes, true);
       const json* params = member(cam, type);
-      const std::string pp = at(p, type);
+      const std::string pp = pointer_append(p, type);
       if (params == nullptr) bad(pp, "is required for a camera of type \"" + type + "\"");
       expect_object(*params, pp);
       if (type == "perspective") {
         const auto yfov = number_field(*params, "yfov", pp, 0.0, kMax);
         if (!yfov || !(*yfov > 0.0 && *yfov < std::numbers::pi))
-          bad(at(pp, "yfov"), "is required and must be in (0, pi) radians");
+          bad(pointer_append(pp, "yfov"), "is required and must be in (0, pi) radians");
         const auto znear = number_field(*params, "znear", pp, 0.0, kMax);
-        if (!znear || !(*znear > 0.0)) bad(at(pp, "znear"), "is required and must be above 0");
+        if (!znear || !(*znear > 0.0))
+          bad(pointer_append(pp, "znear"), "is required and must be above 0");
         const auto zfar = number_field(*params, "zfar", pp, 0.0, kMax);
-        if (zfar && !(*zfar > *znear)) bad(at(pp, "zfar"), "must be greater than znear");
+        if (zfar && !(*zfar > *znear))
+          bad(pointer_append(pp, "zfar"), "must be greater than znear");
         const auto aspect = number_field(*params, "aspectRatio", pp, 0.0, kMax);
-        if (aspect && !(*aspect > 0.0)) bad(at(pp, "aspectRatio"), "must be above 0");
+        if (aspect && !(*aspect > 0.0)) bad(pointer_append(pp, "aspectRatio"), "must be above 0");
       } else {
         const auto xmag = number_field(*params, "xmag", pp, -kMax, kMax);
         const auto ymag = number_field(*params, "ymag", pp, -kMax, kMax);
-        if (!xmag || *xmag == 0.0) bad(at(pp, "xmag"), "is required and must not be 0");
-        if (!ymag || *ymag == 0.0) bad(at(pp, "ymag"), "is required and must not be 0");
+        if (!xmag || *xmag == 0.0) bad(pointer_append(pp, "xmag"), "is required and must not be 0");
+        if (!ymag || *ymag == 0.0) bad(pointer_append(pp, "ymag"), "is required and must not be 0");
         const auto znear = number_field(*params, "znear", pp, 0.0, kMax);
-        if (!znear) bad(at(pp, "znear"), "is required");
+        if (!znear) bad(pointer_append(pp, "znear"), "is required");
         const auto zfar = number_field(*params, "zfar", pp, 0.0, kMax);
         if (!zfar || !(*zfar > *znear))
-          bad(at(pp, "zfar"), "is required and must be greater than znear");
+          bad(pointer_append(pp, "zfar"), "is required and must be greater than znear");
       }
     }
   }
@@ -715,10 +697,10 @@ class Checker {
     constexpr double kMax = std::numeric_limits<double>::max();
     for (std::size_t m = 0; m < n_.materials; ++m) {
       const json& mat = (*materials_)[m];
-      const std::string p = at("/materials", m);
+      const std::string p = pointer_append("/materials", m);
       string_field(mat, "name", p);
       if (const json* pbr = member(mat, "pbrMetallicRoughness")) {
-        const std::string pp = at(p, "pbrMetallicRoughness");
+        const std::string pp = pointer_append(p, "pbrMetallicRoughness");
         expect_object(*pbr, pp);
         numbers_field(*pbr, "baseColorFactor", pp, 4, 0.0, 1.0);
         (void)number_field(*pbr, "metallicFactor", pp, 0.0, 1.0);
@@ -729,9 +711,10 @@ class Checker {
       (void)number_field(mat, "alphaCutoff", p, 0.0, kMax);
       bool_field(mat, "doubleSided", p);
       if (const json* ext = member(mat, "extensions")) {
-        expect_object(*ext, at(p, "extensions"));
+        expect_object(*ext, pointer_append(p, "extensions"));
         if (const json* strength = member(*ext, "KHR_materials_emissive_strength")) {
-          const std::string sp = at(at(p, "extensions"), "KHR_materials_emissive_strength");
+          const std::string sp =
+              pointer_append(pointer_append(p, "extensions"), "KHR_materials_emissive_strength");
           expect_object(*strength, sp);
           (void)number_field(*strength, "emissiveStrength", sp, 0.0, kMax);
         }
@@ -744,24 +727,25 @@ class Checker {
     const std::string base = "/extensions/KHR_lights_punctual/lights";
     for (std::size_t l = 0; l < n_.lights; ++l) {
       const json& light = (*lights_)[l];
-      const std::string p = at(base, l);
+      const std::string p = pointer_append(base, l);
       string_field(light, "name", p);
       const std::string type = enum_field(light, "type", p, kLightTypes, true);
       numbers_field(light, "color", p, 3, 0.0, kMax);
       (void)number_field(light, "intensity", p, 0.0, kMax);
       if (const auto range = number_field(light, "range", p, 0.0, kMax); range && !(*range > 0.0))
-        bad(at(p, "range"), "must be above 0");
+        bad(pointer_append(p, "range"), "must be above 0");
       if (type == "spot") {
         const json* spot = member(light, "spot");
-        if (spot == nullptr) bad(at(p, "spot"), "is required for a spot light");
-        const std::string sp = at(p, "spot");
+        if (spot == nullptr) bad(pointer_append(p, "spot"), "is required for a spot light");
+        const std::string sp = pointer_append(p, "spot");
         expect_object(*spot, sp);
         const double inner =
             number_field(*spot, "innerConeAngle", sp, 0.0, std::numbers::pi / 2).value_or(0.0);
         const double outer = number_field(*spot, "outerConeAngle", sp, 0.0, std::numbers::pi / 2)
                                  .value_or(std::numbers::pi / 4);
-        if (!(outer > 0.0)) bad(at(sp, "outerConeAngle"), "must be above 0");
-        if (!(inner < outer)) bad(at(sp, "innerConeAngle"), "must be less than outerConeAngle");
+        if (!(outer > 0.0)) bad(pointer_append(sp, "outerConeAngle"), "must be above 0");
+        if (!(inner < outer))
+          bad(pointer_append(sp, "innerConeAngle"), "must be less than outerConeAngle");
       }
     }
   }
@@ -912,7 +896,7 @@ Document load(std::span<const std::uint8_t> bytes, const GltfOptions& options,
                                     static_cast<unsigned>(text.size()), std::string(kMarker),
                                     tinygltf::REQUIRE_VERSION);
   }
-  if (state.error) throw Failure{*state.error};
+  if (state.error) throw JsonFailure{*state.error};
   if (!ok) {
     while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
     bad("", "tinygltf refused the asset: " + err);
@@ -944,13 +928,14 @@ Document load(std::span<const std::uint8_t> bytes, const GltfOptions& options,
   for (std::size_t i = 0; i < out.model.buffers.size(); ++i) {
     const std::uint64_t declared = doc["buffers"][i]["byteLength"];
     if (out.model.buffers[i].data.size() != declared)
-      bad(at(at("/buffers", i), "byteLength"),
+      bad(pointer_append(pointer_append("/buffers", i), "byteLength"),
           "is " + std::to_string(declared) + ", but " +
               std::to_string(out.model.buffers[i].data.size()) + " bytes were loaded");
   }
   for (std::size_t m = 0; m < out.model.meshes.size(); ++m)
     if (out.model.meshes[m].primitives.size() != doc["meshes"][m]["primitives"].size())
-      bad(at(at("/meshes", m), "primitives"), "tinygltf dropped a primitive");
+      bad(pointer_append(pointer_append("/meshes", m), "primitives"),
+          "tinygltf dropped a primitive");
   return out;
 }
 
@@ -983,7 +968,7 @@ Result<Document> parse_document(std::span<const std::uint8_t> bytes, const GltfO
                                 const AssetRoot* root) {
   try {
     return load(bytes, options, root);
-  } catch (Failure& f) {
+  } catch (JsonFailure& f) {
     return std::move(f.error);
   } catch (const std::bad_alloc&) {
     return make_error(ErrorCode::limit_exceeded,

@@ -29,6 +29,8 @@
 #include <unordered_map>
 #include <utility>
 
+#include <shadepipe/json/reader.hpp>
+
 #include "gltf/asset_root.hpp"
 #include "gltf/gltf_document.hpp"
 
@@ -37,26 +39,16 @@ namespace {
 
 using gltf_detail::Document;
 
-struct Failure {
-  Error error;
-};
-
 [[noreturn]] void bad(const std::string& path, const std::string& message) {
-  throw Failure{make_error(ErrorCode::invalid_gltf, path + ": " + message, path)};
+  json_reader::fail(ErrorCode::invalid_gltf, path + ": " + message, path);
 }
 
 [[noreturn]] void over_limit(const std::string& message) {
-  throw Failure{make_error(ErrorCode::limit_exceeded, message)};
+  json_reader::fail(ErrorCode::limit_exceeded, message, "");
 }
 
-std::string at(const std::string& path, std::string_view key) {
-  return path + "/" + std::string(key);
-}
-std::string at(const std::string& path, std::size_t index) {
-  return path + "/" + std::to_string(index);
-}
 std::string accessor_path(std::size_t i) {
-  return at("/accessors", i);
+  return pointer_append("/accessors", i);
 }
 
 /// A number for messages: integral values without a fraction.
@@ -116,18 +108,18 @@ std::uint64_t element_size(const tinygltf::Accessor& a) {
 
 /// Checked bytes of a bufferView: the view must lie within the data tinygltf loaded.
 std::span<const std::uint8_t> view_bytes(const tinygltf::Model& model, int index) {
-  const std::string p = at("/bufferViews", static_cast<std::size_t>(index));
+  const std::string p = pointer_append("/bufferViews", static_cast<std::size_t>(index));
   if (index < 0 || static_cast<std::size_t>(index) >= model.bufferViews.size())
     bad(p, "no such bufferView");
   const tinygltf::BufferView& v = model.bufferViews[static_cast<std::size_t>(index)];
   if (v.buffer < 0 || static_cast<std::size_t>(v.buffer) >= model.buffers.size())
-    bad(at(p, "buffer"), "no such buffer");
+    bad(pointer_append(p, "buffer"), "no such buffer");
   const std::vector<unsigned char>& data = model.buffers[static_cast<std::size_t>(v.buffer)].data;
   if (v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset)
-    bad(at(p, "byteLength"), "offset " + std::to_string(v.byteOffset) + " + length " +
-                                 std::to_string(v.byteLength) + " runs past the end of buffer " +
-                                 std::to_string(v.buffer) + " (" + std::to_string(data.size()) +
-                                 " bytes)");
+    bad(pointer_append(p, "byteLength"),
+        "offset " + std::to_string(v.byteOffset) + " + length " + std::to_string(v.byteLength) +
+            " runs past the end of buffer " + std::to_string(v.buffer) + " (" +
+            std::to_string(data.size()) + " bytes)");
   return std::span<const std::uint8_t>(data.data() + v.byteOffset, v.byteLength);
 }
 
@@ -168,31 +160,36 @@ Layout layout_of(const tinygltf::Model& model, std::size_t index) {
     const auto& v = model.bufferViews[static_cast<std::size_t>(a.bufferView)];
     if (v.byteStride != 0) {
       if (v.byteStride < out.element)
-        bad(at(at("/bufferViews", static_cast<std::size_t>(a.bufferView)), "byteStride"),
+        bad(pointer_append(pointer_append("/bufferViews", static_cast<std::size_t>(a.bufferView)),
+                           "byteStride"),
             "is " + std::to_string(v.byteStride) + ", smaller than the " +
                 std::to_string(out.element) + "-byte elements of accessor " +
                 std::to_string(index));
       out.stride = v.byteStride;
     }
-    check_range(view.size(), a.byteOffset, out.element, out.stride, out.count, at(p, "byteOffset"),
-                at(p, "count"), "accessor " + std::to_string(index));
+    check_range(view.size(), a.byteOffset, out.element, out.stride, out.count,
+                pointer_append(p, "byteOffset"), pointer_append(p, "count"),
+                "accessor " + std::to_string(index));
     out.bytes = view.subspan(static_cast<std::size_t>(a.byteOffset));
   }
   if (a.sparse.isSparse) {
     out.sparse = true;
-    const std::string sp = at(p, "sparse");
+    const std::string sp = pointer_append(p, "sparse");
     const auto n = static_cast<std::uint64_t>(a.sparse.count);
     const std::uint64_t isize = component_size(a.sparse.indices.componentType);
     const auto iview = view_bytes(model, a.sparse.indices.bufferView);
     const auto ioffset = static_cast<std::uint64_t>(a.sparse.indices.byteOffset);
-    check_range(iview.size(), ioffset, isize, isize, n, at(at(sp, "indices"), "byteOffset"),
-                at(sp, "count"), "the sparse indices of accessor " + std::to_string(index));
+    check_range(iview.size(), ioffset, isize, isize, n,
+                pointer_append(pointer_append(sp, "indices"), "byteOffset"),
+                pointer_append(sp, "count"),
+                "the sparse indices of accessor " + std::to_string(index));
     out.sparse_indices =
         iview.subspan(static_cast<std::size_t>(ioffset), static_cast<std::size_t>(n * isize));
     const auto vview = view_bytes(model, a.sparse.values.bufferView);
     const auto voffset = static_cast<std::uint64_t>(a.sparse.values.byteOffset);
     check_range(vview.size(), voffset, out.element, out.element, n,
-                at(at(sp, "values"), "byteOffset"), at(sp, "count"),
+                pointer_append(pointer_append(sp, "values"), "byteOffset"),
+                pointer_append(sp, "count"),
                 "the sparse values of accessor " + std::to_string(index));
     out.sparse_values =
         vview.subspan(static_cast<std::size_t>(voffset), static_cast<std::size_t>(n * out.element));
@@ -268,7 +265,7 @@ std::vector<double> read_accessor(const tinygltf::Model& model, std::size_t inde
   const tinygltf::Accessor& a = model.accessors[index];
   const std::string p = accessor_path(index);
   if (a.type != expected_type)
-    bad(at(p, "type"),
+    bad(pointer_append(p, "type"),
         std::string("is ") + type_name(a.type) + ", expected " + type_name(expected_type));
   if (a.count > limits.max_vertices)
     over_limit(p + " has " + std::to_string(a.count) + " elements, over the limit of " +
@@ -293,7 +290,7 @@ std::vector<double> read_accessor(const tinygltf::Model& model, std::size_t inde
       const std::uint64_t target =
           sparse_index(l.sparse_indices.data() + k * isize, a.sparse.indices.componentType);
       if (target >= l.count || (k > 0 && target <= previous))
-        bad(at(at(p, "sparse"), "indices"),
+        bad(pointer_append(pointer_append(p, "sparse"), "indices"),
             "sparse index " + std::to_string(target) + " (element " + std::to_string(k) +
                 ") must be below the accessor's count " + std::to_string(l.count) +
                 " and above the previous index");
@@ -329,9 +326,10 @@ bool draws_triangles(const tinygltf::Primitive& prim) {
 InlineMesh build_primitive(const tinygltf::Model& model, std::size_t mesh_index,
                            std::size_t prim_index, const GltfLimits& limits) {
   const tinygltf::Primitive& prim = model.meshes[mesh_index].primitives[prim_index];
-  const std::string p = at(at(at("/meshes", mesh_index), "primitives"), prim_index);
+  const std::string p = pointer_append(
+      pointer_append(pointer_append("/meshes", mesh_index), "primitives"), prim_index);
   const auto position = prim.attributes.find("POSITION");
-  if (position == prim.attributes.end()) bad(at(p, "attributes"), "has no POSITION");
+  if (position == prim.attributes.end()) bad(pointer_append(p, "attributes"), "has no POSITION");
   const auto pos_index = static_cast<std::size_t>(position->second);
   std::vector<double> positions = read_accessor(model, pos_index, TINYGLTF_TYPE_VEC3, limits);
   for (std::size_t k = 0; k < positions.size(); ++k)
@@ -344,9 +342,9 @@ InlineMesh build_primitive(const tinygltf::Model& model, std::size_t mesh_index,
     const auto index = static_cast<std::size_t>(normal->second);
     normals = read_accessor(model, index, TINYGLTF_TYPE_VEC3, limits);
     if (normals.size() != positions.size())
-      bad(at(at(p, "attributes"), "NORMAL"), "has " + std::to_string(normals.size() / 3) +
-                                                 " elements but POSITION has " +
-                                                 std::to_string(vertices));
+      bad(pointer_append(pointer_append(p, "attributes"), "NORMAL"),
+          "has " + std::to_string(normals.size() / 3) + " elements but POSITION has " +
+              std::to_string(vertices));
     // A broken normal becomes zero, which build_mesh replaces by the face normal.
     for (double& x : normals)
       if (!std::isfinite(x)) x = 0.0;
@@ -359,9 +357,10 @@ InlineMesh build_primitive(const tinygltf::Model& model, std::size_t mesh_index,
     if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-      bad(at(accessor_path(index), "componentType"),
+      bad(pointer_append(accessor_path(index), "componentType"),
           "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
-    if (a.normalized) bad(at(accessor_path(index), "normalized"), "indices cannot be normalized");
+    if (a.normalized)
+      bad(pointer_append(accessor_path(index), "normalized"), "indices cannot be normalized");
     const std::vector<double> values = read_accessor(model, index, TINYGLTF_TYPE_SCALAR, limits);
     order.reserve(values.size());
     for (std::size_t k = 0; k < values.size(); ++k) {
@@ -553,7 +552,7 @@ glm::dmat4 local_matrix(const tinygltf::Node& node, const std::string& path) {
     // glTF stores x, y, z, w; glm's constructor takes w first.
     glm::dquat q(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2]);
     const double len = glm::length(q);
-    if (!(len > 0.0)) bad(at(path, "rotation"), "is the zero quaternion");
+    if (!(len > 0.0)) bad(pointer_append(path, "rotation"), "is the zero quaternion");
     r = glm::mat4_cast(q / len);
   }
   if (node.scale.size() == 3)
@@ -597,15 +596,18 @@ std::pair<std::vector<int>, int> scene_roots(const tinygltf::Model& model, const
       if (parent[n] < 0) roots.push_back(static_cast<int>(n));
     return {roots, chosen};
   }
-  const std::string sp = at("/scenes", static_cast<std::size_t>(chosen));
+  const std::string sp = pointer_append("/scenes", static_cast<std::size_t>(chosen));
   std::vector<bool> seen(model.nodes.size(), false);
   const auto& nodes = model.scenes[static_cast<std::size_t>(chosen)].nodes;
   for (std::size_t r = 0; r < nodes.size(); ++r) {
     const auto n = static_cast<std::size_t>(nodes[r]);
     if (parent[n] >= 0)
-      bad(at(at(sp, "nodes"), r), "node " + std::to_string(n) + " is a child of node " +
-                                      std::to_string(parent[n]) + ", not a root");
-    if (seen[n]) bad(at(at(sp, "nodes"), r), "node " + std::to_string(n) + " is listed twice");
+      bad(pointer_append(pointer_append(sp, "nodes"), r),
+          "node " + std::to_string(n) + " is a child of node " + std::to_string(parent[n]) +
+              ", not a root");
+    if (seen[n])
+      bad(pointer_append(pointer_append(sp, "nodes"), r),
+          "node " + std::to_string(n) + " is listed twice");
     seen[n] = true;
     roots.push_back(static_cast<int>(n));
   }
@@ -620,7 +622,8 @@ std::vector<int> parents(const tinygltf::Model& model) {
     const auto& children = model.nodes[i].children;
     for (std::size_t c = 0; c < children.size(); ++c) {
       const auto child = static_cast<std::size_t>(children[c]);
-      const std::string p = at(at(at("/nodes", i), "children"), c);
+      const std::string p =
+          pointer_append(pointer_append(pointer_append("/nodes", i), "children"), c);
       if (child == i) bad(p, "node " + std::to_string(i) + " lists itself as a child");
       if (parent[child] >= 0)
         bad(p, "node " + std::to_string(child) + " already has the parent " +
@@ -635,7 +638,7 @@ std::vector<int> parents(const tinygltf::Model& model) {
     chain.clear();
     for (std::size_t k = i; state[k] != 2;) {
       if (state[k] == 1)
-        bad(at(at("/nodes", k), "children"),
+        bad(pointer_append(pointer_append("/nodes", k), "children"),
             "the node hierarchy has a cycle through node " + std::to_string(k));
       state[k] = 1;
       chain.push_back(k);
@@ -687,7 +690,7 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
     stack.pop_back();
     const auto n = static_cast<std::size_t>(v.node);
     const tinygltf::Node& node = model.nodes[n];
-    const std::string np = at("/nodes", n);
+    const std::string np = pointer_append("/nodes", n);
     const glm::dmat4 world = v.parent_world * local_matrix(node, np);
     if (!finite(world)) bad(np, "the node's world transform is not finite");
     for (auto c = node.children.rbegin(); c != node.children.rend(); ++c)
@@ -752,7 +755,8 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
     }
     if (const int l = light_of(node); l >= 0) {
       if (static_cast<std::size_t>(l) >= model.lights.size())
-        bad(at(at(at(np, "extensions"), "KHR_lights_punctual"), "light"),
+        bad(pointer_append(pointer_append(pointer_append(np, "extensions"), "KHR_lights_punctual"),
+                           "light"),
             "names light " + std::to_string(l) + ", but tinygltf parsed " +
                 std::to_string(model.lights.size()));
       GltfLight light;
@@ -788,7 +792,7 @@ Result<GltfScene> load_checked(std::span<const std::uint8_t> bytes, const GltfOp
     GltfScene scene = build_scene(doc->model, options);
     if (files != nullptr) *files = std::move(doc->files);
     return scene;
-  } catch (Failure& f) {
+  } catch (json_reader::JsonFailure& f) {
     return std::move(f.error);
   } catch (const std::bad_alloc&) {
     return make_error(ErrorCode::limit_exceeded,

@@ -16,11 +16,11 @@
 #include <variant>
 
 #include <shadepipe/gltf.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/mesh.hpp>
 #include <shadepipe/reference.hpp>
 
 #include "gltf_builder.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 
 namespace shadepipe::server {

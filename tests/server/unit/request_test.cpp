@@ -9,9 +9,9 @@
 #include <string>
 #include <variant>
 
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/mesh.hpp>
 
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 
 namespace shadepipe::server {

@@ -5,9 +5,9 @@
 #include <chrono>
 #include <string>
 
-#include "protocol/json_text.hpp"
+#include <shadepipe/json/json_text.hpp>
 
-namespace shadepipe::server {
+namespace shadepipe {
 namespace {
 
 Error parse_error(const std::string& text, const JsonLimits& limits = {}) {
@@ -191,4 +191,4 @@ TEST(JsonPointer, AppendEscapes) {
 }
 
 }  // namespace
-}  // namespace shadepipe::server
+}  // namespace shadepipe

@@ -16,7 +16,7 @@
 
 #include <shadepipe/error.hpp>
 
-namespace shadepipe::server {
+namespace shadepipe {
 
 /// Bounds on request text, enforced before and while parsing.
 struct JsonLimits {
@@ -48,4 +48,4 @@ std::string pointer_append(std::string_view pointer, std::size_t index);
 /// `text.size()` when all of it is well formed.
 std::size_t first_invalid_utf8(std::string_view text);
 
-}  // namespace shadepipe::server
+}  // namespace shadepipe

@@ -1,4 +1,4 @@
-#include "protocol/json_text.hpp"
+#include <shadepipe/json/json_text.hpp>
 
 #include <cstdint>
 #include <optional>
@@ -6,7 +6,7 @@
 #include <utility>
 #include <vector>
 
-namespace shadepipe::server {
+namespace shadepipe {
 
 std::string pointer_append(std::string_view pointer, std::string_view token) {
   std::string out;
@@ -232,4 +232,4 @@ Result<nlohmann::json> parse_json_text(std::string_view text, const JsonLimits& 
   return builder.take_result();
 }
 
-}  // namespace shadepipe::server
+}  // namespace shadepipe
