@@ -13,6 +13,7 @@
 #include "protocol/request.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string_view>
@@ -46,6 +47,7 @@ nlohmann::json request_id(const nlohmann::json& j) {
 namespace {
 
 using namespace request_detail;
+using json_reader::choice;
 using json_reader::fail;
 using json_reader::Field;
 using json_reader::Fields;
@@ -79,7 +81,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
       wrong_type(v, "a string, a number or null");
     r.id = *v;
   }
-  if (auto v = in["op"]) r.op = json_reader::choice(v, "op", kOps);
+  if (auto v = in["op"]) r.op = choice(v, "op", kOps);
   if (auto v = in["width"]) s.width = limited(v, limits.max_width, "--max-width");
   if (auto v = in["height"]) s.height = limited(v, limits.max_height, "--max-height");
   if (auto v = in["background"]) s.background = colour34(v);
@@ -90,10 +92,9 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
     if (auto g = Fields(v, kCameraFields)["gltf"]) base = gltf_camera(g, imports);
     s.camera = parse_camera(v, base);
   }
-  if (auto v = in["shading"]) s.shading = json_reader::choice(v, "shading", kShadings);
-  if (auto v = in["reflection"]) s.reflection = json_reader::choice(v, "reflection", kReflections);
-  if (auto v = in["polygon_mode"])
-    s.polygon_mode = json_reader::choice(v, "polygon_mode", kPolygonModes);
+  if (auto v = in["shading"]) s.shading = choice(v, "shading", kShadings);
+  if (auto v = in["reflection"]) s.reflection = choice(v, "reflection", kReflections);
+  if (auto v = in["polygon_mode"]) s.polygon_mode = choice(v, "polygon_mode", kPolygonModes);
   if (auto v = in["line_width"]) s.line_width = positive(v);
   if (auto v = in["point_size"]) s.point_size = positive(v);
   if (auto v = in["msaa"]) s.msaa = msaa_samples(v, limits.max_msaa);
@@ -202,7 +203,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
 
   if (auto v = in["output"]) r.output = parse_output(v);
   if (auto v = in["backend"]) {
-    (void)json_reader::choice(v, "backend", kBackends);
+    (void)choice(v, "backend", kBackends);
     r.backend = "reference";
   }
   if (auto v = in["blobs"]) {

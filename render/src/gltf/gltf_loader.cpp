@@ -39,8 +39,9 @@ namespace {
 
 using gltf_detail::Document;
 
+/// "PATH: MESSAGE", invalid_gltf (every path here names a value, none is the root).
 [[noreturn]] void bad(const std::string& path, const std::string& message) {
-  json_reader::fail(ErrorCode::invalid_gltf, path + ": " + message, path);
+  json_reader::kGltfWording.refuse(path, message);
 }
 
 [[noreturn]] void over_limit(const std::string& message) {

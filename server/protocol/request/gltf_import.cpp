@@ -12,6 +12,7 @@
 
 namespace shadepipe::server::request_detail {
 
+using json_reader::choice;
 using json_reader::did_you_mean;
 using json_reader::fail;
 using json_reader::Fields;
@@ -189,9 +190,8 @@ std::vector<Object> expand_import(const Field& f, const Import& import, const Sc
   if (auto v = in["material"]) material = material_name(v, scene);
   std::optional<PolygonMode> polygon_mode;
   std::optional<Shading> shading;
-  if (auto v = in["polygon_mode"])
-    polygon_mode = json_reader::choice(v, "polygon_mode", kPolygonModes);
-  if (auto v = in["shading"]) shading = json_reader::choice(v, "shading", kShadings);
+  if (auto v = in["polygon_mode"]) polygon_mode = choice(v, "polygon_mode", kPolygonModes);
+  if (auto v = in["shading"]) shading = choice(v, "shading", kShadings);
   std::vector<Object> out;
   out.reserve(import.scene->objects.size());
   for (const GltfObject& g : import.scene->objects) {

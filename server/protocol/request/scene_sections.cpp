@@ -15,6 +15,7 @@
 namespace shadepipe::server::request_detail {
 
 using json_reader::boolean;
+using json_reader::choice;
 using json_reader::did_you_mean;
 using json_reader::fail;
 using json_reader::Fields;
@@ -141,7 +142,7 @@ void check_count(const Field& f, std::string_view what, int limit, std::string_v
 
 Camera parse_camera(const Field& f, Camera c) {
   const Fields in(f, kCameraFields);
-  if (auto v = in["projection"]) c.projection = json_reader::choice(v, "projection", kProjections);
+  if (auto v = in["projection"]) c.projection = choice(v, "projection", kProjections);
   if (auto v = in["eye"]) c.eye = vec3(v);
   if (auto v = in["target"]) c.target = vec3(v);
   if (auto v = in["up"]) c.up = vec3(v);
@@ -247,7 +248,7 @@ MeshSource parse_mesh(const Field& f) {
 
   Primitive primitive = Primitive::sphere;
   if (const auto it = f->find("primitive"); it != f->end())
-    primitive = json_reader::choice(Field{&*it, f.path + "/primitive"}, "primitive", kPrimitives);
+    primitive = choice(Field{&*it, f.path + "/primitive"}, "primitive", kPrimitives);
   switch (primitive) {
     case Primitive::sphere: {
       const Fields in(f, kSphereFields);
@@ -349,9 +350,8 @@ Object parse_object(const Field& f, const Scene& scene) {
   if (auto v = in["mesh"]) o.mesh = parse_mesh(v);
   if (auto v = in["material"]) o.material = material_name(v, scene);
   if (auto v = in["transform"]) o.model = parse_transform(v);
-  if (auto v = in["polygon_mode"])
-    o.polygon_mode = json_reader::choice(v, "polygon_mode", kPolygonModes);
-  if (auto v = in["shading"]) o.shading = json_reader::choice(v, "shading", kShadings);
+  if (auto v = in["polygon_mode"]) o.polygon_mode = choice(v, "polygon_mode", kPolygonModes);
+  if (auto v = in["shading"]) o.shading = choice(v, "shading", kShadings);
   return o;
 }
 
@@ -463,12 +463,12 @@ OutputOptions parse_output(const Field& f) {
   const Fields in(f, kOutputFields);
   OutputOptions out;
   if (auto v = in["format"]) {
-    (void)json_reader::choice(v, "format", kFormats);
+    (void)choice(v, "format", kFormats);
     out.format = "png";
   }
   if (auto v = in["compression"]) out.compression = integer_in(v, 0, 12);
-  if (auto v = in["filter"]) out.filter = json_reader::choice(v, "filter", kFilters);
-  if (auto v = in["encoding"]) out.encoding = json_reader::choice(v, "encoding", kEncodings);
+  if (auto v = in["filter"]) out.filter = choice(v, "filter", kFilters);
+  if (auto v = in["encoding"]) out.encoding = choice(v, "encoding", kEncodings);
   return out;
 }
 }  // namespace shadepipe::server::request_detail

@@ -11,7 +11,6 @@
 #include <string_view>
 
 #include <shadepipe/json/reader.hpp>
-#include <shadepipe/png.hpp>
 #include <shadepipe/scene.hpp>
 
 #include "protocol/request.hpp"
