@@ -29,6 +29,7 @@
 namespace {
 
 using shadepipe::fuzz::check;
+using namespace shadepipe;
 using namespace shadepipe::server;
 
 std::vector<std::uint64_t> lengths_for(const std::string& header) {
