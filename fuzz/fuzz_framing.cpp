@@ -20,14 +20,16 @@
 #include <variant>
 #include <vector>
 
+#include <shadepipe/json/json_text.hpp>
+
 #include "fuzz_support.hpp"
 #include "protocol/framing.hpp"
-#include "protocol/json_text.hpp"
 #include "protocol/reply.hpp"
 
 namespace {
 
 using shadepipe::fuzz::check;
+using namespace shadepipe;
 using namespace shadepipe::server;
 
 std::vector<std::uint64_t> lengths_for(const std::string& header) {

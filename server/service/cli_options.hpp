@@ -15,9 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include <shadepipe/context.hpp>
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/renderer.hpp>
 
-#include "protocol/json_text.hpp"
 #include "protocol/request.hpp"
 #include "service/argument_cursor.hpp"
 

@@ -6,7 +6,7 @@
 #include <cstring>
 #include <utility>
 
-#include "protocol/json_text.hpp"
+#include <shadepipe/json/json_text.hpp>
 #include "protocol/request.hpp"
 #include "service/worker.hpp"
 
