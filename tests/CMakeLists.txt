@@ -11,7 +11,16 @@ include(GoogleTest)
 #  - server tests link the server core, which reaches the renderer as every user does,
 #    through shadepipe::render and its public headers.
 function(shadepipe_test_target name labels)
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES LABELS "${labels}")
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST TEST_LIST ${name}_TESTS)
+  # The labels are set once the tests are discovered (at ctest time), by a file included
+  # after the discovery's own: gtest_discover_tests' PROPERTIES would split "gl;golden" and
+  # take "golden" for a property name.
+  set(label_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${label_file}
+       "foreach(t IN LISTS ${name}_TESTS)\n"
+       "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${labels}\")\n"
+       "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${label_file})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     SHADEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
