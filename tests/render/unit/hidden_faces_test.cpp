@@ -1,4 +1,4 @@
-// Hidden back faces (render/src/hidden_faces.*): welding, the closedness of the primitives
+// Hidden back faces (render/src/renderer/hidden_faces.*): welding, the closedness of the primitives
 // the renderer culls, and what visible_triangles keeps and refuses. The images themselves
 // are compared byte for byte in tests/render/gl/hidden_faces_test.cpp.
 #include "renderer/hidden_faces.hpp"
