@@ -7,8 +7,9 @@
 # into the server. Its symbols are hidden (here, and by a pragma in the reader's headers for
 # what they define inline), so the shared library does not export them and each of the two
 # keeps its own copy. json_text.hpp has no such pragma: the server embeds JsonLimits in its
-# own option structs, which GCC refuses for a hidden type, and it defines nothing inline. It uses Error and
-# Result from <shadepipe/error.hpp>, which are header-only; it links nothing of render.
+# own option structs, which GCC refuses for a hidden type, and it defines nothing inline.
+# It uses Error, Result and make_error from <shadepipe/error.hpp>, which are header-only: it
+# links nothing of render.
 file(GLOB json_sources CONFIGURE_DEPENDS src/*.cpp)
 add_library(shadepipe_json STATIC ${json_sources})
 target_include_directories(shadepipe_json PUBLIC
