@@ -1,5 +1,5 @@
-// libFuzzer target: the hardened glTF/GLB wrapper (render/src/gltf_*.cpp over tinygltf, and
-// asset_root.cpp for file references) on arbitrary asset bytes.
+// libFuzzer target: the hardened glTF/GLB wrapper (render/src/gltf/gltf_*.cpp over
+// tinygltf, and asset_root.cpp for file references) on arbitrary asset bytes.
 //
 // Input: the asset itself, a .glb (by its magic) or .gltf text, loaded with load_gltf. File
 // references resolve beneath the fuzzers' asset root (fuzz_support.hpp lists its files,

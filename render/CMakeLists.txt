@@ -11,10 +11,11 @@ add_custom_command(OUTPUT ${embedded}
   COMMENT "Embedding shaders/*.glsl" VERBATIM)
 
 # src/ in rooms: context/ (EGL and OSMesa backends), gl/ (the GL entry points and handles),
-# renderer/ (frames and draws, the render target, the mesh cache), program/ (shader variants,
-# the built-in and custom programs, the one program builder, the program binary cache),
-# scene/ (scene model and meshes), gltf/ (the guarded glTF import), reference/ (the float64
-# reference renderer and its lighting), image/ (PNG and compare).
+# renderer/ (the GL frame and draws, the render target, the mesh cache), program/ (shader
+# variants, the built-in and custom programs, the one program builder, the program binary
+# cache), scene/ (scene model, meshes, the frame prepared for both renderers), gltf/ (the
+# guarded glTF import), reference/ (the float64 reference renderer and its lighting),
+# image/ (PNG and compare).
 file(GLOB_RECURSE render_sources CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")
 

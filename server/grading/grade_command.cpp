@@ -40,7 +40,8 @@ otherwise.
 
 For each student, OUT/STUDENT/result.json holds the score, the verdict and metrics per
 scene, compile errors on the student's own lines, warnings, and the paths of the images
-written next to it (SCENE.png, the student's render; SCENE.diff.png, the diff heatmap).
+written next to it (SCENE.png, the student's render; SCENE.diff.png, the diff heatmap;
+SCENE.reference.png, the reference, for a scene that sets "reference_image").
 OUT/summary.json and a table on stdout sum up; progress goes to stderr.
 
 The requests go to a child `shadepipe serve`, so a shader that never finishes costs a

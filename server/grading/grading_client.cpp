@@ -28,9 +28,10 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-/// The "id" of a request, for the replies grade makes itself; null without one.
-ReplyJson request_id(const json& request) {
-  return request.is_object() ? ReplyJson(request.value("id", json())) : ReplyJson();
+/// The "id" of a request as the service echoes it (protocol/request.hpp), for the replies
+/// grade makes itself.
+ReplyJson reply_id(const json& request) {
+  return ReplyJson(request_id(request));
 }
 
 double seconds_since(Clock::time_point t) {
@@ -38,7 +39,7 @@ double seconds_since(Clock::time_point t) {
 }
 
 ReplyMessage error_message(const json& request, const Error& error) {
-  return {error_header(request_id(request), reply_error(error)), {}};
+  return {error_header(reply_id(request), reply_error(error)), {}};
 }
 
 /// The reply the service would give, produced in this process.
@@ -55,7 +56,7 @@ ReplyMessage in_process(RenderService& service, const json& request_json,
   const ReplyJson result = {{"fields", std::move(body.fields)},
                             {"stats", worker_stats_json({&out.candidate, &out.reference}, parse_ms,
                                                         static_cast<long>(::getpid()))}};
-  return success_message(request_id(request_json), result, std::move(body.images),
+  return success_message(reply_id(request_json), result, std::move(body.images),
                          request->output.encoding, SupervisorTimings{});
 }
 

@@ -14,7 +14,7 @@ namespace {
 
 /// The help lines of one option: "  FLAG ARG" in a 20-column field (or longer, then two
 /// blanks), its text from column 22, wrapped at column 90 with continuation lines indented
-/// to column 22, as the hand-written lines above are.
+/// to column 22, as laid_out_help lays out the rows whose lines are written by hand.
 std::string option_help(std::string_view usage, std::string_view text) {
   constexpr std::size_t kIndent = 22, kWidth = 90;
   std::string out = "  " + std::string(usage);

@@ -33,7 +33,7 @@
 #include "service/listener.hpp"
 #include "service/out_queue.hpp"
 #include "service/serve_log.hpp"
-#include "service/supervisor.hpp"
+#include "service/serve_options.hpp"
 
 namespace shadepipe::server {
 

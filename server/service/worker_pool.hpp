@@ -32,7 +32,7 @@
 #include "service/listener.hpp"
 #include "service/out_queue.hpp"
 #include "service/serve_log.hpp"
-#include "service/supervisor.hpp"
+#include "service/serve_options.hpp"
 #include "service/worker.hpp"
 
 namespace shadepipe::server {

@@ -29,7 +29,7 @@
 
 #include "gl_fixture.hpp"
 #include "reference/lighting.hpp"
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 #include "stability/stability_support.hpp"
 
 namespace shadepipe {

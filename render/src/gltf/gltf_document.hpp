@@ -1,7 +1,7 @@
 // The guarded front of tinygltf: bytes of a .gltf or .glb in, a tinygltf::Model out, or an
 // Error naming the glTF path at fault.
 //
-// tinygltf 2.7.0 trusts its input (see api/REQUEST.md, "glTF safety"), so it only ever sees
+// tinygltf 2.7.0 trusts its input (see api/REQUEST.md#safety-and-limits), so it only ever sees
 // a document that has passed shadepipe's own checks: the GLB container is split and
 // re-assembled by this code, the JSON is depth-checked as text and then checked field by
 // field for everything tinygltf stores in an int or size_t or indexes with (so its casts

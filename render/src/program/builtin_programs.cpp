@@ -10,7 +10,7 @@
 
 #include "program/program_builder.hpp"
 #include "program/shader_sources.hpp"
-#include "renderer/stopwatch.hpp"
+#include "stopwatch.hpp"
 
 namespace shadepipe::detail {
 

@@ -23,7 +23,7 @@
 #include "gl/handles.hpp"
 #include "program/program_cache.hpp"
 #include "program/shader_variant.hpp"
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe::detail {
 

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <limits>
 
+#include <shadepipe/json/json_text.hpp>
+
 namespace shadepipe::detail {
 
 namespace {
@@ -434,16 +436,7 @@ std::string check_uniform_value(const UniformValue& value, const DeclaredUniform
 }
 
 std::string pointer_token(std::string_view name) {
-  std::string out;
-  for (char c : name) {
-    if (c == '~')
-      out += "~0";
-    else if (c == '/')
-      out += "~1";
-    else
-      out += c;
-  }
-  return out;
+  return pointer_append("", name).substr(1);  // the one RFC 6901 escaper, without its "/"
 }
 
 }  // namespace shadepipe::detail

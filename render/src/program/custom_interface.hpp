@@ -17,7 +17,7 @@
 #include <shadepipe/scene.hpp>
 #include <shadepipe/shaders.hpp>
 
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe::detail {
 

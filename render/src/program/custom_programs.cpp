@@ -3,7 +3,7 @@
 // programs can never share a key.
 #include "program/custom_programs.hpp"
 
-#include "renderer/stopwatch.hpp"
+#include "stopwatch.hpp"
 
 namespace shadepipe::detail {
 

@@ -14,7 +14,7 @@
 
 #include <shadepipe/scene.hpp>
 
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe::detail {
 

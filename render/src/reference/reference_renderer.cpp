@@ -35,7 +35,7 @@
 #include <vector>
 
 #include "reference/lighting.hpp"
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe {
 namespace {

@@ -13,7 +13,7 @@
 
 #include <shadepipe/scene.hpp>
 
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe::detail {
 

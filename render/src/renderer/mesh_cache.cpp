@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "renderer/stopwatch.hpp"
+#include "stopwatch.hpp"
 
 namespace shadepipe::detail {
 

@@ -1,4 +1,4 @@
-// The GL renderer's frame. One render: prepare the frame in double on the CPU (frame.hpp),
+// The GL renderer's frame. One render: prepare the frame in double on the CPU (scene/frame.hpp),
 // make sure the target exists (render_target.hpp), reset GL state in one place, decide
 // whether the built-in draws compile their lighting in, draw opaque objects and then blended
 // ones back to front, each with its program (builtin_programs.hpp, custom_programs.hpp) and
@@ -21,11 +21,11 @@
 #include "program/custom_programs.hpp"
 #include "program/program_cache.hpp"
 #include "program/shader_variant.hpp"
-#include "renderer/frame.hpp"
 #include "renderer/inline_lighting.hpp"
 #include "renderer/mesh_cache.hpp"
 #include "renderer/render_target.hpp"
-#include "renderer/stopwatch.hpp"
+#include "scene/frame.hpp"
+#include "stopwatch.hpp"
 
 namespace shadepipe {
 
@@ -170,7 +170,10 @@ struct Renderer::Impl {
   /// Binds `program` unless it is bound already. A cache that deleted programs may have
   /// given a new one the name of the bound one, so the bound name is then forgotten.
   void use_program(GLuint program) {
-    if (builtin_programs.take_evicted() || custom_programs.take_evicted()) current_program = 0;
+    // Both asked, so that neither keeps its flag for a later draw.
+    const bool builtin_evicted = builtin_programs.take_evicted();
+    const bool custom_evicted = custom_programs.take_evicted();
+    if (builtin_evicted || custom_evicted) current_program = 0;
     if (current_program != program) {
       gl.UseProgram(program);
       current_program = program;

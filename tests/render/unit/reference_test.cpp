@@ -13,7 +13,7 @@
 #include <shadepipe/reference.hpp>
 
 #include "reference/lighting.hpp"
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe {
 namespace {

@@ -8,7 +8,7 @@
 #include <shadepipe/shaders.hpp>
 
 #include "program/custom_interface.hpp"
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 namespace shadepipe {
 namespace {

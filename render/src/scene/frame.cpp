@@ -1,4 +1,4 @@
-#include "renderer/frame.hpp"
+#include "scene/frame.hpp"
 
 #include <algorithm>
 #include <cmath>

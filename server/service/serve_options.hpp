@@ -1,0 +1,32 @@
+// What `shadepipe serve` is told on its command line: the common options of every command
+// and the service's own. A header of its own, so that the supervisor's parts (the client
+// streams, the worker pool) read their options without including the supervisor.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "service/cli_options.hpp"
+
+namespace shadepipe::server {
+
+/// Everything `shadepipe serve` can be told on its command line.
+struct ServeOptions {
+  CommonOptions common;             ///< backend and request limits, as for `render`
+  std::vector<std::string> listen;  ///< "unix:PATH" / "tcp:HOST:PORT"
+  bool stdio = false;               ///< also serve stdin/stdout (implied without --listen)
+  int workers = 1;                  ///< render worker processes
+  /// Rasteriser threads of each worker (llvmpipe's LP_NUM_THREADS; 1: the worker's own
+  /// thread); 0: the cores divided among the workers. LP_NUM_THREADS set in the
+  /// environment wins.
+  int render_threads = 0;
+  int timeout_ms = 10000;    ///< per-request render deadline
+  int max_requests = 10000;  ///< recycle a worker after this many (0: never)
+  int max_queue = 256;       ///< requests waiting for a worker before `overloaded`
+  int worker_memory_mb = 0;  ///< address-space cap (RLIMIT_AS) of each worker; 0: none
+  std::size_t max_header_bytes = std::size_t{1} << 20;  ///< one header line
+  bool quiet = false;                                   ///< no log lines on stderr except errors
+};
+
+}  // namespace shadepipe::server
