@@ -22,7 +22,7 @@ using json_reader::Field;
 using json_reader::Fields;
 using json_reader::invalid;
 using json_reader::JsonFailure;
-using json_reader::kPlainWording;
+using json_reader::plain_field;
 using json_reader::wrong_type;
 using namespace std::string_view_literals;
 
@@ -31,11 +31,6 @@ constexpr std::array kAssignmentFields{"title"sv,     "programs"sv,    "toleranc
 constexpr std::array kProgramFields{"vertex"sv, "fragment"sv, "uniforms"sv, "attributes"sv};
 constexpr std::array kSceneFields{"name"sv,      "program"sv,   "points"sv, "request"sv,
                                   "tolerance"sv, "reference"sv, "hint"sv};
-
-/// The value `v` at `path`; assignments are worded plainly (no hints).
-Field plain(const json& v, std::string path) {
-  return Field{&v, std::move(path), &kPlainWording};
-}
 
 Result<std::string> read_text(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -86,7 +81,7 @@ double Assignment::max_score() const {
 Result<Assignment> load_assignment(const fs::path& file) {
   try {
     const json j = read_json(file, "");
-    const Fields in(plain(j, ""), kAssignmentFields);
+    const Fields in(plain_field(j, ""), kAssignmentFields);
     Assignment a;
     a.file = file;
     a.title = j.contains("title") ? text_at(in, "title", "", false) : file.stem().string();
@@ -95,7 +90,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
       invalid("an assignment needs \"programs\": the shader files a submission holds", "/programs");
     for (const auto& [name, p] : programs->items()) {
       const std::string path = pointer_append("/programs", name);
-      const Fields program(plain(p, path), kProgramFields);
+      const Fields program(plain_field(p, path), kProgramFields);
       GradedProgram g;
       g.vertex_file = text_at(program, "vertex", path, true);
       g.fragment_file = text_at(program, "fragment", path, true);
@@ -106,7 +101,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
       a.programs.emplace(name, std::move(g));
     }
     const json tolerance = j.value("tolerance", json::object());
-    if (!tolerance.is_object()) wrong_type(plain(tolerance, "/tolerance"), "an object");
+    if (!tolerance.is_object()) wrong_type(plain_field(tolerance, "/tolerance"), "an object");
     const json reference = j.value("reference", json());
     if (const auto w = j.find("warn_credit"); w != j.end()) {
       if (!w->is_number() || !(w->get<double>() >= 0.0 && w->get<double>() <= 1.0))
@@ -120,7 +115,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
     for (std::size_t i = 0; i < scenes->size(); ++i) {
       const json& sc = (*scenes)[i];
       const std::string path = pointer_append("/scenes", i);
-      const Fields scene(plain(sc, path), kSceneFields);
+      const Fields scene(plain_field(sc, path), kSceneFields);
       GradedScene s;
       s.name = text_at(scene, "name", path, true);
       check_file_name(s.name, path + "/name");
@@ -144,7 +139,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
         s.request = *request;
       }
       if (!s.request.is_object())
-        wrong_type(plain(s.request, path + "/request"), "a request object");
+        wrong_type(plain_field(s.request, path + "/request"), "a request object");
       for (const char* key : {"op", "shaders", "reference", "tolerance", "heatmap"})
         if (s.request.contains(key))
           invalid("a scene's request must not set \"" + std::string(key) +
@@ -152,12 +147,12 @@ Result<Assignment> load_assignment(const fs::path& file) {
                   path + "/request/" + key);
       s.tolerance = tolerance;
       if (const auto t = sc.find("tolerance"); t != sc.end()) {
-        if (!t->is_object()) wrong_type(plain(*t, path + "/tolerance"), "an object");
+        if (!t->is_object()) wrong_type(plain_field(*t, path + "/tolerance"), "an object");
         s.tolerance.merge_patch(*t);
       }
       s.reference = sc.contains("reference") ? sc["reference"] : reference;
       if (!s.reference.is_null() && !s.reference.is_object())
-        wrong_type(plain(s.reference, path + "/reference"), "an object (a merge patch)");
+        wrong_type(plain_field(s.reference, path + "/reference"), "an object (a merge patch)");
       s.hint = sc.contains("hint") ? text_at(scene, "hint", path, false) : std::string();
       a.scenes.push_back(std::move(s));
     }

@@ -17,16 +17,13 @@ using json_reader::Field;
 using json_reader::Fields;
 using json_reader::invalid;
 using json_reader::kPlainWording;
+using json_reader::plain_field;
 using nlohmann::json;
 using namespace std::string_view_literals;
 
 constexpr std::array kToleranceFields{"fail"sv,         "fail_percent"sv, "hard_fail"sv, "warn"sv,
                                       "warn_percent"sv, "hard_warn"sv,    "shift"sv,     "alpha"sv};
 constexpr std::array kHeatmapFields{"scale"sv};
-
-Field plain(const json& v, std::string path) {
-  return Field{&v, std::move(path), &kPlainWording};
-}
 
 CompareOptions parse_tolerance(const Field& f) {
   const Fields in(f, kToleranceFields);
@@ -85,12 +82,12 @@ std::optional<CompareSpec> read_compare_fields(const json& j, bool compare) {
   }
   CompareSpec spec;
   if (const auto it = j.find("tolerance"); it != j.end())
-    spec.tolerance = parse_tolerance(plain(*it, "/tolerance"));
+    spec.tolerance = parse_tolerance(plain_field(*it, "/tolerance"));
   if (const auto it = j.find("heatmap"); it != j.end()) {
     if (it->is_boolean()) {
       spec.heatmap = it->get<bool>();
     } else {
-      const Fields in(plain(*it, "/heatmap"), kHeatmapFields);
+      const Fields in(plain_field(*it, "/heatmap"), kHeatmapFields);
       spec.heatmap = true;
       if (const Field scale = in["scale"]) {
         spec.heatmap_scale = json_reader::number(scale);
@@ -100,9 +97,9 @@ std::optional<CompareSpec> read_compare_fields(const json& j, bool compare) {
     }
   }
   if (const auto it = j.find("reference_image"); it != j.end())
-    spec.reference_image = json_reader::boolean(plain(*it, "/reference_image"));
+    spec.reference_image = json_reader::boolean(plain_field(*it, "/reference_image"));
   if (const auto it = j.find("reference"); it != j.end())
-    json_reader::expect_object(plain(*it, "/reference"));
+    json_reader::expect_object(plain_field(*it, "/reference"));
   return spec;
 }
 

@@ -25,16 +25,13 @@ using json_reader::Field;
 using json_reader::Fields;
 using json_reader::invalid;
 using json_reader::kPlainWording;
+using json_reader::plain_field;
 using json_reader::wrong_type;
 using nlohmann::json;
 using namespace std::string_view_literals;
 
 constexpr std::array kShaderFields{"vertex"sv, "fragment"sv, "uniforms"sv, "attributes"sv};
 constexpr std::array kAttributeFields{"position"sv, "normal"sv};
-
-Field plain(const json& v, std::string path) {
-  return Field{&v, std::move(path), &kPlainWording};
-}
 
 /// Segments "name", "name[3]", joined by "."; each name a GLSL identifier.
 bool valid_uniform_name(std::string_view s) {
@@ -72,9 +69,9 @@ void flatten(const json& v, const std::string& path, UniformValue& out, bool& fi
     x = v.get<bool>() ? 1.0 : 0.0;
   } else if (v.is_number()) {
     kind = UniformValue::Kind::number;
-    x = json_reader::number(plain(v, path));
+    x = json_reader::number(plain_field(v, path));
   } else {
-    wrong_type(plain(v, path), "a number, a boolean or an array of them");
+    wrong_type(plain_field(v, path), "a number, a boolean or an array of them");
   }
   if (first) {
     out.kind = kind;
@@ -176,15 +173,16 @@ CustomShaders parse_shaders(const Field& f, std::size_t max_shader_bytes) {
 void read_custom_shaders(const json& j, std::size_t max_shader_bytes,
                          std::span<const std::size_t> object_sources, Scene& scene) {
   if (const auto it = j.find("shaders"); it != j.end())
-    scene.shaders = parse_shaders(plain(*it, "/shaders"), max_shader_bytes);
+    scene.shaders = parse_shaders(plain_field(*it, "/shaders"), max_shader_bytes);
   const auto objects = j.find("objects");
   if (objects == j.end() || !objects->is_array()) return;
   std::vector<std::optional<CustomShaders>> per_entry(objects->size());
   for (std::size_t i = 0; i < objects->size(); ++i) {
     const json& o = (*objects)[i];
     if (const auto it = o.find("shaders"); o.is_object() && it != o.end())
-      per_entry[i] = parse_shaders(
-          plain(*it, pointer_append(pointer_append("/objects", i), "shaders")), max_shader_bytes);
+      per_entry[i] =
+          parse_shaders(plain_field(*it, pointer_append(pointer_append("/objects", i), "shaders")),
+                        max_shader_bytes);
   }
   // A glTF entry expands into several scene objects; each takes its entry's shaders.
   for (std::size_t k = 0; k < scene.objects.size(); ++k) {

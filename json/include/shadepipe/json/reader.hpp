@@ -97,6 +97,11 @@ struct Field {
   [[noreturn]] void refuse(std::string_view predicate) const { wording->refuse(path, predicate); }
 };
 
+/// The Field of `v` at `path`, read with kPlainWording.
+inline Field plain_field(const nlohmann::json& v, std::string path) {
+  return Field{&v, std::move(path), &kPlainWording};
+}
+
 /// Throws "expected EXPECTED at PATH, got TYPE" (as the Field's Wording words it).
 [[noreturn]] void wrong_type(const Field& f, std::string_view expected);
 
