@@ -52,12 +52,6 @@ std::string accessor_path(std::size_t i) {
   return pointer_append("/accessors", i);
 }
 
-/// A number for messages: integral values without a fraction.
-std::string json_number(double x) {
-  if (std::abs(x) < 1e15 && std::floor(x) == x) return std::to_string(static_cast<std::int64_t>(x));
-  return std::to_string(x);
-}
-
 // ---- accessors -----------------------------------------------------------------------
 
 std::uint64_t component_size(int type) {
@@ -366,9 +360,9 @@ InlineMesh build_primitive(const tinygltf::Model& model, std::size_t mesh_index,
     order.reserve(values.size());
     for (std::size_t k = 0; k < values.size(); ++k) {
       if (!(values[k] < static_cast<double>(vertices)))
-        bad(accessor_path(index), "index " + json_number(values[k]) + " at element " +
-                                      std::to_string(k) + " is not below the vertex count " +
-                                      std::to_string(vertices) + " of " + p);
+        bad(accessor_path(index),
+            "index " + json_reader::format_number(values[k]) + " at element " + std::to_string(k) +
+                " is not below the vertex count " + std::to_string(vertices) + " of " + p);
       order.push_back(static_cast<std::uint32_t>(values[k]));
     }
   } else {
