@@ -13,11 +13,16 @@
 
 namespace shadepipe {
 
-/// An indexed triangle mesh in object space, double precision.
+/// An indexed mesh in object space, double precision: triangles, or (inline meshes only)
+/// lines or points.
 struct MeshData {
   std::vector<glm::dvec3> positions;
   std::vector<glm::dvec3> normals;     ///< one per position, unit length or zero (degenerate)
-  std::vector<std::uint32_t> indices;  ///< 3 per triangle
+  std::vector<std::uint32_t> indices;  ///< 3 per triangle, 2 per line, 1 per point
+  /// triangles, lines or points: loops and strips are expanded to lines when built.
+  Topology topology = Topology::triangles;
+  std::vector<glm::dvec4> colors;     ///< empty, or one RGBA per position
+  std::vector<glm::dvec2> texcoords;  ///< empty, or one (u, v) per position
   /// Closed primitives (the tessellated sphere, the cube, the torus): for every vertex, the
   /// first vertex at exactly the same position (itself when it is the first), so that the
   /// triangles on both sides of a seam, around a pole or at a cube's corner are known to

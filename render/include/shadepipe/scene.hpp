@@ -8,12 +8,14 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include <shadepipe/error.hpp>
+#include <shadepipe/image.hpp>
 #include <shadepipe/shaders.hpp>
 
 namespace shadepipe {
@@ -29,6 +31,9 @@ struct Camera {
   double ortho_height = 2.0;  ///< orthographic: full height of the view volume
   double near = 0.1;
   double far = 100.0;
+  /// Frame the bounds of everything drawn: keep the direction eye - target (and up), move
+  /// the eye back along it and set near and far from the bounds (fit_camera).
+  bool fit = false;
 };
 
 /// The frame a light's position (and spot direction) is given in.
@@ -62,6 +67,28 @@ struct Material {
   glm::dvec3 specular{1.0, 1.0, 1.0};
   double shininess = 32.0;
   glm::dvec3 emission{0.0, 0.0, 0.0};
+  /// Key into Scene::textures: a texture whose RGBA modulates the diffuse colour (kd) at
+  /// the vertex's texture coordinates; empty for none.
+  std::string diffuse_texture;
+  /// Applied to the texture coordinates before sampling (KHR_texture_transform): a 2D
+  /// affine map as a 3x3 matrix, (u', v', 1) = M (u, v, 1).
+  glm::dmat3 diffuse_texture_transform{1.0};
+};
+
+/// How texture coordinates outside [0, 1] map onto the image (GL's wrap modes).
+enum class TextureWrap { repeat, mirrored_repeat, clamp_to_edge };
+/// Texel filtering (GL's nearest and linear).
+enum class TextureFilter { nearest, linear };
+
+/// An image a sampler or a material reads. Texture coordinate (0, 0) is the first texel
+/// of the image's top row (the glTF convention: the image is uploaded top row first).
+struct Texture {
+  std::shared_ptr<const Image> image;  ///< straight 8-bit RGBA; shared so scenes copy cheaply
+  TextureWrap wrap_s = TextureWrap::repeat;
+  TextureWrap wrap_t = TextureWrap::repeat;
+  TextureFilter mag_filter = TextureFilter::linear;
+  TextureFilter min_filter = TextureFilter::linear;
+  bool mipmaps = true;  ///< minification blends between mipmap levels (GL_*_MIPMAP_LINEAR)
 };
 
 enum class Shading { phong, gouraud, flat };
@@ -99,11 +126,22 @@ struct TorusMesh {
   int stacks = 24;             ///< around the tube, >= 3
 };
 
-/// A mesh given as arrays. Triangles; indices optional (then every 3 positions form one).
+/// How the vertices (or indices) of an inline mesh form primitives (glTF's modes 0 to 4;
+/// strips and fans of triangles are expanded to triangles by whoever reads them).
+enum class Topology { triangles, points, lines, line_loop, line_strip };
+
+/// A mesh given as arrays; indices optional (then the vertices in order form the
+/// primitives of its topology: every 3 a triangle, every 2 a line, each one a point).
 struct InlineMesh {
   std::vector<double> positions;  ///< x, y, z per vertex
   std::vector<double> normals;    ///< empty, or x, y, z per vertex
   std::vector<std::uint32_t> indices;
+  Topology topology = Topology::triangles;
+  /// Empty, or r, g, b, a per vertex in [0, 1]: modulates the material's diffuse and
+  /// ambient colours (glTF COLOR_0).
+  std::vector<double> colors{};
+  /// Empty, or u, v per vertex (glTF TEXCOORD_0).
+  std::vector<double> texcoords{};
 };
 
 using MeshSource = std::variant<SphereMesh, CubeMesh, PlaneMesh, TorusMesh, InlineMesh>;
@@ -136,6 +174,11 @@ struct Scene {
   /// Caller-supplied GLSL in place of the built-in model (api/SHADERS.md); shading and
   /// reflection then do not apply to the objects it draws.
   std::optional<CustomShaders> shaders;
+  /// Textures by name: read by materials (Material::diffuse_texture) and bound to the
+  /// sampler uniform of the same name in custom programs.
+  std::map<std::string, Texture> textures;
+  /// A linear scale of the shaded colour before it is quantised (1: none).
+  double exposure = 1.0;
 
   /// The material an object names; "default" resolves to Material{} unless the scene
   /// defines it. nullptr when the name is unknown.

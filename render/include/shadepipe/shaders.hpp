@@ -26,7 +26,7 @@ struct UniformValue {
 };
 
 /// Which vertex inputs the renderer feeds, by semantic.
-enum class VertexSemantic { position, normal };
+enum class VertexSemantic { position, normal, color, texcoord };
 
 struct CustomShaders {
   std::string vertex;    ///< GLSL source of the vertex stage, as the caller wrote it
@@ -34,7 +34,8 @@ struct CustomShaders {
   /// Uniforms by their GLSL name as GL reports it: "uTint", "uLights[1].color", "uKernel"
   /// (a whole array) or "uKernel[2]" (one element).
   std::map<std::string, UniformValue> uniforms;
-  /// The attribute name the program uses for a semantic; defaults "aPosition", "aNormal".
+  /// The attribute name the program uses for a semantic; defaults "aPosition", "aNormal",
+  /// "aColor", "aTexCoord".
   std::map<VertexSemantic, std::string> attributes;
   /// JSON pointer of these shaders in the request ("/shaders", "/objects/2/shaders"): the
   /// prefix of the paths of errors about them.

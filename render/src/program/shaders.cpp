@@ -13,7 +13,17 @@ namespace shadepipe {
 
 std::string CustomShaders::attribute(VertexSemantic semantic) const {
   if (auto it = attributes.find(semantic); it != attributes.end()) return it->second;
-  return semantic == VertexSemantic::position ? "aPosition" : "aNormal";
+  switch (semantic) {
+    case VertexSemantic::position:
+      return "aPosition";
+    case VertexSemantic::normal:
+      return "aNormal";
+    case VertexSemantic::color:
+      return "aColor";
+    case VertexSemantic::texcoord:
+      return "aTexCoord";
+  }
+  return {};
 }
 
 namespace {

@@ -428,6 +428,9 @@ std::uint64_t content_hash(const MeshSource& source) {
           h.add(s.positions);
           h.add(s.normals);
           h.add(s.indices);
+          h.add(std::uint64_t(s.topology));
+          h.add(s.colors);
+          h.add(s.texcoords);
         }
       },
       source);
