@@ -83,6 +83,9 @@ struct Request {
   /// For each scene object, the index in the request's "objects" it came from: an object
   /// whose mesh is a glTF asset expands into one scene object per primitive instance.
   std::vector<std::size_t> object_sources;
+  /// What the request (or an asset it brings) asks for that is not done, found while
+  /// parsing: said in the reply's "warnings" before the render's own.
+  std::vector<std::string> warnings;
 };
 
 /// Maps a request's JSON onto a Request, checking every field: unknown fields (with a "did

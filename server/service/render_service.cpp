@@ -158,6 +158,7 @@ Result<RenderResult> RenderService::render(const Request& request) {
   RenderResult result;
   auto image = draw(request.scene, request.backend, result, 0);
   if (!image) return image.error();
+  result.warnings.insert(result.warnings.begin(), request.warnings.begin(), request.warnings.end());
   if (auto s = encode(*image.value(), request.output, result); !s) return s.error();
   result.width = image.value()->width;
   result.height = image.value()->height;
@@ -171,6 +172,8 @@ Result<CompareOutcome> RenderService::compare(const Request& request) {
   CompareOutcome out;
   auto candidate_image = draw(request.scene, request.backend, out.candidate, 0);
   if (!candidate_image) return candidate_image.error();
+  out.candidate.warnings.insert(out.candidate.warnings.begin(), request.warnings.begin(),
+                                request.warnings.end());
   auto reference_image = draw(spec.reference, spec.reference_backend, out.reference, 1);
   if (!reference_image) return as_reference_error(reference_image.error());
   const Image& candidate = *candidate_image.value();
