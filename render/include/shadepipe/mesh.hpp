@@ -29,7 +29,16 @@ struct MeshData {
   /// meet. Empty for the plane and inline meshes, which are not known to be closed.
   std::vector<std::uint32_t> same_position;
 
-  std::size_t triangle_count() const { return indices.size() / 3; }
+  /// Triangles; 0 for lines and points.
+  std::size_t triangle_count() const {
+    return topology == Topology::triangles ? indices.size() / 3 : 0;
+  }
+  /// Triangles, lines or points, whichever the topology makes.
+  std::size_t primitive_count() const {
+    return indices.size() / (topology == Topology::triangles ? 3
+                             : topology == Topology::lines   ? 2
+                                                             : 1);
+  }
 };
 
 /// Upper bound on slices, stacks and subdivisions, so that counts cannot overflow. A
@@ -43,7 +52,7 @@ Result<MeshData> build_mesh(const MeshSource& source);
 
 /// Number of triangles build_mesh would produce, without building (for limits). 0 for a
 /// primitive whose tessellation counts are out of range; for an inline mesh, the count its
-/// arrays imply (build_mesh may still reject it).
+/// arrays imply (build_mesh may still reject it), where each line or point counts as one.
 std::size_t triangle_count(const MeshSource& source);
 
 /// Replaces every zero-length or non-finite normal by the area-weighted average of the

@@ -105,8 +105,22 @@ std::size_t count_of(const TorusMesh& t) {
     return 0;
   return std::size_t(t.slices) * std::size_t(t.stacks) * 2;
 }
+/// Triangles, or for lines and points the primitives they form (each counts as one).
 std::size_t count_of(const InlineMesh& m) {
-  return m.indices.empty() ? m.positions.size() / 9 : m.indices.size() / 3;
+  const std::size_t given = m.indices.empty() ? m.positions.size() / 3 : m.indices.size();
+  switch (m.topology) {
+    case Topology::triangles:
+      return given / 3;
+    case Topology::lines:
+      return given / 2;
+    case Topology::points:
+      return given;
+    case Topology::line_strip:
+      return given > 0 ? given - 1 : 0;
+    case Topology::line_loop:
+      return given > 2 ? given : given > 0 ? given - 1 : 0;
+  }
+  return 0;
 }
 
 Result<MeshData> build(const SphereMesh& s) {
@@ -256,9 +270,82 @@ std::size_t first_non_finite(const std::vector<double>& values) {
   return values.size();
 }
 
+/// Vertices (or indices) per primitive of a topology; loops and strips take any count >= 2.
+std::size_t per_primitive(Topology t) {
+  switch (t) {
+    case Topology::triangles:
+      return 3;
+    case Topology::lines:
+      return 2;
+    case Topology::points:
+      return 1;
+    case Topology::line_loop:
+    case Topology::line_strip:
+      break;
+  }
+  return 0;
+}
+
+const char* topology_name(Topology t) {
+  switch (t) {
+    case Topology::triangles:
+      return "triangles";
+    case Topology::points:
+      return "points";
+    case Topology::lines:
+      return "lines";
+    case Topology::line_loop:
+      return "line_loop";
+    case Topology::line_strip:
+      return "line_strip";
+  }
+  return "?";
+}
+
+/// Checks an optional per-vertex array of `per` numbers per vertex.
+Status check_per_vertex(const std::vector<double>& values, std::size_t vertices, std::size_t per,
+                        const std::string& field, const char* what, bool unit_range) {
+  if (values.empty()) return Ok{};
+  if (values.size() != vertices * per)
+    return invalid(field + " has " + std::to_string(values.size()) + " numbers but the mesh has " +
+                       std::to_string(vertices) + " vertices: give " + std::to_string(per) + " (" +
+                       what + ") per vertex, or none",
+                   "/" + field);
+  if (const std::size_t k = first_non_finite(values); k != values.size())
+    return invalid(field + "[" + std::to_string(k) + "] is not a finite number",
+                   "/" + field + "/" + std::to_string(k));
+  if (unit_range)
+    for (std::size_t k = 0; k < values.size(); ++k)
+      if (values[k] < 0.0 || values[k] > 1.0)
+        return invalid(field + "[" + std::to_string(k) + "] is " + std::to_string(values[k]) +
+                           ", outside [0, 1]",
+                       "/" + field + "/" + std::to_string(k));
+  return Ok{};
+}
+
+/// The mesh's element list as given (its indices, or 0..vertices-1), loops and strips
+/// expanded to line pairs.
+std::vector<std::uint32_t> elements_of(const InlineMesh& m, std::size_t vertices) {
+  std::vector<std::uint32_t> given = m.indices;
+  if (given.empty()) {
+    given.resize(vertices);
+    for (std::size_t i = 0; i < vertices; ++i) given[i] = std::uint32_t(i);
+  }
+  if (m.topology != Topology::line_loop && m.topology != Topology::line_strip) return given;
+  std::vector<std::uint32_t> lines;
+  lines.reserve(given.size() * 2);
+  for (std::size_t i = 0; i + 1 < given.size(); ++i)
+    lines.insert(lines.end(), {given[i], given[i + 1]});
+  if (m.topology == Topology::line_loop && given.size() > 2)
+    lines.insert(lines.end(), {given.back(), given.front()});
+  return lines;
+}
+
 Result<MeshData> build(const InlineMesh& m) {
+  const bool triangles = m.topology == Topology::triangles;
   if (m.positions.empty())
-    return invalid("an inline mesh needs at least one triangle, but positions is empty",
+    return invalid(triangles ? "an inline mesh needs at least one triangle, but positions is empty"
+                             : "an inline mesh needs at least one vertex, but positions is empty",
                    "/positions");
   if (m.positions.size() % 3 != 0)
     return invalid("positions has " + std::to_string(m.positions.size()) +
@@ -282,16 +369,33 @@ Result<MeshData> build(const InlineMesh& m) {
       return invalid("normals[" + std::to_string(k) + "] is not a finite number",
                      "/normals/" + std::to_string(k));
   }
+  if (auto st = check_per_vertex(m.colors, vertices, 4, "colors", "r, g, b, a", true); !st)
+    return st.error();
+  if (auto st = check_per_vertex(m.texcoords, vertices, 2, "texcoords", "u, v", false); !st)
+    return st.error();
+  const std::size_t per = per_primitive(m.topology);
+  const std::size_t given = m.indices.empty() ? vertices : m.indices.size();
+  if (per == 0 && given < 2)
+    return invalid(std::string("a ") + topology_name(m.topology) + " needs at least 2 " +
+                       (m.indices.empty() ? "vertices" : "indices") + ", but the mesh has " +
+                       std::to_string(given),
+                   m.indices.empty() ? "/positions" : "/indices");
   if (m.indices.empty()) {
-    if (vertices % 3 != 0)
+    if (triangles && vertices % 3 != 0)
       return invalid("without indices every 3 vertices form a triangle, but the mesh has " +
                          std::to_string(vertices) + " vertices: add indices or complete the " +
                          "last triangle",
                      "/positions");
+    if (m.topology == Topology::lines && vertices % 2 != 0)
+      return invalid("without indices every 2 vertices form a line, but the mesh has " +
+                         std::to_string(vertices) + " vertices: add indices or complete the " +
+                         "last line",
+                     "/positions");
   } else {
-    if (m.indices.size() % 3 != 0)
+    if (per > 1 && m.indices.size() % per != 0)
       return invalid("indices has " + std::to_string(m.indices.size()) +
-                         " entries, which is not a multiple of 3 (3 per triangle)",
+                         " entries, which is not a multiple of " + std::to_string(per) + " (" +
+                         std::to_string(per) + " per " + (triangles ? "triangle" : "line") + ")",
                      "/indices");
     for (std::size_t k = 0; k < m.indices.size(); ++k)
       if (m.indices[k] >= vertices)
@@ -302,21 +406,36 @@ Result<MeshData> build(const InlineMesh& m) {
   }
 
   MeshData mesh;
+  mesh.topology = triangles                        ? Topology::triangles
+                  : m.topology == Topology::points ? Topology::points
+                                                   : Topology::lines;
   mesh.positions.resize(vertices);
   for (std::size_t i = 0; i < vertices; ++i)
     mesh.positions[i] =
         glm::dvec3(m.positions[3 * i], m.positions[3 * i + 1], m.positions[3 * i + 2]);
-  if (m.indices.empty()) {
-    mesh.indices.resize(vertices);
-    for (std::size_t i = 0; i < vertices; ++i) mesh.indices[i] = std::uint32_t(i);
-  } else {
-    mesh.indices = m.indices;
-  }
+  mesh.indices = elements_of(m, vertices);
   mesh.normals.assign(vertices, glm::dvec3(0.0));
   if (!m.normals.empty())
     for (std::size_t i = 0; i < vertices; ++i)
       mesh.normals[i] = glm::dvec3(m.normals[3 * i], m.normals[3 * i + 1], m.normals[3 * i + 2]);
-  repair_normals(mesh);
+  if (!m.colors.empty()) {
+    mesh.colors.resize(vertices);
+    for (std::size_t i = 0; i < vertices; ++i)
+      mesh.colors[i] = glm::dvec4(m.colors[4 * i], m.colors[4 * i + 1], m.colors[4 * i + 2],
+                                  m.colors[4 * i + 3]);
+  }
+  if (!m.texcoords.empty()) {
+    mesh.texcoords.resize(vertices);
+    for (std::size_t i = 0; i < vertices; ++i)
+      mesh.texcoords[i] = glm::dvec2(m.texcoords[2 * i], m.texcoords[2 * i + 1]);
+  }
+  if (triangles) {
+    repair_normals(mesh);
+  } else {
+    // Lines and points have no faces to take a normal from: a missing one stays zero (the
+    // shaders then face the vertex towards the viewer), a given one is made unit length.
+    for (glm::dvec3& n : mesh.normals) n = safe_normalize(n);
+  }
   return mesh;
 }
 
