@@ -34,6 +34,8 @@
 #include <thread>
 #include <vector>
 
+#include <shadepipe/json/json_text.hpp>
+
 #include "reference/lighting.hpp"
 #include "scene/frame.hpp"
 
@@ -470,6 +472,8 @@ class BandRenderer {
   }
 
  private:
+  /// The intensity scaled by the scene's exposure, before the clamp of lighting_colour.
+  glm::dvec3 exposed(const glm::dvec3& intensity) const { return intensity * job_.scene->exposure; }
   std::size_t index(int row, int col) const {
     return static_cast<std::size_t>(row) * static_cast<std::size_t>(cols_) +
            static_cast<std::size_t>(col);
@@ -542,9 +546,12 @@ class BandRenderer {
           continue;
         }
         const Material& m = *job_.objects[static_cast<std::size_t>(f.object)].eye->material;
-        colour_[i] = f.has_intensity ? detail::lighting_colour(f.a, m)
-                                     : detail::shade_point(f.p, f.a, m, lights,
-                                                           scene.global_ambient, scene.reflection);
+        colour_[i] = detail::lighting_colour(
+            exposed(f.has_intensity
+                        ? f.a
+                        : detail::lighting_intensity(f.p, f.a, m, lights, scene.global_ambient,
+                                                     scene.reflection)),
+            m);
       }
     }
   }
@@ -554,10 +561,12 @@ class BandRenderer {
     if (!(h.depth < fragments_[i].depth)) return;  // depth test, no depth write
     const Scene& scene = *job_.scene;
     const Material& m = *obj.eye->material;
-    const glm::dvec4 src = h.has_intensity
-                               ? detail::lighting_colour(h.a, m)
-                               : detail::shade_point(h.p, h.a, m, std::span(job_.frame->lights),
-                                                     scene.global_ambient, scene.reflection);
+    const glm::dvec4 src = detail::lighting_colour(
+        exposed(h.has_intensity
+                    ? h.a
+                    : detail::lighting_intensity(h.p, h.a, m, std::span(job_.frame->lights),
+                                                 scene.global_ambient, scene.reflection)),
+        m);
     glm::dvec4& dst = colour_[i];
     const double a = src.w;
     dst = glm::dvec4(glm::dvec3(src) * a + glm::dvec3(dst) * (1.0 - a), a + dst.w * (1.0 - a));
@@ -654,6 +663,28 @@ WindowRect primitive_rect(const Job& job, const PreparedObject& obj) {
   return r;
 }
 
+/// What the reference does not model is an error naming it, never a silent difference from
+/// the GL renderer: lines and points, vertex colours and textures.
+Status check_modelled(const Scene& scene, const EyeObject& e, const MeshData& mesh,
+                      const std::string& path) {
+  const auto refuse = [](const std::string& what, std::string where) {
+    return make_error(
+        ErrorCode::invalid_request,
+        "the float64 reference renderer does not model " + what + "; render it with the GL backend",
+        std::move(where));
+  };
+  if (mesh.topology != Topology::triangles)
+    return refuse(mesh.topology == Topology::points ? "points" : "lines", path + "/mesh");
+  if (!mesh.colors.empty()) return refuse("vertex colours", path + "/mesh/colors");
+  if (!e.material->diffuse_texture.empty()) {
+    for (const auto& [name, material] : scene.materials)
+      if (&material == e.material)
+        return refuse("textures", pointer_append("/materials", name) + "/texture");
+    return refuse("textures", path + "/material");
+  }
+  return Ok{};
+}
+
 Status prepare_objects(const Scene& scene, Job& job) {
   for (const EyeObject& e : job.frame->objects) {
     const std::string path = "/objects/" + std::to_string(object_index(scene, e));
@@ -690,6 +721,7 @@ Status prepare_objects(const Scene& scene, Job& job) {
       err.path = path + "/mesh" + err.path;
       return err;
     }
+    if (auto s = check_modelled(scene, e, *mesh, path); !s) return s.error();
     if (obj.method == Method::ray_sphere || obj.method == Method::ray_cube ||
         obj.method == Method::ray_plane) {
       obj.inverse_model_view = glm::inverse(e.model_view);

@@ -308,3 +308,90 @@ TEST(Mesh, ContentHashIsEqualForEqualSourcesAndDiffersOtherwise) {
 
 }  // namespace
 }  // namespace shadepipe
+
+namespace shadepipe {
+namespace {
+
+InlineMesh with_topology(std::vector<double> positions, std::vector<std::uint32_t> indices,
+                         Topology topology) {
+  InlineMesh m;
+  m.positions = std::move(positions);
+  m.indices = std::move(indices);
+  m.topology = topology;
+  return m;
+}
+
+const std::vector<double> kSquare{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+
+TEST(MeshTopology, LinesPointsLoopsAndStripsBuildTheirElements) {
+  const MeshData lines = build_ok(with_topology(kSquare, {}, Topology::lines));
+  EXPECT_EQ(lines.topology, Topology::lines);
+  EXPECT_EQ(lines.indices, (std::vector<std::uint32_t>{0, 1, 2, 3}));
+  EXPECT_EQ(lines.primitive_count(), 2u);
+  EXPECT_EQ(lines.triangle_count(), 0u);
+
+  const MeshData loop = build_ok(with_topology(kSquare, {}, Topology::line_loop));
+  EXPECT_EQ(loop.topology, Topology::lines);
+  EXPECT_EQ(loop.indices, (std::vector<std::uint32_t>{0, 1, 1, 2, 2, 3, 3, 0}));
+  EXPECT_EQ(triangle_count(with_topology(kSquare, {}, Topology::line_loop)), 4u);
+
+  const MeshData strip = build_ok(with_topology(kSquare, {3, 1, 2}, Topology::line_strip));
+  EXPECT_EQ(strip.indices, (std::vector<std::uint32_t>{3, 1, 1, 2}));
+  EXPECT_EQ(triangle_count(with_topology(kSquare, {3, 1, 2}, Topology::line_strip)), 2u);
+
+  const MeshData points = build_ok(with_topology(kSquare, {2}, Topology::points));
+  EXPECT_EQ(points.topology, Topology::points);
+  EXPECT_EQ(points.indices, (std::vector<std::uint32_t>{2}));
+  EXPECT_EQ(points.primitive_count(), 1u);
+  // No faces to take normals from: they stay zero (the shaders face them to the viewer).
+  for (const glm::dvec3& n : points.normals) EXPECT_EQ(n, glm::dvec3(0.0));
+}
+
+TEST(MeshTopology, CountsThatFormNoPrimitiveAreErrorsWithPaths) {
+  Error e = build_error(with_topology({0, 0, 0, 1, 0, 0, 1, 1, 0}, {}, Topology::lines));
+  EXPECT_EQ(e.path, "/positions");
+  EXPECT_EQ(e.message,
+            "without indices every 2 vertices form a line, but the mesh has 3 vertices: add "
+            "indices or complete the last line");
+  e = build_error(with_topology(kSquare, {0, 1, 2}, Topology::lines));
+  EXPECT_EQ(e.path, "/indices");
+  EXPECT_EQ(e.message, "indices has 3 entries, which is not a multiple of 2 (2 per line)");
+  e = build_error(with_topology(kSquare, {1}, Topology::line_strip));
+  EXPECT_EQ(e.path, "/indices");
+  EXPECT_EQ(e.message, "a line_strip needs at least 2 indices, but the mesh has 1");
+  e = build_error(with_topology(kSquare, {4}, Topology::points));
+  EXPECT_EQ(e.path, "/indices/0");
+}
+
+TEST(MeshTopology, ColoursAndTexcoordsAreCarriedPerVertex) {
+  InlineMesh m{{0, 0, 0, 1, 0, 0, 0, 1, 0}, {}, {}};
+  m.colors = {1, 0, 0, 1, 0, 1, 0, 0.5, 0, 0, 1, 0};
+  m.texcoords = {0, 0, 1, 0, 0, 1};
+  const MeshData mesh = build_ok(m);
+  ASSERT_EQ(mesh.colors.size(), 3u);
+  EXPECT_EQ(mesh.colors[1], glm::dvec4(0.0, 1.0, 0.0, 0.5));
+  ASSERT_EQ(mesh.texcoords.size(), 3u);
+  EXPECT_EQ(mesh.texcoords[2], glm::dvec2(0.0, 1.0));
+  EXPECT_NE(content_hash(m), content_hash(InlineMesh{m.positions, {}, {}}));
+}
+
+TEST(MeshTopology, BadColoursAndTexcoordsNameTheirElement) {
+  InlineMesh m{{0, 0, 0, 1, 0, 0, 0, 1, 0}, {}, {}};
+  m.colors = {1, 0, 0, 1, 0, 1, 0, 1};
+  Error e = build_error(m);
+  EXPECT_EQ(e.path, "/colors");
+  EXPECT_EQ(e.message,
+            "colors has 8 numbers but the mesh has 3 vertices: give 4 (r, g, b, a) per vertex, or "
+            "none");
+  m.colors = {1, 0, 0, 1, 0, 1, 0, 1, 0, 0, 1.5, 1};
+  e = build_error(m);
+  EXPECT_EQ(e.path, "/colors/10");
+  m.colors.clear();
+  m.texcoords = {0, 0, 1, 0, 0, std::numeric_limits<double>::infinity()};
+  e = build_error(m);
+  EXPECT_EQ(e.path, "/texcoords/5");
+  EXPECT_EQ(e.message, "texcoords[5] is not a finite number");
+}
+
+}  // namespace
+}  // namespace shadepipe

@@ -445,5 +445,53 @@ TEST(Reference, BadInputsAreErrors) {
   EXPECT_EQ(r.error().path, "/objects/0/mesh/slices");
 }
 
+TEST(Reference, ExposureScalesTheIntensityBeforeTheClamp) {
+  Scene scene = default_scene();
+  scene.width = scene.height = 33;
+  const FloatImage full = render(scene);
+  scene.exposure = 0.5;
+  const FloatImage half = render(scene);
+  // The centre pixel is below 1 in every channel at exposure 1, so it halves exactly.
+  const glm::dvec4 c = pixel(full, 16, 16);
+  ASSERT_LT(std::max({c.r, c.g, c.b}), 1.0);
+  expect_pixel(half, 16, 16, {c.r * 0.5, c.g * 0.5, c.b * 0.5, c.a});
+  expect_pixel(half, 0, 0, scene.background, 0.0);  // the background is not scaled
+  // The clamp to [0, 1] comes after the scale: a high exposure saturates.
+  scene.exposure = 8.0;
+  EXPECT_EQ(pixel(render(scene), 16, 16).r, 1.0);
+}
+
+TEST(Reference, WhatItDoesNotModelIsAnErrorNamingIt) {
+  Scene scene = default_scene();
+  InlineMesh lines{{0, 0, 0, 1, 0, 0}, {}, {}};
+  lines.topology = Topology::lines;
+  scene.objects[0].mesh = lines;
+  Result<FloatImage> r = render_reference(scene);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::invalid_request);
+  EXPECT_EQ(r.error().path, "/objects/0/mesh");
+  EXPECT_EQ(r.error().message,
+            "the float64 reference renderer does not model lines; render it with the GL backend");
+
+  InlineMesh coloured{{0, 0, 0, 1, 0, 0, 0, 1, 0}, {}, {}};
+  coloured.colors = {1, 0, 0, 1, 1, 0, 0, 1, 1, 0, 0, 1};
+  scene.objects[0].mesh = coloured;
+  r = render_reference(scene);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().path, "/objects/0/mesh/colors");
+
+  scene = default_scene();
+  Texture t;
+  t.image = std::make_shared<const Image>(Image{1, 1, {255, 255, 255, 255}});
+  scene.textures["checker"] = t;
+  scene.materials["default"].diffuse_texture = "checker";
+  r = render_reference(scene);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().path, "/materials/default/texture");
+  EXPECT_EQ(r.error().message,
+            "the float64 reference renderer does not model textures; render it with the GL "
+            "backend");
+}
+
 }  // namespace
 }  // namespace shadepipe
