@@ -193,6 +193,15 @@ Scene default_scene();
 glm::dmat4 compose_transform(const glm::dvec3& translate, const glm::dvec3& axis, double deg,
                              const glm::dvec3& scale);
 
+/// The texture-coordinate map of KHR_texture_transform, (u', v', 1) = T R S (u, v, 1): the
+/// scale (su, sv) first, then the rotation by `rotation` radians, then the offset. R maps
+/// (u, v) to (cos r u + sin r v, -sin r u + cos r v): counter-clockwise as seen on the image
+/// (v points down), as the extension's text, its example (offset [0, 1], rotation pi/2,
+/// scale [0.5, 0.5] samples the lower left quadrant), its sample model and its
+/// implementations have it; the GLSL listing of the extension has the transpose
+/// (KhronosGroup/glTF#1563).
+glm::dmat3 texture_transform(const glm::dvec2& offset, double rotation, const glm::dvec2& scale);
+
 /// World to eye (camera at the origin looking down -z). Fails when eye == target or up is
 /// parallel to the view direction.
 Result<glm::dmat4> view_matrix(const Camera& camera);

@@ -31,6 +31,14 @@ glm::dmat4 compose_transform(const glm::dvec3& translate, const glm::dvec3& axis
   return glm::scale(m, scale);
 }
 
+glm::dmat3 texture_transform(const glm::dvec2& offset, double rotation, const glm::dvec2& scale) {
+  const double c = std::cos(rotation);
+  const double s = std::sin(rotation);
+  // Columns: T R S with T = (offset, 1), R's rows (c, s) and (-s, c), S = diag(scale, 1).
+  return glm::dmat3(glm::dvec3(c * scale.x, -s * scale.x, 0.0),
+                    glm::dvec3(s * scale.y, c * scale.y, 0.0), glm::dvec3(offset, 1.0));
+}
+
 Result<glm::dmat4> view_matrix(const Camera& camera) {
   const glm::dvec3 forward = camera.target - camera.eye;
   const double flen = glm::length(forward);
