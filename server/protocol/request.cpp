@@ -1,10 +1,11 @@
 // The top level of a request (request.hpp): the request's own fields, its sections in the
 // order they depend on each other, and the limits over the whole scene.
 //
-// Order matters in four places: glTF assets are loaded first (they bring materials, lights
-// and cameras that the request may override or choose by name: gltf_import.cpp), materials
-// are read before objects (objects name them), objects before lights (a light may move with
-// a named object), and the triangle limit is checked once every mesh is known. Custom
+// Order matters in five places: glTF assets are loaded first (they bring materials, lights
+// and cameras that the request may override or choose by name: gltf_import.cpp), textures
+// before materials and materials before objects (each names the one before), objects
+// before lights (a light may move with a named object), and the triangle limit and the
+// warnings about textures that cannot apply come once every mesh is known. Custom
 // shaders and the compare op's fields come last (custom_shader_fields.cpp,
 // compare_fields.cpp); the compare op's reference is a second request, parsed here.
 //
@@ -18,6 +19,7 @@
 #include <map>
 #include <string_view>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <shadepipe/json/reader.hpp>
@@ -27,6 +29,7 @@
 #include "protocol/request/custom_shader_fields.hpp"
 #include "protocol/request/gltf_import.hpp"
 #include "protocol/request/scene_sections.hpp"
+#include "protocol/request/texture_fields.hpp"
 
 namespace shadepipe::server {
 
@@ -47,6 +50,7 @@ nlohmann::json request_id(const nlohmann::json& j) {
 namespace {
 
 using namespace request_detail;
+
 using json_reader::choice;
 using json_reader::fail;
 using json_reader::Field;
@@ -54,21 +58,44 @@ using json_reader::Fields;
 using json_reader::in_quotes;
 using json_reader::integer;
 using json_reader::invalid;
+using json_reader::non_negative;
 using json_reader::positive;
 using json_reader::wrong_type;
 using nlohmann::json;
 
 constexpr std::array kRequestFields{
-    "id"sv,         "op"sv,        "width"sv,          "height"sv,         "background"sv,
-    "camera"sv,     "shading"sv,   "reflection"sv,     "polygon_mode"sv,   "line_width"sv,
-    "point_size"sv, "msaa"sv,      "global_ambient"sv, "lights"sv,         "materials"sv,
-    "objects"sv,    "output"sv,    "backend"sv,        "blobs"sv,          "shaders"sv,
-    "reference"sv,  "tolerance"sv, "heatmap"sv,        "reference_image"sv};
+    "id"sv,         "op"sv,        "width"sv,          "height"sv,          "background"sv,
+    "camera"sv,     "shading"sv,   "reflection"sv,     "polygon_mode"sv,    "line_width"sv,
+    "point_size"sv, "msaa"sv,      "global_ambient"sv, "lights"sv,          "materials"sv,
+    "objects"sv,    "output"sv,    "backend"sv,        "blobs"sv,           "shaders"sv,
+    "reference"sv,  "tolerance"sv, "heatmap"sv,        "reference_image"sv, "textures"sv,
+    "exposure"sv};
 constexpr std::array<Choice<Op>, 3> kOps{
     {{"render", Op::render}, {"info", Op::info}, {"compare", Op::compare}}};
 constexpr std::array<Choice<Reflection>, 2> kReflections{
     {{"blinn-phong", Reflection::blinn_phong}, {"phong", Reflection::phong}}};
 constexpr std::array<Choice<int>, 1> kBackends{{{"reference", 0}}};
+
+/// A material texture needs texture coordinates: a warning for each request object (and
+/// material) whose mesh has none.
+void warn_untextured_meshes(Request& r) {
+  const Scene& s = r.scene;
+  std::vector<std::string> said;
+  for (std::size_t k = 0; k < s.objects.size(); ++k) {
+    const Object& o = s.objects[k];
+    const Material* m = s.material(o.material);
+    if (m == nullptr || m->diffuse_texture.empty() || has_texcoords(o.mesh)) continue;
+    // A glTF object's primitives share its pointer: one warning for all of them.
+    std::string warning = pointer_append("/objects", r.object_sources[k]) + ": material " +
+                          in_quotes(o.material) + " has the texture " +
+                          in_quotes(m->diffuse_texture) +
+                          ", but the object's mesh has no texture coordinates (\"texcoords\"), "
+                          "so the texture is not applied";
+    if (std::find(said.begin(), said.end(), warning) != said.end()) continue;
+    said.push_back(warning);
+    r.warnings.push_back(std::move(warning));
+  }
+}
 
 Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
               const ParseContext& context) {
@@ -86,6 +113,8 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   if (auto v = in["height"]) s.height = limited(v, limits.max_height, "--max-height");
   if (auto v = in["background"]) s.background = colour34(v);
   const Imports imports = load_imports(in["objects"], limits, blobs, context);
+  // Textures before materials, which name them.
+  if (auto v = in["textures"]) s.textures = parse_textures(v, limits, blobs, context);
   if (auto v = in["camera"]) {
     // A glTF camera (after the camera's own field check) is the base the rest overrides.
     Camera base;
@@ -99,6 +128,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   if (auto v = in["point_size"]) s.point_size = positive(v);
   if (auto v = in["msaa"]) s.msaa = msaa_samples(v, limits.max_msaa);
   if (auto v = in["global_ambient"]) s.global_ambient = colour3(v);
+  if (auto v = in["exposure"]) s.exposure = non_negative(v);
 
   if (auto v = in["materials"]) {
     if (!v->is_object()) wrong_type(v, "an object mapping names to materials");
@@ -110,8 +140,16 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
       const auto base = imports.materials.find(name);
       if (base == imports.materials.end())
         check_imported_name(name, m.path, imports, "material", imported);
-      s.materials.emplace(
-          name, parse_material(m, base == imports.materials.end() ? Material{} : base->second));
+      const Material& read =
+          s.materials
+              .emplace(name,
+                       parse_material(m, s.textures,
+                                      base == imports.materials.end() ? Material{} : base->second))
+              .first->second;
+      if (value.contains("texture_transform") && read.diffuse_texture.empty()) {
+        r.warnings.push_back(pointer_append(m.path, "texture_transform") +
+                             ": the material has no texture, so its transform does nothing");
+      }
     }
   }
   // An asset's materials, unless the request overrode them above.
@@ -192,14 +230,22 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
          "/lights");
   }
 
-  std::uint64_t triangles = 0;
-  for (const Object& o : s.objects) triangles += triangle_count(o.mesh);
-  if (triangles > limits.max_triangles) {
+  std::uint64_t primitives = 0;
+  bool only_triangles = true;
+  for (const Object& o : s.objects) {
+    primitives += primitive_count(o.mesh);
+    const auto* m = std::get_if<InlineMesh>(&o.mesh);
+    if (m != nullptr && m->topology != Topology::triangles) only_triangles = false;
+  }
+  if (primitives > limits.max_triangles) {
     fail(ErrorCode::limit_exceeded,
-         "the scene has " + std::to_string(triangles) + " triangles, over the limit of " +
-             std::to_string(limits.max_triangles) + " (the server's --max-triangles)",
+         "the scene has " + std::to_string(primitives) +
+             (only_triangles ? " triangles" : " primitives (triangles, lines and points)") +
+             ", over the limit of " + std::to_string(limits.max_triangles) +
+             " (the server's --max-triangles)",
          "/objects");
   }
+  warn_untextured_meshes(r);
 
   if (auto v = in["output"]) r.output = parse_output(v);
   if (auto v = in["backend"]) {

@@ -52,24 +52,30 @@ struct RequestLimits {
   int max_lights = 64;
   int max_objects = 4096;
   std::size_t max_shader_bytes = 64 * 1024;  ///< per custom shader stage (--max-shader-bytes)
-  /// A glTF asset (blob or file), and each external buffer it names (--max-asset-bytes).
+  /// A glTF asset (blob or file), each external buffer it names, each texture's PNG, and
+  /// the request's textures decoded (4 bytes a pixel, all textures together)
+  /// (--max-asset-bytes).
   std::size_t max_asset_bytes = std::size_t{256} << 20;
 };
 
 /// The binary blobs that followed the request's header line, in order (PROTOCOL.md,
-/// framing); `{"gltf": {"blob": N}}` names blobs[N].
+/// framing); `{"gltf": {"blob": N}}` and a texture's `{"blob": N}` name blobs[N].
 using Blobs = std::span<const std::span<const std::uint8_t>>;
 
 /// What a request may reach besides its own JSON. The defaults refuse every file reference
 /// and parse each glTF asset afresh.
 struct ParseContext {
-  /// The server's --asset-root: `{"gltf": {"file": PATH}}` and the external URIs of glTF
-  /// assets resolve beneath it (no `..`, no absolute paths, no symlinks leading out).
-  /// Empty: file references fail with asset_denied.
+  /// The server's --asset-root: `{"gltf": {"file": PATH}}`, the external URIs of glTF
+  /// assets and a texture's `{"file": PATH}` resolve beneath it (no `..`, no absolute
+  /// paths, no symlinks leading out). Empty: file references fail with asset_denied.
   std::string asset_root;
   /// Parsed glTF assets kept between requests, so one model sent for many requests is
   /// parsed once. Owned by the caller (one per worker; not thread-safe); nullptr: no cache.
   GltfCache* gltf_cache = nullptr;
+  /// false: the PNGs of "textures" are checked up to their header (the signature, the size
+  /// the IHDR chunk declares, the limits) but not decoded, and Texture::image stays null:
+  /// the supervisor's validation, which must stay cheap (the worker that renders decodes).
+  bool decode_images = true;
 };
 
 /// A parsed, validated request.
@@ -96,11 +102,14 @@ struct Request {
 /// glTF meshes are loaded from `blobs` or from files beneath context.asset_root and
 /// expanded into one object per primitive instance (api/REQUEST.md, "glTF").
 ///
+/// Textures are read from `blobs` or from files beneath context.asset_root and decoded
+/// (api/REQUEST.md, "Textures").
+///
 /// Fails with invalid_request, or limit_exceeded when a value is well formed but past one
 /// of `limits`; Error::path is the JSON pointer of the offending value. A glTF asset can
 /// also fail with invalid_gltf (the message names the glTF path at fault, e.g.
 /// "/accessors/3/byteOffset"), asset_denied or io_error, with the pointer of its "blob" or
-/// "file" field.
+/// "file" field; a texture with image_decode, asset_denied or io_error, the same way.
 Result<Request> parse_request(const nlohmann::json& j, const RequestLimits& limits = {},
                               Blobs blobs = {}, const ParseContext& context = {});
 

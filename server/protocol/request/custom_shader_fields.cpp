@@ -33,7 +33,8 @@ using namespace std::string_view_literals;
 constexpr std::array kShaderFields{"vertex"sv, "fragment"sv, "uniforms"sv, "attributes"sv};
 constexpr std::array kAttributeFields{"position"sv, "normal"sv};
 
-/// Segments "name", "name[3]", joined by "."; each name a GLSL identifier.
+}  // namespace
+
 bool valid_uniform_name(std::string_view s) {
   if (s.empty()) return false;
   std::size_t i = 0;
@@ -54,6 +55,8 @@ bool valid_uniform_name(std::string_view s) {
   }
   return true;
 }
+
+namespace {
 
 /// Collects the leaves of a numeric or boolean (possibly nested) array.
 void flatten(const json& v, const std::string& path, UniformValue& out, bool& first) {

@@ -8,12 +8,18 @@
 
 #include <cstddef>
 #include <span>
+#include <string_view>
 
 #include <nlohmann/json.hpp>
 
 #include <shadepipe/scene.hpp>
 
 namespace shadepipe::server::request_detail {
+
+/// A name GLSL's uniform interface knows: identifiers joined by ".", each with any number
+/// of "[index]" ("uTex", "material.diffuse", "uLights[2].position"). gl_ names are not
+/// refused here.
+bool valid_uniform_name(std::string_view s);
 
 /// Reads "shaders" of the request `j` into `scene`: the top-level one into scene.shaders,
 /// and each entry of "objects" into every scene object it expanded into

@@ -8,9 +8,12 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <variant>
 #include <vector>
 
 #include <shadepipe/mesh.hpp>
+
+#include "protocol/request/texture_fields.hpp"
 
 namespace shadepipe::server::request_detail {
 
@@ -39,19 +42,25 @@ namespace {
 constexpr std::array kLightFields{"name"sv,    "position"sv, "space"sv, "ambient"sv,
                                   "diffuse"sv, "specular"sv, "spot"sv,  "attenuation"sv};
 constexpr std::array kSpotFields{"direction"sv, "cutoff_deg"sv, "exponent"sv};
-constexpr std::array kMaterialFields{"ambient"sv, "diffuse"sv, "specular"sv, "shininess"sv,
-                                     "emission"sv};
+constexpr std::array kMaterialFields{"ambient"sv,  "diffuse"sv, "specular"sv,         "shininess"sv,
+                                     "emission"sv, "texture"sv, "texture_transform"sv};
 constexpr std::array kSphereFields{"primitive"sv, "radius"sv, "slices"sv, "stacks"sv, "exact"sv};
 constexpr std::array kCubeFields{"primitive"sv, "size"sv};
 constexpr std::array kPlaneFields{"primitive"sv, "size"sv, "subdivisions"sv};
 constexpr std::array kTorusFields{"primitive"sv, "major_radius"sv, "minor_radius"sv, "slices"sv,
                                   "stacks"sv};
-constexpr std::array kInlineFields{"positions"sv, "normals"sv, "indices"sv};
+constexpr std::array kInlineFields{"positions"sv, "normals"sv, "indices"sv,
+                                   "topology"sv,  "colors"sv,  "texcoords"sv};
 constexpr std::array kTransformFields{"translate"sv, "rotate"sv, "scale"sv, "matrix"sv};
 constexpr std::array kRotateFields{"axis"sv, "deg"sv};
 constexpr std::array kOutputFields{"format"sv, "compression"sv, "filter"sv, "encoding"sv};
 constexpr std::array<Choice<Projection>, 2> kProjections{
     {{"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
+constexpr std::array<Choice<Topology>, 5> kTopologies{{{"triangles", Topology::triangles},
+                                                       {"points", Topology::points},
+                                                       {"lines", Topology::lines},
+                                                       {"line_loop", Topology::line_loop},
+                                                       {"line_strip", Topology::line_strip}}};
 enum class Primitive { sphere, cube, plane, torus };
 constexpr std::array<Choice<Primitive>, 4> kPrimitives{{{"sphere", Primitive::sphere},
                                                         {"cube", Primitive::cube},
@@ -154,6 +163,20 @@ Camera parse_camera(const Field& f, Camera c) {
   if (auto v = in["ortho_height"]) c.ortho_height = positive(v);
   if (auto v = in["near"]) c.near = positive(v);
   if (auto v = in["far"]) c.far = number(v);
+  if (auto v = in["fit"]) c.fit = boolean(v);
+  if (c.fit) {
+    // What fit computes, the request cannot also give: one of the two would be ignored.
+    for (const std::string_view fitted : {"near"sv, "far"sv, "ortho_height"sv}) {
+      if (!in.has(fitted)) continue;
+      if (fitted == "ortho_height" && c.projection != Projection::orthographic) continue;
+      const std::string path = pointer_append(f.path, fitted);
+      invalid(path + ": with \"fit\", " +
+                  (fitted == "ortho_height" ? std::string("ortho_height is")
+                                            : std::string("near and far are")) +
+                  " computed from the bounds of the scene; leave " + std::string(fitted) + " out",
+              path);
+    }
+  }
   if (!(c.far > c.near)) {
     invalid(f.path + "/far must be greater than near (" + format_number(c.near) + "), got " +
                 format_number(c.far),
@@ -169,17 +192,78 @@ Camera parse_camera(const Field& f, Camera c) {
   return c;
 }
 
-Material parse_material(const Field& f, Material m) {
+Material parse_material(const Field& f, const std::map<std::string, Texture>& textures,
+                        Material m) {
   const Fields in(f, kMaterialFields);
   if (auto v = in["ambient"]) m.ambient = colour3(v);
   if (auto v = in["diffuse"]) m.diffuse = colour34(v);
   if (auto v = in["specular"]) m.specular = colour3(v);
   if (auto v = in["shininess"]) m.shininess = non_negative(v);
   if (auto v = in["emission"]) m.emission = colour3(v);
+  if (auto v = in["texture"]) m.diffuse_texture = texture_name(v, textures);
+  if (auto v = in["texture_transform"]) m.diffuse_texture_transform = parse_texture_transform(v);
   return m;
 }
 
 namespace {
+
+/// How the vertices (or indices) of a topology group into primitives: `per` each (3 per
+/// triangle, 2 per line, 1 per point; 1 for strips and loops, which share them), and at
+/// least `least` in all.
+struct Grouping {
+  std::size_t per;
+  std::size_t least;
+  std::string_view primitive;
+};
+
+Grouping grouping(Topology t) {
+  switch (t) {
+    case Topology::triangles:
+      return {3, 3, "triangle"};
+    case Topology::lines:
+      return {2, 2, "line"};
+    case Topology::points:
+      return {1, 1, "point"};
+    case Topology::line_loop:
+    case Topology::line_strip:
+      break;
+  }
+  return {1, 2, "line"};
+}
+
+std::string_view topology_name(Topology t) {
+  for (const auto& c : kTopologies)
+    if (c.value == t) return c.name;
+  return "triangles";
+}
+
+/// "colors": empty, or 3 (RGB, alpha 1) or 4 (RGBA) numbers per vertex in [0, 1], as RGBA.
+std::vector<double> vertex_colours(const Field& f, std::size_t vertices) {
+  const std::vector<double> c = number_array(f);
+  if (c.empty()) return {};
+  if (c.size() != 3 * vertices && c.size() != 4 * vertices) {
+    invalid(f.path + " must be empty or hold 3 (RGB) or 4 (RGBA) numbers per vertex (" +
+                std::to_string(3 * vertices) + " or " + std::to_string(4 * vertices) +
+                " numbers for " + std::to_string(vertices) + " vertices), got " +
+                std::to_string(c.size()),
+            f.path);
+  }
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (!(c[k] >= 0.0 && c[k] <= 1.0)) {
+      const std::string path = pointer_append(f.path, k);
+      invalid(path + " must be in [0, 1], got " + format_number(c[k]), path);
+    }
+  }
+  if (c.size() == 4 * vertices) return c;
+  std::vector<double> rgba;
+  rgba.reserve(4 * vertices);
+  for (std::size_t v = 0; v < vertices; ++v) {
+    rgba.insert(rgba.end(), c.begin() + static_cast<std::ptrdiff_t>(3 * v),
+                c.begin() + static_cast<std::ptrdiff_t>(3 * v + 3));
+    rgba.push_back(1.0);
+  }
+  return rgba;
+}
 
 InlineMesh parse_inline_mesh(const Field& f) {
   const Fields in(f, kInlineFields);
@@ -199,6 +283,9 @@ InlineMesh parse_inline_mesh(const Field& f) {
   const std::size_t vertices = mesh.positions.size() / 3;
   if (vertices > std::numeric_limits<std::uint32_t>::max())
     invalid(positions.path + " has more vertices than 32-bit indices reach", positions.path);
+  if (auto v = in["topology"]) mesh.topology = choice(v, "topology", kTopologies);
+  const Grouping group = grouping(mesh.topology);
+  const std::string topology(topology_name(mesh.topology));
   if (auto v = in["normals"]) {
     mesh.normals = number_array(v);
     if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size()) {
@@ -208,10 +295,27 @@ InlineMesh parse_inline_mesh(const Field& f) {
               v.path);
     }
   }
+  if (auto v = in["colors"]) mesh.colors = vertex_colours(v, vertices);
+  if (auto v = in["texcoords"]) {
+    mesh.texcoords = number_array(v);
+    if (!mesh.texcoords.empty() && mesh.texcoords.size() != 2 * vertices) {
+      invalid(v.path + " must be empty or hold one u, v per vertex (" +
+                  std::to_string(2 * vertices) + " numbers), got " +
+                  std::to_string(mesh.texcoords.size()),
+              v.path);
+    }
+  }
   if (auto v = in["indices"]) {
     if (!v->is_array()) wrong_type(v, "an array of integers");
-    if (v->empty() || v->size() % 3 != 0) {
-      invalid(v.path + " must hold 3 indices per triangle (a non-zero multiple of 3), got " +
+    if (group.per > 1 && (v->empty() || v->size() % group.per != 0)) {
+      invalid(v.path + " must hold " + std::to_string(group.per) + " indices per " +
+                  std::string(group.primitive) + " (a non-zero multiple of " +
+                  std::to_string(group.per) + "), got " + std::to_string(v->size()),
+              v.path);
+    }
+    if (v->size() < group.least) {
+      invalid(v.path + " must hold at least " + std::to_string(group.least) + " " +
+                  (group.least == 1 ? "index" : "indices") + " for \"" + topology + "\", got " +
                   std::to_string(v->size()),
               v.path);
     }
@@ -231,9 +335,14 @@ InlineMesh parse_inline_mesh(const Field& f) {
       }
       mesh.indices.push_back(static_cast<std::uint32_t>(index));
     }
-  } else if (vertices % 3 != 0) {
-    invalid("without \"indices\", every 3 vertices of " + positions.path +
-                " form a triangle, but it has " + std::to_string(vertices) + " vertices",
+  } else if (vertices % group.per != 0) {
+    invalid("without \"indices\", every " + std::to_string(group.per) + " vertices of " +
+                positions.path + " form a " + std::string(group.primitive) + ", but it has " +
+                std::to_string(vertices) + " vertices",
+            positions.path);
+  } else if (vertices < group.least) {
+    invalid("a \"" + topology + "\" mesh needs at least " + std::to_string(group.least) +
+                " vertices, but " + positions.path + " has " + std::to_string(vertices),
             positions.path);
   }
   return mesh;
@@ -243,8 +352,8 @@ MeshSource parse_mesh(const Field& f) {
   if (!f->is_object()) wrong_type(f, "an object");
   // glTF meshes are expanded by the caller (load_imports, parse); none reaches here.
   if (f->contains("gltf")) invalid("a glTF mesh is only allowed as an object's mesh", f.path);
-  if (f->contains("positions") || f->contains("normals") || f->contains("indices"))
-    return parse_inline_mesh(f);
+  for (const std::string_view field : kInlineFields)
+    if (f->contains(field)) return parse_inline_mesh(f);
 
   Primitive primitive = Primitive::sphere;
   if (const auto it = f->find("primitive"); it != f->end())
@@ -353,6 +462,28 @@ Object parse_object(const Field& f, const Scene& scene) {
   if (auto v = in["polygon_mode"]) o.polygon_mode = choice(v, "polygon_mode", kPolygonModes);
   if (auto v = in["shading"]) o.shading = choice(v, "shading", kShadings);
   return o;
+}
+
+std::uint64_t primitive_count(const MeshSource& mesh) {
+  const auto* m = std::get_if<InlineMesh>(&mesh);
+  if (m == nullptr || m->topology == Topology::triangles) return triangle_count(mesh);
+  const std::uint64_t n = m->indices.empty() ? m->positions.size() / 3 : m->indices.size();
+  switch (m->topology) {
+    case Topology::lines:
+      return n / 2;
+    case Topology::line_strip:
+      return n > 0 ? n - 1 : 0;
+    case Topology::line_loop:
+    case Topology::points:
+    case Topology::triangles:
+      break;
+  }
+  return n;
+}
+
+bool has_texcoords(const MeshSource& mesh) {
+  const auto* m = std::get_if<InlineMesh>(&mesh);
+  return m != nullptr && !m->texcoords.empty();
 }
 
 namespace {

@@ -7,6 +7,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <map>
 #include <string>
 #include <string_view>
 
@@ -23,9 +25,9 @@ using namespace std::string_view_literals;
 
 // ---- field tables and names ----------------------------------------------------------
 
-inline constexpr std::array kCameraFields{"projection"sv, "eye"sv,       "target"sv,
-                                          "up"sv,         "fov_y_deg"sv, "ortho_height"sv,
-                                          "near"sv,       "far"sv,       "gltf"sv};
+inline constexpr std::array kCameraFields{"projection"sv, "eye"sv,          "target"sv, "up"sv,
+                                          "fov_y_deg"sv,  "ortho_height"sv, "near"sv,   "far"sv,
+                                          "gltf"sv,       "fit"sv};
 inline constexpr std::array kObjectFields{
     "name"sv, "mesh"sv, "material"sv, "transform"sv, "polygon_mode"sv, "shading"sv, "shaders"sv};
 
@@ -58,8 +60,9 @@ void check_count(const Field& f, std::string_view what, int limit, std::string_v
 Camera parse_camera(const Field& f, Camera c = {});
 
 /// A material; fields absent from the request keep `m`'s values (the defaults, or an
-/// imported glTF material's).
-Material parse_material(const Field& f, Material m = {});
+/// imported glTF material's). Its "texture" names one of `textures`.
+Material parse_material(const Field& f, const std::map<std::string, Texture>& textures,
+                        Material m = {});
 
 /// An object's "transform" as a model matrix.
 glm::dmat4 parse_transform(const Field& f);
@@ -69,6 +72,14 @@ std::string material_name(const Field& f, const Scene& scene);
 
 /// One entry of "objects" whose mesh is not a glTF asset.
 Object parse_object(const Field& f, const Scene& scene);
+
+/// What a mesh counts against --max-triangles: its triangles, or for an inline mesh of
+/// lines or points its line segments or points, one each.
+std::uint64_t primitive_count(const MeshSource& mesh);
+
+/// Whether the mesh brings texture coordinates (an inline mesh's "texcoords"; the built-in
+/// primitives have none).
+bool has_texcoords(const MeshSource& mesh);
 
 /// A light; fields absent from the request keep `l`'s values (the defaults, or an imported
 /// glTF light's). Its "space" may name an object of `scene`.
