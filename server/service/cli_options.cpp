@@ -219,9 +219,10 @@ constexpr CommonOption kCommonOptions[] = {
        return std::to_string(o.renderer.shader_cache_max_bytes >> 20);
      }},
     {"--asset-root", "DIR", kAssets, InfoSection::none, "",
-     "glTF file references ({\"gltf\": {\"file\": PATH}} and the external\n"
-     "URIs of glTF assets) resolve beneath DIR only (no `..`, absolute\n"
-     "paths or symlinks leading out); without it they get asset_denied",
+     "file references ({\"gltf\": {\"file\": PATH}}, the external URIs of\n"
+     "glTF assets, a texture's {\"file\": PATH}) resolve beneath DIR only\n"
+     "(no `..`, absolute paths or symlinks leading out); without it they\n"
+     "get asset_denied",
      false,
      [](ArgumentCursor& args, CommonOptions& o) {
        if (auto dir = directory(args)) o.asset_root = std::move(*dir);
@@ -237,8 +238,9 @@ constexpr CommonOption kCommonOptions[] = {
     limit<kRequest, &RequestLimits::max_height>("--max-height", "max_height",
                                                 "largest image height"),
     limit<kRequest, &RequestLimits::max_msaa>("--max-msaa", "max_msaa", "most MSAA samples"),
-    limit<kRequest, &RequestLimits::max_triangles>("--max-triangles", "max_triangles",
-                                                   "most triangles in one scene"),
+    limit<kRequest, &RequestLimits::max_triangles>(
+        "--max-triangles", "max_triangles",
+        "most triangles in one scene; a line or point of an inline mesh counts as one"),
     limit<kRequest, &RequestLimits::max_lights>("--max-lights", "max_lights",
                                                 "most lights in one scene"),
     limit<kRequest, &RequestLimits::max_objects>("--max-objects", "max_objects",
@@ -247,7 +249,8 @@ constexpr CommonOption kCommonOptions[] = {
                                                       "longest custom shader source, per stage"),
     limit<kRequest, &RequestLimits::max_asset_bytes>(
         "--max-asset-bytes", "max_asset_bytes",
-        "largest glTF asset, and largest file an asset reads"),
+        "largest glTF asset, file an asset reads or texture PNG, and most bytes the "
+        "request's textures decode to together, 4 a pixel"),
     limit<kJson, &JsonLimits::max_bytes>("--max-request-bytes", "max_request_bytes",
                                          "largest request text"),
     limit<kJson, &JsonLimits::max_depth>("--max-json-depth", "max_json_depth",

@@ -29,7 +29,8 @@ struct CommonOptions {
   bool reference = false;
   RequestLimits limits;
   JsonLimits json;
-  /// --asset-root: where glTF file references resolve; empty refuses them (asset_denied).
+  /// --asset-root: where glTF and texture file references resolve; empty refuses them
+  /// (asset_denied).
   std::string asset_root;
   /// --shader-cache DIR (its programs/ subdirectory), --shader-cache-max-mb,
   /// --inline-lighting and --cull-hidden.

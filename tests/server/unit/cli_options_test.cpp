@@ -186,11 +186,13 @@ TEST(CommonOptions, HelpOfTheLimitsComesFromTheTable) {
   --max-width N       largest image width (default 8192)
   --max-height N      largest image height (default 8192)
   --max-msaa N        most MSAA samples (default 16)
-  --max-triangles N   most triangles in one scene (default 8000000)
+  --max-triangles N   most triangles in one scene; a line or point of an inline mesh
+                      counts as one (default 8000000)
   --max-lights N      most lights in one scene (default 64)
   --max-objects N     most objects in one scene (default 4096)
   --max-shader-bytes N  longest custom shader source, per stage (default 65536)
-  --max-asset-bytes N  largest glTF asset, and largest file an asset reads (default
+  --max-asset-bytes N  largest glTF asset, file an asset reads or texture PNG, and most
+                      bytes the request's textures decode to together, 4 a pixel (default
                       268435456)
   --max-request-bytes N  largest request text (default 67108864)
   --max-json-depth N  deepest JSON nesting (default 64)
