@@ -81,6 +81,14 @@ FULL = {
     "point_size": 1,
     "msaa": 4,
     "global_ambient": [0, 0, 0],
+    "exposure": 1.5,
+    "textures": {
+        "brick": {"blob": 1, "wrap": "repeat", "wrap_s": "clamp_to_edge",
+                  "wrap_t": "mirrored_repeat", "filter": "linear", "mag_filter": "nearest",
+                  "min_filter": "linear", "mipmaps": False},
+        "material.diffuse": {"file": "img/wood.png"},
+        "uTex[1]": {"blob": 0},
+    },
     "lights": [
         {
             "position": [2, 2, 2, 1],
@@ -101,6 +109,8 @@ FULL = {
             "specular": [1, 1, 1],
             "shininess": 32,
             "emission": [0, 0, 0],
+            "texture": "brick",
+            "texture_transform": {"offset": [0, 1], "rotation": 1.5708, "scale": [0.5, 0.5]},
         }
     },
     "objects": [
@@ -132,6 +142,8 @@ FULL = {
                 "positions": [0, 0, 0, 1, 0, 0, 0, 1, 0],
                 "normals": [0, 0, 1, 0, 0, 1, 0, 0, 1],
                 "indices": [0, 1, 2],
+                "colors": [1, 0, 0, 0, 1, 0, 0, 0, 1],
+                "texcoords": [0, 0, 1, 0, 0, 1],
             },
             "transform": {"matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]},
         },
@@ -157,6 +169,14 @@ VALID = [
     {"lights": [{"spot": {}}]},
     {"camera": {"projection": "orthographic", "ortho_height": 5}},
     {"materials": {"default": {"shininess": 0}}},
+    {"materials": {"m": {"texture": None}}},
+    {"camera": {"fit": True, "eye": [1, 1, 1], "ortho_height": 3}},
+    {"camera": {"fit": True, "projection": "orthographic"}},
+    {"camera": {"fit": False, "near": 1, "far": 10}},
+    {"objects": [{"mesh": {"positions": [0, 0, 0, 1, 0, 0], "topology": "lines"}}]},
+    {"objects": [{"mesh": {"positions": [0, 0, 0], "topology": "points", "indices": [0],
+                           "colors": [0.5, 0.5, 0.5, 1]}}]},
+    {"exposure": 0},
     {"op": "compare", "shaders": {"vertex": "v", "fragment": "f", "uniforms": {"uS": {"a": [1, 2]}},
                                   "attributes": {"position": "inPos"}},
      "reference": {"shaders": None, "shading": "phong"},
@@ -188,6 +208,8 @@ INVALID = {
     "transform": {"objects": [{"transform": {"translation": [0, 0, 0]}}]},
     "rotate": {"objects": [{"transform": {"rotate": {"angle": 5}}}]},
     "output": {"output": {"level": 3}},
+    "texture": {"textures": {"t": {"blob": 0, "wrapmode": "repeat"}}},
+    "texture transform": {"materials": {"m": {"texture_transform": {"rotate": 1}}}},
     # types and lengths
     "width string": {"width": "512"},
     "width fraction": {"width": 64.5},
@@ -250,6 +272,25 @@ INVALID = {
     "gltf no source": {"objects": [{"mesh": {"gltf": {}}}]},
     "gltf scene negative": {"objects": [{"mesh": {"gltf": {"blob": 0}, "scene": -1}}]},
     "not an object": [],
+    # textures, exposure, fit, topologies
+    "texture name with a dot at the end": {"textures": {"a.": {"blob": 0}}},
+    "texture name not an identifier": {"textures": {"brick-wall.png": {"blob": 0}}},
+    "texture name gl_": {"textures": {"gl_Tex": {"blob": 0}}},
+    "texture blob and file": {"textures": {"t": {"blob": 0, "file": "a.png"}}},
+    "texture no source": {"textures": {"t": {"wrap": "repeat"}}},
+    "texture wrap typo": {"textures": {"t": {"blob": 0, "wrap": "clamp"}}},
+    "texture filter typo": {"textures": {"t": {"blob": 0, "min_filter": "bilinear"}}},
+    "texture mipmaps not boolean": {"textures": {"t": {"blob": 0, "mipmaps": 1}}},
+    "material texture number": {"materials": {"m": {"texture": 0}}},
+    "texture offset length": {"materials": {"m": {"texture_transform": {"offset": [1]}}}},
+    "exposure negative": {"exposure": -1},
+    "fit with near": {"camera": {"fit": True, "near": 0.5}},
+    "fit with far": {"camera": {"fit": True, "far": 50}},
+    "orthographic fit with ortho_height": {
+        "camera": {"fit": True, "projection": "orthographic", "ortho_height": 2}},
+    "fit not boolean": {"camera": {"fit": 1}},
+    "topology typo": {"objects": [{"mesh": {"positions": [0, 0, 0], "topology": "line"}}]},
+    "colour above 1": {"objects": [{"mesh": {"positions": [0, 0, 0], "colors": [2, 0, 0]}}]},
 }
 
 
@@ -271,14 +312,17 @@ def walk_objects(node, where="#"):
 
 
 def test_every_object_closes_its_fields(schema):
-    """additionalProperties false everywhere, except the materials map (name -> material)."""
+    """additionalProperties false everywhere, except the maps of materials and textures."""
     for where, node in walk_objects(schema):
         if where == "#/properties/materials":
             assert node["additionalProperties"] == {"$ref": "#/$defs/material"}
             continue
+        if where == "#/properties/textures":
+            assert node["additionalProperties"] == {"$ref": "#/$defs/texture"}
+            continue
         if "properties" not in node:  # e.g. a {"required": [...]} test inside "if"
             continue
-        if where.endswith("/then"):
+        if where.endswith("/then") or where.endswith("/if"):  # conditions, not objects
             continue
         assert node.get("additionalProperties") is False, where
 
@@ -291,7 +335,7 @@ def test_unknown_field_rejected_in_every_object(schema, validator):
         if isinstance(value, dict):
             yield path
             for k, v in value.items():
-                if path == () and k == "materials":
+                if path == () and k in ("materials", "textures"):
                     for name, m in v.items():
                         yield from objects_of(m, (k, name))
                     continue
