@@ -15,6 +15,7 @@ endfunction()
 shadepipe_pytest(protocol_transcripts protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_transcripts.py)
 shadepipe_pytest(protocol_sockets protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_sockets.py)
 shadepipe_pytest(protocol_gltf protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_gltf.py)
+shadepipe_pytest(protocol_textures protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_textures.py)
 shadepipe_pytest(protocol_shader_cache protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_shader_cache.py)
 shadepipe_pytest(protocol_inline_lighting protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_inline_lighting.py)
