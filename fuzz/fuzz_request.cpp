@@ -2,16 +2,18 @@
 // runs before a request reaches a worker (server/service/client_streams.cpp, on_header and
 // on_message): the UTF-8 check, parse_json_text, the object check, request_id,
 // declared_blob_lengths and parse_request with an asset root (fuzz_support.hpp) and a glTF
-// cache.
+// cache, decoding textures as the worker does (the supervisor only checks their headers).
 //
 // Input: the header line up to the first "\n" (all of it when there is none), then the
 // blob bytes, cut into the lengths the header declares (the last blobs come up short when
 // the input does).
 //
 // What passes parse_request must be drawable: the scene (and a compare's reference) passes
-// shadepipe::validate, stays within the limits, and every mesh builds (build_mesh) into
-// indices that stay inside its vertices. The request's id is what request_id reads, and the
-// same request parsed a second time, through the now warm cache, gives the same scene size.
+// shadepipe::validate, stays within the limits, every mesh builds (build_mesh) into whole
+// primitives of its topology with indices inside its vertices, and every texture holds a
+// decoded image, all of them together within --max-asset-bytes. The request's id is what request_id
+// reads, and the same request parsed a second time, through the now warm cache, gives the same
+// scene size.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -59,10 +61,22 @@ void check_drawable(const Scene& scene, const RequestLimits& limits) {
     auto mesh = build_mesh(o.mesh);
     check(mesh.ok(), "an accepted object's mesh builds");
     check(mesh->normals.size() == mesh->positions.size(), "a normal per position");
-    check(mesh->indices.size() % 3 == 0, "three indices per triangle");
+    const std::size_t per = mesh->topology == Topology::triangles ? 3
+                            : mesh->topology == Topology::lines   ? 2
+                                                                  : 1;
+    check(mesh->indices.size() % per == 0, "whole primitives: 3 indices a triangle, 2 a line");
     for (const std::uint32_t i : mesh->indices)
       check(i < mesh->positions.size(), "indices stay inside the vertices");
   }
+  std::uint64_t texture_bytes = 0;
+  for (const auto& [name, texture] : scene.textures) {
+    check(texture.image != nullptr, "a texture holds its decoded image");
+    check(texture.image->rgba.size() ==
+              std::size_t(texture.image->width) * std::size_t(texture.image->height) * 4,
+          "a texture's image is whole");
+    texture_bytes += texture.image->rgba.size();
+  }
+  check(texture_bytes <= limits.max_asset_bytes, "textures within --max-asset-bytes");
 }
 
 }  // namespace

@@ -4,8 +4,8 @@
 //
 // The asset root is a real directory, since AssetRoot reads through openat2 beneath a
 // directory descriptor: it is created once per process under $TMPDIR (or /tmp), holds a few
-// files worth naming (a buffer, a .gltf and a .glb beside their buffer, an empty file, a
-// symlink inside, a symlink and a directory symlink out of the root, a directory, a FIFO),
+// files worth naming (a buffer, a .gltf and a .glb beside their buffer, a PNG, an empty file,
+// a symlink inside, a symlink and a directory symlink out of the root, a directory, a FIFO),
 // and is removed at exit. fuzz/make_seeds.cpp writes seeds that name these files.
 #pragma once
 
@@ -19,6 +19,9 @@
 #include <string>
 #include <system_error>
 #include <vector>
+
+#include <shadepipe/image.hpp>
+#include <shadepipe/png.hpp>
 
 #include "gltf_builder.hpp"
 
@@ -67,9 +70,19 @@ inline void remove_temp_top() {
 
 }  // namespace detail
 
+/// A 4 x 2 PNG of straight RGBA, alpha varying: the texture of the asset root.
+inline std::vector<std::uint8_t> texture_png() {
+  Image image{4, 2, std::vector<std::uint8_t>(4 * 2 * 4)};
+  for (std::size_t i = 0; i < image.rgba.size(); ++i)
+    image.rgba[i] = static_cast<std::uint8_t>(37 * i);
+  auto png = encode_png(image);
+  check(png.ok(), "encode the texture PNG");
+  return png.value();
+}
+
 /// The asset root (created on the first call). Its layout, relative to the root:
-///   cube.bin, cube.glb, models/cube.gltf, models/cube.bin, empty.bin, alias.bin -> cube.bin,
-///   out.bin -> ../outside/secret.bin, outdir -> ../outside, sub/, fifo
+///   cube.bin, cube.glb, models/cube.gltf, models/cube.bin, img/tex.png, empty.bin,
+///   alias.bin -> cube.bin, out.bin -> ../outside/secret.bin, outdir -> ../outside, sub/, fifo
 inline const std::string& asset_root() {
   static const std::string root = [] {
     namespace fs = std::filesystem;
@@ -86,6 +99,7 @@ inline const std::string& asset_root() {
     detail::write_file(r / "cube.glb", cube.glb());
     detail::write_file(r / "models" / "cube.bin", cube.bin);
     detail::write_file(r / "models" / "cube.gltf", testing::bytes_of(cube.gltf("cube.bin")));
+    detail::write_file(r / "img" / "tex.png", texture_png());
     detail::write_file(r / "empty.bin", {});
     fs::create_symlink("cube.bin", r / "alias.bin");
     fs::create_symlink(top / "outside" / "secret.bin", r / "out.bin");

@@ -321,8 +321,42 @@ void request_seeds(const fs::path& source) {
           R"({"objects": [{"mesh": {"gltf": {"file": "fifo"}}}]})",
           R"({"objects": [{"mesh": {"gltf": {"blob": 0, "file": "cube.glb"}}}]})",
           R"({"objects": [{"mesh": {"gltf": {"blob": 3}}}], "blobs": [1]})",
+          R"({"objects": [{"mesh": {"positions": [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0],
+                                     "topology": "line_loop", "colors": [1, 0, 0, 0, 1, 0,
+                                     0, 0, 1, 1, 1, 1]}},
+                           {"mesh": {"positions": [0, 0, 0, 1, 0, 0], "topology": "lines",
+                                     "indices": [1, 0]}},
+                           {"mesh": {"positions": [0, 0, 0, 1, 1, 1], "topology": "points",
+                                     "colors": [1, 0, 0, 0.5, 0, 1, 0, 1]}},
+                           {"mesh": {"positions": [0, 0, 0, 1, 0, 0, 0, 1, 0],
+                                     "topology": "line_strip", "indices": [0, 1, 2, 0]}}]})",
+          R"({"objects": [{"mesh": {"positions": [0, 0, 0, 1, 0, 0, 0, 1, 0],
+                                     "topology": "lines"}}]})",
+          R"({"exposure": 2.5, "camera": {"fit": true, "eye": [1, 2, 3]}})",
+          R"({"camera": {"fit": true, "projection": "orthographic", "near": 1}})",
+          R"({"textures": {"uTex": {"file": "img/tex.png", "wrap": "mirrored_repeat",
+                                    "filter": "nearest", "mipmaps": false}},
+              "materials": {"m": {"texture": "uTex", "texture_transform":
+                                  {"offset": [0, 1], "rotation": 1.5708, "scale": [0.5, 0.5]}}},
+              "objects": [{"material": "m", "mesh": {"positions": [0, 0, 0, 1, 0, 0, 0, 1, 0],
+                                                     "texcoords": [0, 0, 1, 0, 0, 1]}},
+                          {"material": "m"}]})",
+          R"({"textures": {"uTex": {"file": "../outside/secret.bin"},
+                           "gl_x": {"file": "cube.bin"}}})",
+          R"({"textures": {"t": {"file": "cube.bin"}}})",
+          R"({"textures": {"t": {"blob": 0}}, "blobs": [4]})",
       })
     add(text);
+  // A texture PNG as a blob, whole and cut short.
+  const Bytes png = shadepipe::fuzz::texture_png();
+  for (const std::size_t size : {png.size(), std::size_t{33}, png.size() - 5}) {
+    const json header = {
+        {"textures", {{"material.diffuse", {{"blob", 0}, {"wrap_s", "clamp_to_edge"}}}}},
+        {"materials", {{"m", {{"texture", "material.diffuse"}}}}},
+        {"objects", {{{"material", "m"}}}},
+        {"blobs", {size}}};
+    add(header.dump(), std::string(png.begin(), png.begin() + static_cast<std::ptrdiff_t>(size)));
+  }
   add(R"({"x": )" + std::string(100, '[') + std::string(100, ']') + "}");
   add(R"({"pad": ")" + std::string(5000, 'x') + "\"}");
   // glTF assets as blobs of a request.
