@@ -233,7 +233,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   std::uint64_t primitives = 0;
   bool only_triangles = true;
   for (const Object& o : s.objects) {
-    primitives += primitive_count(o.mesh);
+    primitives += triangle_count(o.mesh);  // a line or a point counts as one
     const auto* m = std::get_if<InlineMesh>(&o.mesh);
     if (m != nullptr && m->topology != Topology::triangles) only_triangles = false;
   }

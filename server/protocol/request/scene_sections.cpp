@@ -464,23 +464,6 @@ Object parse_object(const Field& f, const Scene& scene) {
   return o;
 }
 
-std::uint64_t primitive_count(const MeshSource& mesh) {
-  const auto* m = std::get_if<InlineMesh>(&mesh);
-  if (m == nullptr || m->topology == Topology::triangles) return triangle_count(mesh);
-  const std::uint64_t n = m->indices.empty() ? m->positions.size() / 3 : m->indices.size();
-  switch (m->topology) {
-    case Topology::lines:
-      return n / 2;
-    case Topology::line_strip:
-      return n > 0 ? n - 1 : 0;
-    case Topology::line_loop:
-    case Topology::points:
-    case Topology::triangles:
-      break;
-  }
-  return n;
-}
-
 bool has_texcoords(const MeshSource& mesh) {
   const auto* m = std::get_if<InlineMesh>(&mesh);
   return m != nullptr && !m->texcoords.empty();

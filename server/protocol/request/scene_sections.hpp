@@ -73,10 +73,6 @@ std::string material_name(const Field& f, const Scene& scene);
 /// One entry of "objects" whose mesh is not a glTF asset.
 Object parse_object(const Field& f, const Scene& scene);
 
-/// What a mesh counts against --max-triangles: its triangles, or for an inline mesh of
-/// lines or points its line segments or points, one each.
-std::uint64_t primitive_count(const MeshSource& mesh);
-
 /// Whether the mesh brings texture coordinates (an inline mesh's "texcoords"; the built-in
 /// primitives have none).
 bool has_texcoords(const MeshSource& mesh);
