@@ -8,6 +8,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace shadepipe::gl {
 
@@ -103,7 +104,24 @@ namespace shadepipe::gl {
   X(PFNGLUNIFORMMATRIX3FVPROC, UniformMatrix3fv)                             \
   X(PFNGLUNIFORMMATRIX4FVPROC, UniformMatrix4fv)                             \
   X(PFNGLDRAWELEMENTSPROC, DrawElements)                                     \
-  X(PFNGLDRAWARRAYSPROC, DrawArrays)
+  X(PFNGLDRAWARRAYSPROC, DrawArrays)                                         \
+  X(PFNGLVERTEXATTRIB4FPROC, VertexAttrib4f)                                 \
+  X(PFNGLGENTEXTURESPROC, GenTextures)                                       \
+  X(PFNGLDELETETEXTURESPROC, DeleteTextures)                                 \
+  X(PFNGLBINDTEXTUREPROC, BindTexture)                                       \
+  X(PFNGLACTIVETEXTUREPROC, ActiveTexture)                                   \
+  X(PFNGLTEXIMAGE1DPROC, TexImage1D)                                         \
+  X(PFNGLTEXIMAGE2DPROC, TexImage2D)                                         \
+  X(PFNGLTEXIMAGE3DPROC, TexImage3D)                                         \
+  X(PFNGLTEXIMAGE2DMULTISAMPLEPROC, TexImage2DMultisample)                   \
+  X(PFNGLTEXIMAGE3DMULTISAMPLEPROC, TexImage3DMultisample)                   \
+  X(PFNGLTEXBUFFERPROC, TexBuffer)                                           \
+  X(PFNGLTEXPARAMETERIPROC, TexParameteri)                                   \
+  X(PFNGLGENERATEMIPMAPPROC, GenerateMipmap)                                 \
+  X(PFNGLFRAMEBUFFERTEXTUREPROC, FramebufferTexture)                         \
+  X(PFNGLCLEARBUFFERFVPROC, ClearBufferfv)                                   \
+  X(PFNGLCLEARBUFFERIVPROC, ClearBufferiv)                                   \
+  X(PFNGLCLEARBUFFERUIVPROC, ClearBufferuiv)
 
 // Entry points a context may lack (GL 4.0 double-precision uniforms, for custom shaders that
 // declare dvec or dmat uniforms; GL 4.1 / ARB_get_program_binary, for the program binary
@@ -140,6 +158,15 @@ struct Api {
   /// Loads every entry point; returns the name of the first one missing, or "" on success.
   std::string load(const ProcLoader& loader);
 };
+
+/// Reads and clears every pending GL error (at most 16); empty when there was none.
+std::vector<GLenum> take_errors(const Api& gl);
+
+/// "GL_INVALID_OPERATION" for GL_INVALID_OPERATION; "GL error 0x...." for an unknown code.
+std::string error_name(GLenum error);
+
+/// The names of errors, comma-separated ("GL_INVALID_VALUE, GL_OUT_OF_MEMORY").
+std::string error_names(const std::vector<GLenum>& errors);
 
 /// Reads and clears every pending GL error; returns "" when there was none, else the names
 /// (e.g. "GL_INVALID_OPERATION").

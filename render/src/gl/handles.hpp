@@ -75,6 +75,14 @@ struct RenderbufferTraits {
   }
   static void destroy(const Api& gl, GLuint n) { gl.DeleteRenderbuffers(1, &n); }
 };
+struct TextureTraits {
+  static GLuint create(const Api& gl) {
+    GLuint n = 0;
+    gl.GenTextures(1, &n);
+    return n;
+  }
+  static void destroy(const Api& gl, GLuint n) { gl.DeleteTextures(1, &n); }
+};
 struct ProgramTraits {
   static GLuint create(const Api& gl) { return gl.CreateProgram(); }
   static void destroy(const Api& gl, GLuint n) { gl.DeleteProgram(n); }
@@ -87,6 +95,7 @@ using Buffer = Handle<BufferTraits>;
 using VertexArray = Handle<VertexArrayTraits>;
 using Framebuffer = Handle<FramebufferTraits>;
 using Renderbuffer = Handle<RenderbufferTraits>;
+using Texture = Handle<TextureTraits>;
 using Program = Handle<ProgramTraits>;
 using Shader = Handle<ShaderTraits>;  ///< created with Api::CreateShader(stage)
 
