@@ -143,7 +143,27 @@ Status validate(const Scene& scene) {
     if (auto s = validate_colour(m.emission, path + "/emission"); !s) return s;
     if (!(m.shininess >= 0.0) || !std::isfinite(m.shininess))
       return invalid("shininess must be finite and non-negative", path + "/shininess");
+    if (!m.diffuse_texture.empty() && !scene.textures.contains(m.diffuse_texture))
+      return invalid("material \"" + name + "\" names the texture \"" + m.diffuse_texture +
+                         "\", which the scene's textures do not have",
+                     path + "/texture");
+    for (int c = 0; c < 3; ++c)
+      if (!finite(m.diffuse_texture_transform[c]))
+        return invalid("the texture transform must be finite", path + "/texture");
   }
+  for (const auto& [name, t] : scene.textures) {
+    const std::string path = "/textures/" + name;
+    if (!t.image) return invalid("texture \"" + name + "\" has no image", path);
+    if (t.image->width < 1 || t.image->height < 1 ||
+        t.image->rgba.size() != std::size_t(t.image->width) * std::size_t(t.image->height) * 4)
+      return invalid("texture \"" + name + "\" has an image of " + std::to_string(t.image->width) +
+                         "x" + std::to_string(t.image->height) + " texels with " +
+                         std::to_string(t.image->rgba.size()) +
+                         " bytes: it needs at least 1x1 and 4 bytes (RGBA) per texel",
+                     path);
+  }
+  if (!(scene.exposure >= 0.0) || !std::isfinite(scene.exposure))
+    return invalid("exposure must be finite and non-negative", "/exposure");
   for (std::size_t i = 0; i < scene.lights.size(); ++i) {
     const Light& l = scene.lights[i];
     const std::string path = "/lights/" + std::to_string(i);
