@@ -11,9 +11,9 @@ add_custom_command(OUTPUT ${embedded}
   COMMENT "Embedding shaders/*.glsl" VERBATIM)
 
 # src/ in rooms: context/ (EGL and OSMesa backends), gl/ (the GL entry points and handles),
-# renderer/ (the GL frame and draws, the render target, the mesh cache), program/ (shader
-# variants, the built-in and custom programs, the one program builder, the program binary
-# cache), scene/ (scene model, meshes, the frame prepared for both renderers), gltf/ (the
+# renderer/ (the GL frame and draws, the render target, the mesh and texture caches, GL
+# error messages), program/ (shader variants, the built-in and custom programs and their
+# samplers, the one program builder, the program binary cache), scene/ (scene model, meshes, the frame prepared for both renderers), gltf/ (the
 # guarded glTF import), reference/ (the float64 reference renderer and its lighting),
 # image/ (PNG and compare).
 file(GLOB_RECURSE render_sources CONFIGURE_DEPENDS src/*.cpp)

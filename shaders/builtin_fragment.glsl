@@ -3,6 +3,11 @@
 // exact sphere ray-casts the sphere through the fragment of its proxy box, shades the hit
 // point and writes its true depth; `sample` makes that per sample under MSAA, so the
 // silhouette is antialiased like a mesh edge.
+// With vertex colours or a diffuse texture (SP_SURFACE), phong and the exact sphere
+// evaluate the model with this fragment's colours; gouraud and flat add the texel times the
+// interpolated diffuse term to the rest. Their alpha counts where the material blends (its
+// diffuse alpha below 1); an opaque material writes alpha 1. SP_EXPOSURE scales the
+// shaded colour before it is clamped.
 
 #if SP_EXACT_SPHERE
 sample in vec3 vEyePos;
@@ -16,6 +21,28 @@ in vec3 vNormal;
 in vec3 vColor;
 #else
 flat in vec3 vColor;
+#endif
+
+#ifdef SP_DIFFUSE_TEXTURE
+uniform sampler2D uDiffuseTexture;
+in vec2 vTexCoord;
+#endif
+#if defined(SP_VERTEX_COLOR) && SP_SHADING_PHONG && !SP_EXACT_SPHERE
+in vec4 vVertexColor;
+#endif
+#if defined(SP_SURFACE) && !SP_EXACT_SPHERE && !SP_SHADING_PHONG
+#if SP_SHADING_FLAT
+#define SP_PER_VERTEX flat in
+#else
+#define SP_PER_VERTEX in
+#endif
+SP_PER_VERTEX float vAlpha;
+#ifdef SP_DIFFUSE_TEXTURE
+SP_PER_VERTEX vec3 vDiffuse;
+#endif
+#endif
+#ifdef SP_EXPOSURE
+uniform float uExposure;
 #endif
 
 out vec4 fragColor;
@@ -47,7 +74,47 @@ vec3 sp_exact_sphere() {
 }
 #endif
 
+#ifdef SP_SURFACE
+// The shaded colour of this fragment and its alpha before the material's.
+vec3 sp_surface(out float alpha) {
+#ifdef SP_DIFFUSE_TEXTURE
+  vec4 t = texture(uDiffuseTexture, vTexCoord);
+#else
+  vec4 t = vec4(1.0);
+#endif
+#if SP_EXACT_SPHERE || SP_SHADING_PHONG
+#if defined(SP_VERTEX_COLOR) && !SP_EXACT_SPHERE
+  vec4 c = vVertexColor;
+#else
+  vec4 c = vec4(1.0);
+#endif
+  alpha = c.a * t.a;
+  sp_ka = uMaterial.ambient * c.rgb;
+  sp_kd = uMaterial.diffuse.rgb * c.rgb * t.rgb;
+  sp_ks = uMaterial.specular;
+  sp_ke = uMaterial.emission;
+#if SP_EXACT_SPHERE
+  return sp_exact_sphere();
+#else
+  return sp_shade(vEyePos, vNormal);
+#endif
+#else
+  alpha = vAlpha * t.a;
+#ifdef SP_DIFFUSE_TEXTURE
+  return vColor + vDiffuse * t.rgb;
+#else
+  return vColor;
+#endif
+#endif
+}
+#endif
+
 void main() {
+#ifdef SP_SURFACE
+  float a;
+  vec3 I = sp_surface(a);
+  float alpha = uMaterial.diffuse.a < 1.0 ? uMaterial.diffuse.a * a : 1.0;
+#else
 #if SP_EXACT_SPHERE
   vec3 I = sp_exact_sphere();
 #elif SP_SHADING_PHONG
@@ -55,5 +122,10 @@ void main() {
 #else
   vec3 I = vColor;
 #endif
-  fragColor = vec4(clamp(I, 0.0, 1.0), uMaterial.diffuse.a);
+  float alpha = uMaterial.diffuse.a;
+#endif
+#ifdef SP_EXPOSURE
+  I = uExposure > 0.0 ? I * uExposure : vec3(0.0);
+#endif
+  fragColor = vec4(clamp(I, 0.0, 1.0), alpha);
 }

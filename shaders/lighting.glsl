@@ -61,6 +61,23 @@ uniform SpSpotLight uSpot[SP_NUM_SPOT];
 #endif
 #endif
 
+// The surface colours the model reads: the material's, or with vertex colours or a diffuse
+// texture (SP_SURFACE) the per-vertex or per-fragment ones the stage writes into sp_ka,
+// sp_kd, sp_ks and sp_ke before it calls sp_shade.
+#if defined(SP_VERTEX_COLOR) || defined(SP_DIFFUSE_TEXTURE)
+#define SP_SURFACE 1
+vec3 sp_ka, sp_kd, sp_ks, sp_ke;
+#define SP_KA sp_ka
+#define SP_KD sp_kd
+#define SP_KS sp_ks
+#define SP_KE sp_ke
+#else
+#define SP_KA uMaterial.ambient
+#define SP_KD uMaterial.diffuse.rgb
+#define SP_KS uMaterial.specular
+#define SP_KE uMaterial.emission
+#endif
+
 // x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time
 // and 1 when constant-folded), so it is never evaluated. Bases are cosines: a rounding
 // excess over 1 is clamped so that a huge exponent cannot blow it up.
@@ -80,17 +97,17 @@ float sp_length(vec3 v) {
 vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
   float ndotl = dot(N, L);
   if (!(ndotl > 0.0)) return vec3(0.0);  // nothing on the unlit side (and no 0 * inf)
-  vec3 c = uMaterial.diffuse.rgb * (Ld * ndotl);
+  vec3 c = SP_KD * (Ld * ndotl);
 #if SP_SPECULAR
   if (ndotl > 0.0) {
 #if SP_REFLECTION_BLINN
     vec3 h = L + V;
     float hlen = length(h);  // L and V are unit: |h| <= 2, nothing to rescale (sp_length)
     if (hlen > 1e-6)  // L = -V leaves H undefined: the documented limit is no highlight
-      c += uMaterial.specular * Ls * sp_powz(max(dot(N, h / hlen), 0.0), uMaterial.shininess);
+      c += SP_KS * Ls * sp_powz(max(dot(N, h / hlen), 0.0), uMaterial.shininess);
 #else
     vec3 r = 2.0 * ndotl * N - L;
-    c += uMaterial.specular * Ls * sp_powz(max(dot(r, V), 0.0), uMaterial.shininess);
+    c += SP_KS * Ls * sp_powz(max(dot(r, V), 0.0), uMaterial.shininess);
 #endif
   }
 #endif
@@ -120,19 +137,19 @@ vec3 sp_shade(vec3 p, vec3 n) {
   vec3 V = pm > 0.0 ? normalize(-p / pm) : vec3(0.0, 0.0, 1.0);
   float nlen = sp_length(n);
   vec3 N = nlen > 1e-20 ? n / nlen : V;  // a degenerate normal faces the viewer
-  vec3 I = uMaterial.emission + uMaterial.ambient * uGlobalAmbient;
+  vec3 I = SP_KE + SP_KA * uGlobalAmbient;
 #if SP_NUM_POINT > 0
   for (int i = 0; i < SP_NUM_POINT; ++i) {
     float d;
     vec3 L = sp_to_light(uPoint[i].position, p, N, d);
-    I += uMaterial.ambient * uPoint[i].ambient;
+    I += SP_KA * uPoint[i].ambient;
     I += sp_attenuation(uPoint[i].attenuation, d) *
          sp_direct(N, V, L, uPoint[i].diffuse, uPoint[i].specular);
   }
 #endif
 #if SP_NUM_PARALLEL > 0
   for (int i = 0; i < SP_NUM_PARALLEL; ++i) {
-    I += uMaterial.ambient * uParallel[i].ambient;
+    I += SP_KA * uParallel[i].ambient;
     I += sp_direct(N, V, uParallel[i].direction, uParallel[i].diffuse, uParallel[i].specular);
   }
 #endif
@@ -140,7 +157,7 @@ vec3 sp_shade(vec3 p, vec3 n) {
   for (int i = 0; i < SP_NUM_SPOT; ++i) {
     float d;
     vec3 L = sp_to_light(uSpot[i].position, p, N, d);
-    I += uMaterial.ambient * uSpot[i].ambient;
+    I += SP_KA * uSpot[i].ambient;
     float cos_phi = dot(-L, uSpot[i].axis);
     float spot = cos_phi >= uSpot[i].cos_cutoff ? sp_powz(max(cos_phi, 0.0), uSpot[i].exponent)
                                                 : 0.0;

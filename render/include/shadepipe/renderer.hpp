@@ -1,6 +1,7 @@
 // The GL renderer: turns a Scene into an Image on a Context, with the built-in shading
 // models (docs/MODEL.md). It keeps warm caches between calls: compiled shader variants by
-// feature key, uploaded meshes by content hash, the last framebuffer.
+// feature key, uploaded meshes by content hash, uploaded textures by content and sampler
+// state, the last framebuffer.
 #pragma once
 
 #include <cstdint>
@@ -28,7 +29,9 @@ struct RenderStats {
   /// Both stay 0 without a shader cache, and on in-memory hits.
   int shader_cache_hits = 0, shader_cache_misses = 0;
   int mesh_hits = 0, mesh_misses = 0;
-  std::uint64_t triangles = 0;
+  /// Primitives drawn: triangles, and the lines and points of meshes of those topologies
+  /// (line loops and strips counted as the lines they expand to).
+  std::uint64_t triangles = 0, lines = 0, points = 0;
   /// Built-in draws whose material and lights were compiled into the program as constants
   /// (RendererOptions::inline_lighting) rather than read from uniforms.
   int inlined_draws = 0;
@@ -101,7 +104,9 @@ struct RenderOutput {
   FloatImage float_image;  ///< filled when RenderOptions::float_output
   RenderStats stats;
   /// Things a caller should know that did not stop the render, once each: uniforms of a
-  /// custom program that nothing set, attributes nothing feeds, compile warnings.
+  /// custom program that nothing set, attributes nothing feeds, samplers without a texture,
+  /// textures nothing reads, a texture on a mesh without texture coordinates, compile
+  /// warnings.
   std::vector<std::string> warnings;
 };
 
@@ -116,12 +121,14 @@ class Renderer {
   Renderer& operator=(Renderer&&) noexcept;
 
   /// Renders the scene. Fails on an invalid scene (invalid_request with a path), on limits
-  /// the context cannot meet (msaa, size), and on any GL error or incomplete framebuffer:
-  /// a wrong image is never returned silently. Custom shaders (Scene::shaders,
-  /// Object::shaders) are compiled as written on this context: a source whose profile
-  /// (required_profile) this context lacks fails with the driver's shader_compile error;
-  /// a request value that does not fit a uniform's declared type fails with
-  /// invalid_request naming it ("/shaders/uniforms/NAME").
+  /// the context cannot meet (msaa, size, a texture larger than GL_MAX_TEXTURE_SIZE:
+  /// limit_exceeded at "/textures/NAME"), and on any GL error or incomplete framebuffer:
+  /// a wrong image is never returned silently. A GL error raised while drawing an object
+  /// names the object (its path, "/objects/2"), the step and the likely cause. Custom shaders
+  /// (Scene::shaders, Object::shaders) are compiled as written on this context: a source whose
+  /// profile (required_profile) this context lacks fails with the driver's shader_compile error; a
+  /// request value that does not fit a uniform's declared type fails with invalid_request naming it
+  /// ("/shaders/uniforms/NAME").
   Result<RenderOutput> render(const Scene& scene, const RenderOptions& options = {});
 
   /// Renders like render() above into `out`, reusing the storage its image (and float

@@ -117,6 +117,16 @@ void BuiltinProgram::set_exact_sphere(const glm::dmat4& model_view, double radiu
   gl_->Uniform1i(location("uOrthographic"), orthographic ? 1 : 0);
 }
 
+void BuiltinProgram::set_texture_transform(const glm::dmat3& transform) {
+  GLfloat m3[9];
+  for (int i = 0; i < 9; ++i) m3[i] = static_cast<GLfloat>(transform[i / 3][i % 3]);
+  gl_->UniformMatrix3fv(location("uTexTransform"), 1, GL_FALSE, m3);
+}
+
+void BuiltinProgram::set_exposure(double exposure) {
+  set_float("uExposure", exposure);
+}
+
 BuiltinPrograms::BuiltinPrograms(const gl::Api& gl, ProgramBinaryCache& cache)
     : gl_(gl), cache_(cache) {
   if (const char* dir = std::getenv("SHADEPIPE_SHADER_DIR")) shader_dir_ = dir;

@@ -46,6 +46,11 @@ class BuiltinProgram {
   /// What the ray cast of an exact sphere needs: uInvModelView, uSphereRadius and
   /// uOrthographic.
   void set_exact_sphere(const glm::dmat4& model_view, double radius, bool orthographic);
+  /// uTexTransform: the material's texture coordinate transform (SP_DIFFUSE_TEXTURE). The
+  /// texture itself is read from unit 0.
+  void set_texture_transform(const glm::dmat3& transform);
+  /// uExposure (SP_EXPOSURE).
+  void set_exposure(double exposure);
 
  private:
   GLint location(const std::string& name);

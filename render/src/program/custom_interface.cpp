@@ -396,7 +396,8 @@ std::string check_uniform_value(const UniformValue& value, const DeclaredUniform
   const std::string declared =
       std::string(u.type.name) + (u.array && !element ? "[" + std::to_string(u.size) + "]" : "");
   if (u.type.base == 'o')
-    return "is a sampler or image uniform; those cannot be set (shadepipe binds no textures)";
+    return "is an opaque uniform (a sampler, image or atomic counter): its value cannot be "
+           "set; a sampler's texture is given in \"textures\" by the sampler's name";
   const std::size_t per = static_cast<std::size_t>(u.type.components());
   const std::size_t n = value.values.size();
   const std::size_t max_elements = element ? 1 : static_cast<std::size_t>(u.size);

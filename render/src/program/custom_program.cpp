@@ -287,6 +287,10 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
                              "documented interface (api/SHADERS.md)");
       continue;
     }
+    if (const auto sampler = sampler_type(type)) {
+      add_sampler(gl, p, n, size, *sampler, out.samplers);
+      continue;
+    }
     UniformSlot slot;
     slot.decl.type = glsl_type(type);
     slot.decl.size = std::max(size, 1);

@@ -16,6 +16,7 @@
 #include "program/custom_interface.hpp"
 #include "program/program_builder.hpp"
 #include "program/program_cache.hpp"
+#include "program/samplers.hpp"
 
 namespace shadepipe::detail {
 
@@ -35,6 +36,11 @@ struct CustomProgram {
   int light_capacity = 0;
   GLint position = -1;  ///< attribute locations the mesh is fed at (-1: not declared)
   GLint normal = -1;
+  GLint color = -1, texcoord = -1;
+  /// Every active sampler (array element), each on a unit of its own (samplers.hpp); the
+  /// units are set at the program's first draw (units_assigned).
+  std::vector<SamplerSlot> samplers;
+  bool units_assigned = false;
   /// Said once per render that uses the program: compile warnings, attributes nothing
   /// feeds, uniform blocks.
   std::vector<std::string> warnings;

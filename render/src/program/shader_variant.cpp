@@ -22,6 +22,9 @@ std::string FeatureKey::preamble() const {
   def("SP_EXACT_SPHERE", exact_sphere);
   def("SP_CONST_LIGHTING", !constants.empty());
   if (!constants.empty()) p += "#define SP_CONSTANTS " + constants + "\n";
+  if (vertex_color) def("SP_VERTEX_COLOR", 1);
+  if (diffuse_texture) def("SP_DIFFUSE_TEXTURE", 1);
+  if (exposure) def("SP_EXPOSURE", 1);
   return p;
 }
 
@@ -33,7 +36,8 @@ std::string FeatureKey::name() const {
          std::to_string(point_lights) + "d" + std::to_string(parallel_lights) + "s" +
          std::to_string(spot_lights) + (specular ? "/spec" : "/nospec") +
          (exact_sphere ? "/exact" : "") + (blended ? "/blend" : "") +
-         (constants.empty() ? "" : "/inline");
+         (constants.empty() ? "" : "/inline") + (vertex_color ? "/color" : "") +
+         (diffuse_texture ? "/texture" : "") + (exposure ? "/exposure" : "");
 }
 
 }  // namespace shadepipe::detail

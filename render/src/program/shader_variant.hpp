@@ -25,16 +25,26 @@ struct FeatureKey {
   /// Pipeline state rather than GLSL: blended objects draw without depth writes in two
   /// culled passes. Kept in the key so statistics and caches see the whole variant.
   bool blended = false;
+  /// The mesh has per-vertex colours: they modulate the material's diffuse (with alpha) and
+  /// ambient colours (SP_VERTEX_COLOR).
+  bool vertex_color = false;
+  /// The material has a diffuse texture: sampled at the transformed texture coordinates, it
+  /// modulates the diffuse colour (SP_DIFFUSE_TEXTURE).
+  bool diffuse_texture = false;
+  /// The scene's exposure is not 1: the shaded colour is scaled by uExposure (SP_EXPOSURE).
+  bool exposure = false;
   /// Non-empty: the material and lights compiled in as constants (inline_lighting.hpp), the
   /// body of SP_CONSTANTS; such a program serves only draws with exactly these values.
   std::string constants;
 
   auto operator<=>(const FeatureKey&) const = default;
 
-  /// The #define lines for this key (after the #version line).
+  /// The #define lines for this key (after the #version line). The defines of the features
+  /// added since the first variants (vertex colours, textures, exposure) are only written
+  /// when on, so a key without them has the very preamble it always had.
   std::string preamble() const;
   /// A short human-readable name, e.g. "phong/blinn/p1d0s0/spec", with "/inline" when
-  /// the lighting is compiled in.
+  /// the lighting is compiled in, "/color", "/texture", "/exposure" for those features.
   std::string name() const;
 };
 

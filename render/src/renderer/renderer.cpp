@@ -1,9 +1,10 @@
 // The GL renderer's frame. One render: prepare the frame in double on the CPU (scene/frame.hpp),
 // make sure the target exists (render_target.hpp), reset GL state in one place, decide
 // whether the built-in draws compile their lighting in, draw opaque objects and then blended
-// ones back to front, each with its program (builtin_programs.hpp, custom_programs.hpp) and
-// mesh (mesh_cache.hpp), resolve, read back and check for GL errors. The caches live in
-// Renderer::Impl, never in globals.
+// ones back to front, each with its program (builtin_programs.hpp, custom_programs.hpp),
+// mesh (mesh_cache.hpp) and textures (texture_cache.hpp), resolve and read back. GL errors
+// are checked after each step of each draw, so that one names the object, the step and the
+// likely cause (draw_errors.hpp). The caches live in Renderer::Impl, never in globals.
 #include <shadepipe/renderer.hpp>
 
 #include <shadepipe/mesh.hpp>
@@ -15,15 +16,20 @@
 #include <set>
 #include <utility>
 
+#include <shadepipe/json/messages.hpp>
+
 #include "context/context_impl.hpp"
 #include "gl/gl_api.hpp"
 #include "program/builtin_programs.hpp"
 #include "program/custom_programs.hpp"
 #include "program/program_cache.hpp"
+#include "program/samplers.hpp"
 #include "program/shader_variant.hpp"
+#include "renderer/draw_errors.hpp"
 #include "renderer/inline_lighting.hpp"
 #include "renderer/mesh_cache.hpp"
 #include "renderer/render_target.hpp"
+#include "renderer/texture_cache.hpp"
 #include "scene/frame.hpp"
 #include "stopwatch.hpp"
 
@@ -62,6 +68,20 @@ bool shades_per_sample(const Scene& scene) {
   return exact;
 }
 
+/// Whether a mesh source has per-vertex colours (only inline meshes can: the tessellated
+/// primitives have none).
+bool has_colors(const MeshSource& mesh) {
+  const auto* m = std::get_if<InlineMesh>(&mesh);
+  return m != nullptr && !m->colors.empty();
+}
+
+/// How GL error messages and paths name an object of the scene.
+detail::GlSubject subject_of(const detail::EyeObject& o, const Scene& scene, bool custom) {
+  const std::string i = std::to_string(o.object - scene.objects.data());
+  return {"/objects/" + i,
+          "object " + i + (o.object->name.empty() ? "" : " (\"" + o.object->name + "\")"), custom};
+}
+
 /// The shaders an object is drawn with, when they are not the built-in model's.
 const CustomShaders* custom_shaders(const detail::EyeObject& o, const Scene& scene) {
   if (o.object->shaders) return &*o.object->shaders;
@@ -82,9 +102,13 @@ struct Renderer::Impl {
   detail::BuiltinPrograms builtin_programs;
   detail::CustomPrograms custom_programs;
   detail::MeshCache meshes;
+  detail::TextureCache textures;
   detail::RenderTarget target;
+  GLint max_texture_units = 0;  ///< GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS
   GLuint current_program = 0;
   std::vector<std::string> warnings;  ///< of the render in progress
+  /// Scene textures a draw of the render in progress read (by a material or a sampler).
+  std::set<std::string> textures_read;
 
   Impl(Context& c, const RendererOptions& options)
       : context(&c),
@@ -94,9 +118,19 @@ struct Renderer::Impl {
         builtin_programs(c.impl().gl, binary_cache),
         custom_programs(c.impl().gl, binary_cache, glsl_number(c.glsl_version())),
         meshes(c.impl().gl, options.cull_hidden),
-        target(c.impl().gl) {}
+        textures(c.impl().gl),
+        target(c.impl().gl) {
+    gl.GetIntegerv(GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS, &max_texture_units);
+  }
 
   Error gl_failure(const std::string& what) { return make_error(ErrorCode::gl_error, what); }
+
+  /// The GL errors raised since the last check, as the failure of `stage` of `subject`.
+  Status check(detail::GlStage stage, const detail::GlSubject& subject) const {
+    const std::vector<GLenum> errors = gl::take_errors(gl);
+    if (errors.empty()) return Ok{};
+    return detail::gl_stage_error(errors, stage, subject);
+  }
 
   /// The single place that puts GL into the known state a render starts from.
   void reset_state(const Scene& scene) {
@@ -130,6 +164,9 @@ struct Renderer::Impl {
     }
     key.specular = light_specular && o.material->specular != glm::dvec3(0.0);
     key.blended = o.blended;
+    key.vertex_color = has_colors(o.object->mesh);
+    key.diffuse_texture = !o.material->diffuse_texture.empty();
+    key.exposure = scene.exposure != 1.0;
     if (const auto* sphere = std::get_if<SphereMesh>(&o.object->mesh); sphere && sphere->exact) {
       key.exact_sphere = true;
       key.shading = Shading::phong;
@@ -181,31 +218,85 @@ struct Renderer::Impl {
   }
 
   /// Draws a custom program's object: its mesh fed at the program's attribute locations,
-  /// every declared uniform set.
+  /// every declared uniform set, every sampler's unit given a texture of its type.
   Status draw_custom(const detail::EyeObject& o, const CustomShaders& shaders,
                      const detail::Frame& frame, const Scene& scene, RenderStats& stats) {
+    const detail::GlSubject subject = subject_of(o, scene, true);
     auto program = custom_programs.get(shaders, stats, warnings);
     if (!program) return program.error();
     detail::CustomProgram& p = *program.value();
-    auto mesh = meshes.get(o.object->mesh, detail::MeshLayout::custom, stats);
+    auto mesh = meshes.get(o.object->mesh, detail::MeshLayout::custom, stats, subject);
     if (!mesh) return mesh.error();
     detail::GpuMesh& g = *mesh.value();
     use_program(p.program.get());
     warnings.insert(warnings.end(), p.warnings.begin(), p.warnings.end());
+    if (!p.units_assigned) {
+      if (p.samplers.size() > static_cast<std::size_t>(max_texture_units))
+        return make_error(ErrorCode::limit_exceeded,
+                          "the program declares " + std::to_string(p.samplers.size()) +
+                              " samplers (array elements counted), more than this context's " +
+                              std::to_string(max_texture_units) + " texture units",
+                          shaders.path);
+      detail::assign_units(gl, p.samplers);
+      p.units_assigned = true;
+    }
+    if (auto s = detail::check_sampler_uniforms(p.samplers, shaders); !s) return s.error();
     const detail::DrawInputs inputs{&scene, &frame, &o};
     if (auto s = detail::bind_custom_uniforms(gl, p, shaders, inputs, warnings); !s)
       return s.error();
+    if (scene.exposure != 1.0)
+      warnings.push_back("\"exposure\" " + json_reader::format_number(scene.exposure) +
+                         " scales the built-in model's colours only: objects drawn with custom "
+                         "shaders are written as their programs compute them");
+    if (auto s = check(detail::GlStage::program, subject); !s) return s;
+    if (auto s = bind_samplers(p, scene, stats); !s) return s;
+    if (auto s = check(detail::GlStage::textures, subject); !s) return s;
     gl.BindVertexArray(g.vao.get());
-    g.feed(gl, p.position, p.normal);
+    g.feed(gl, p.position, p.normal, p.color, p.texcoord);
     submit(o, g, false);
-    stats.triangles += g.triangles;
+    count(g, stats);
+    return check(detail::GlStage::draw, subject);
+  }
+
+  /// Binds to every sampler's unit its texture: the scene's of its name, else the default
+  /// of its type (samplers.hpp). All are made before any is bound.
+  Status bind_samplers(const detail::CustomProgram& p, const Scene& scene, RenderStats& stats) {
+    if (p.samplers.empty()) return Ok{};
+    std::vector<GLuint> names;
+    names.reserve(p.samplers.size());
+    for (const detail::SamplerSlot& slot : p.samplers) {
+      const Texture* texture = detail::texture_for(slot, scene, warnings);
+      if (texture != nullptr) {
+        auto cached = textures.get(slot.name, *texture, stats);
+        if (!cached) return cached.error();
+        textures_read.insert(slot.name);
+        names.push_back(cached->name);
+      } else {
+        auto name = textures.fallback(slot.type);
+        if (!name) return name.error();
+        names.push_back(name.value());
+      }
+    }
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      gl.ActiveTexture(GL_TEXTURE0 + static_cast<GLenum>(p.samplers[i].unit));
+      gl.BindTexture(p.samplers[i].type.target, names[i]);
+    }
+    gl.ActiveTexture(GL_TEXTURE0);
     return Ok{};
+  }
+
+  /// Adds a drawn mesh's primitives to the statistics.
+  static void count(const detail::GpuMesh& g, RenderStats& stats) {
+    stats.triangles += g.triangles;
+    stats.lines += g.lines;
+    stats.points += g.points;
   }
 
   Status draw_object(const detail::EyeObject& o, const detail::Frame& frame, const Scene& scene,
                      RenderStats& stats) {
     if (const CustomShaders* shaders = custom_shaders(o, scene))
       return draw_custom(o, *shaders, frame, scene, stats);
+    const detail::GlSubject subject = subject_of(o, scene, false);
     const detail::FeatureKey key = key_for(o, frame, scene);
     auto program = builtin_programs.get(key, stats, warnings);
     if (!program) return program.error();
@@ -215,9 +306,17 @@ struct Renderer::Impl {
                          : MeshSource(CubeMesh{});
     auto mesh = meshes.get(
         key.exact_sphere ? proxy : o.object->mesh,
-        key.shading == Shading::flat ? detail::MeshLayout::flat : detail::MeshLayout::smooth,
-        stats);
+        key.shading == Shading::flat ? detail::MeshLayout::flat : detail::MeshLayout::smooth, stats,
+        subject);
     if (!mesh) return mesh.error();
+    std::optional<detail::CachedTexture> diffuse_texture;
+    if (key.diffuse_texture) {
+      const std::string& name = o.material->diffuse_texture;
+      auto texture = textures.get(name, scene.textures.at(name), stats);
+      if (!texture) return texture.error();
+      diffuse_texture = texture.value();
+      textures_read.insert(name);
+    }
     detail::BuiltinProgram& p = *program.value();
     use_program(p.name());
     p.set_transforms(o.model_view, frame.projection, o.normal_matrix);
@@ -230,9 +329,32 @@ struct Renderer::Impl {
     if (key.exact_sphere)
       p.set_exact_sphere(o.model_view, std::get<SphereMesh>(o.object->mesh).radius,
                          scene.camera.projection == Projection::orthographic);
+    if (key.diffuse_texture) p.set_texture_transform(o.material->diffuse_texture_transform);
+    if (key.exposure) p.set_exposure(scene.exposure);
+    if (auto s = check(detail::GlStage::program, subject); !s) return s;
 
     detail::GpuMesh& g = *mesh.value();
+    if (!o.blended && (g.translucent_colors || (diffuse_texture && !diffuse_texture->opaque)))
+      warnings.push_back(subject.what + ": " +
+                         (g.translucent_colors ? std::string("some of its vertex colours have")
+                                               : "its texture \"" + o.material->diffuse_texture +
+                                                     "\" has texels with") +
+                         " alpha below 1, but its material \"" + o.object->material +
+                         "\" is opaque (diffuse alpha 1), and an opaque material writes alpha "
+                         "1; give the material a diffuse alpha below 1 to blend");
+    if (diffuse_texture) {
+      gl.ActiveTexture(GL_TEXTURE0);
+      gl.BindTexture(GL_TEXTURE_2D, diffuse_texture->name);
+      if (!g.texcoords)
+        warnings.push_back(subject.what + " has material \"" + o.object->material +
+                           "\" with the diffuse texture \"" + o.material->diffuse_texture +
+                           "\", but its mesh has no texture coordinates: the texture is sampled "
+                           "at (0, 0) (after its transform), one colour for the whole object; "
+                           "give the mesh \"texcoords\"");
+      if (auto s = check(detail::GlStage::textures, subject); !s) return s;
+    }
     gl.BindVertexArray(g.vao.get());
+    if (key.diffuse_texture) g.feed_missing_texcoords(gl);
     // Closed primitives only (MeshData::same_position): a mesh of a user's may be closed but
     // face inwards, or intersect itself, and then its back faces can be the visible ones.
     // Not an exact sphere's proxy box, which is drawn with its front faces culled. (`closed`
@@ -240,17 +362,22 @@ struct Renderer::Impl {
     if (g.closed && !key.exact_sphere && !o.blended && o.polygon_mode == PolygonMode::fill &&
         g.draw_visible(gl, o.model_view, frame.projection, scene.width, scene.height,
                        stats.hidden_triangles)) {
-      stats.triangles += g.triangles;
-      return Ok{};
+      count(g, stats);
+      return check(detail::GlStage::draw, subject);
     }
     submit(o, g, key.exact_sphere);
-    stats.triangles += g.triangles;
-    return Ok{};
+    count(g, stats);
+    return check(detail::GlStage::draw, subject);
   }
 
   /// Draws the bound mesh with the object's polygon mode, blended in two culled passes when
-  /// it is transparent.
+  /// it is transparent. Lines and points are drawn once as they are: the polygon mode and
+  /// face culling concern triangles only.
   void submit(const detail::EyeObject& o, const detail::GpuMesh& g, bool exact_sphere) {
+    if (g.mode != GL_TRIANGLES) {
+      g.draw(gl);
+      return;
+    }
     const GLenum mode = o.polygon_mode == PolygonMode::line    ? GL_LINE
                         : o.polygon_mode == PolygonMode::point ? GL_POINT
                                                                : GL_FILL;
@@ -283,6 +410,8 @@ struct Renderer::Impl {
     out.warnings.clear();
     RenderStats& stats = out.stats;
     warnings.clear();
+    textures_read.clear();
+    textures.begin_render();
     if (std::string w = binary_cache.take_setup_warning(); !w.empty()) warnings.push_back(w);
     const detail::Stopwatch t_scene;
     auto frame = detail::prepare_frame(scene);
@@ -314,6 +443,7 @@ struct Renderer::Impl {
                   static_cast<GLfloat>(bg.b), static_cast<GLfloat>(bg.a));
     gl.ClearDepth(1.0);
     gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    if (auto s = check(detail::GlStage::setup, {}); !s) return s;
 
     const detail::Frame& f = frame.value();
     plan_inlining(f, scene);
@@ -339,8 +469,12 @@ struct Renderer::Impl {
     const detail::Stopwatch t_read;
     target.read_back(options.float_output, out.image, out.float_image);
     stats.readback_ms = t_read.ms();
-    if (std::string e = gl::drain_errors(gl); !e.empty())
-      return gl_failure("the render raised GL errors: " + e);
+    if (auto s = check(detail::GlStage::readback, {}); !s) return s;
+    for (const auto& [name, texture] : scene.textures)
+      if (!textures_read.contains(name))
+        warnings.push_back("texture \"" + name + "\" (/textures/" + name +
+                           ") is read by no material of an object drawn with the built-in model "
+                           "and by no sampler of that name: it is not used");
     std::set<std::string> seen;
     for (std::string& warning : warnings)
       if (seen.insert(warning).second) out.warnings.push_back(std::move(warning));
