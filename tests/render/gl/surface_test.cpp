@@ -295,6 +295,50 @@ TEST(Surface, AlphaOfColoursAndTexelsCountsOnlyWhereTheMaterialBlends) {
   EXPECT_TRUE(blended->warnings.empty());
 }
 
+TEST(Surface, CompiledInLightingDrawsColoursAndTexturesAsUniformsDo) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::egl_surfaceless);
+  Scene scene = head_on_scene();
+  scene.textures["checker"] = checker();
+  scene.materials["default"].diffuse = {0.5, 0.5, 1.0, 1.0};
+  scene.materials["default"].diffuse_texture = "checker";
+  scene.exposure = 0.8;
+  InlineMesh q = quad(true);
+  for (int v = 0; v < 4; ++v) q.colors.insert(q.colors.end(), {1.0, 0.5, 0.5, 1.0});
+  scene.objects.push_back(object_of(q));
+  for (Shading shading : {Shading::phong, Shading::gouraud, Shading::flat}) {
+    scene.shading = shading;
+    RendererOptions always, never;
+    always.inline_lighting = InlineLighting::always;
+    never.inline_lighting = InlineLighting::never;
+    Renderer a(*ctx, always), b(*ctx, never);
+    auto inlined = a.render(scene);
+    auto uniforms = b.render(scene);
+    ASSERT_TRUE(inlined && uniforms);
+    EXPECT_EQ(inlined->stats.inlined_draws, 1);
+    EXPECT_LE(testing::difference(inlined->image, uniforms->image, 1).max, 1);
+    expect_pixel(inlined->image, 48, 48, {102, 51, 102, 255}, 1, "white texel, exposure 0.8");
+  }
+}
+
+TEST(Surface, AnExactSphereWithATextureRendersItsFirstTexel) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::egl_surfaceless);
+  Renderer renderer(*ctx);
+  Scene scene = head_on_scene();
+  scene.camera.projection = Projection::perspective;
+  scene.textures["checker"] = checker();
+  scene.materials["default"].diffuse_texture = "checker";
+  Object ball = object_of(SphereMesh{0.5, 32, 16, true});
+  ball.name = "ball";
+  scene.objects.push_back(ball);
+  auto out = renderer.render(scene);
+  ASSERT_TRUE(out) << out.error().message;
+  // Head-on at the centre: kd * red texel * ndotl (1).
+  expect_pixel(out->image, 32, 32, {255, 0, 0, 255}, 1, "sphere centre");
+  EXPECT_EQ(out->image.pixel(0, 0)[0], 0);
+  ASSERT_EQ(out->warnings.size(), 1u);
+  EXPECT_NE(out->warnings[0].find("its mesh has no texture coordinates"), std::string::npos);
+}
+
 TEST(Surface, ExposureScalesTheShadedColour) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::egl_surfaceless);
   Renderer renderer(*ctx);
