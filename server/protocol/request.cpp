@@ -76,27 +76,6 @@ constexpr std::array<Choice<Reflection>, 2> kReflections{
     {{"blinn-phong", Reflection::blinn_phong}, {"phong", Reflection::phong}}};
 constexpr std::array<Choice<int>, 1> kBackends{{{"reference", 0}}};
 
-/// A material texture needs texture coordinates: a warning for each request object (and
-/// material) whose mesh has none.
-void warn_untextured_meshes(Request& r) {
-  const Scene& s = r.scene;
-  std::vector<std::string> said;
-  for (std::size_t k = 0; k < s.objects.size(); ++k) {
-    const Object& o = s.objects[k];
-    const Material* m = s.material(o.material);
-    if (m == nullptr || m->diffuse_texture.empty() || has_texcoords(o.mesh)) continue;
-    // A glTF object's primitives share its pointer: one warning for all of them.
-    std::string warning = pointer_append("/objects", r.object_sources[k]) + ": material " +
-                          in_quotes(o.material) + " has the texture " +
-                          in_quotes(m->diffuse_texture) +
-                          ", but the object's mesh has no texture coordinates (\"texcoords\"), "
-                          "so the texture is not applied";
-    if (std::find(said.begin(), said.end(), warning) != said.end()) continue;
-    said.push_back(warning);
-    r.warnings.push_back(std::move(warning));
-  }
-}
-
 Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
               const ParseContext& context) {
   const Fields in(Field{&j, ""}, kRequestFields);
@@ -245,7 +224,6 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
              " (the server's --max-triangles)",
          "/objects");
   }
-  warn_untextured_meshes(r);
 
   if (auto v = in["output"]) r.output = parse_output(v);
   if (auto v = in["backend"]) {

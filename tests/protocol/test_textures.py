@@ -61,8 +61,9 @@ def test_a_texture_that_cannot_apply_is_said_in_the_warnings(serve):
     r = s.call(textured("sphere", {"blob": 0}, [png(2, 2)], untextured))
     assert r.ok, r.header
     assert r.header["warnings"][0] == (
-        '/objects/0: material "wall" has the texture "brick", but the object\'s mesh has no '
-        'texture coordinates ("texcoords"), so the texture is not applied')
+        'object 0 has material "wall" with the diffuse texture "brick", but its mesh has no '
+        'texture coordinates: the texture is sampled at (0, 0) (after its transform), one '
+        'colour for the whole object; give the mesh "texcoords"')
 
 
 def test_broken_pngs_get_image_decode_and_the_worker_goes_on(serve):

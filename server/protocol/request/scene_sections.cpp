@@ -464,11 +464,6 @@ Object parse_object(const Field& f, const Scene& scene) {
   return o;
 }
 
-bool has_texcoords(const MeshSource& mesh) {
-  const auto* m = std::get_if<InlineMesh>(&mesh);
-  return m != nullptr && !m->texcoords.empty();
-}
-
 namespace {
 
 void parse_space(const Field& f, const Scene& scene, Light& light) {

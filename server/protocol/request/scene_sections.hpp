@@ -73,10 +73,6 @@ std::string material_name(const Field& f, const Scene& scene);
 /// One entry of "objects" whose mesh is not a glTF asset.
 Object parse_object(const Field& f, const Scene& scene);
 
-/// Whether the mesh brings texture coordinates (an inline mesh's "texcoords"; the built-in
-/// primitives have none).
-bool has_texcoords(const MeshSource& mesh);
-
 /// A light; fields absent from the request keep `l`'s values (the defaults, or an imported
 /// glTF light's). Its "space" may name an object of `scene`.
 Light parse_light(const Field& f, const Scene& scene, Light l = {});

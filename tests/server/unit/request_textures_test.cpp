@@ -448,26 +448,11 @@ TEST(RequestTextures, WarningsForTexturesThatCannotApply) {
   EXPECT_EQ(r.warnings,
             (std::vector<std::string>{"/materials/plain/texture_transform: the material has no "
                                       "texture, so its transform does nothing"}));
-  // A textured material on meshes without texture coordinates: once per request object.
+  // A textured material on a mesh without texture coordinates is the renderer's warning
+  // (it samples (0, 0)); parsing says nothing of it.
   j = textured_request();
   j["objects"][0]["mesh"].erase("texcoords");
-  j["objects"].push_back({{"name", "ball"}, {"material", "wall"}});
-  j["objects"].push_back({{"material", "wall"}, {"mesh", {{"primitive", "cube"}}}});
-  r = parse_ok(j, blobs);
-  EXPECT_EQ(r.warnings,
-            (std::vector<std::string>{
-                "/objects/0: material \"wall\" has the texture \"brick\", but the object's mesh "
-                "has no texture coordinates (\"texcoords\"), so the texture is not applied",
-                "/objects/1: material \"wall\" has the texture \"brick\", but the object's mesh "
-                "has no texture coordinates (\"texcoords\"), so the texture is not applied",
-                "/objects/2: material \"wall\" has the texture \"brick\", but the object's mesh "
-                "has no texture coordinates (\"texcoords\"), so the texture is not applied"}));
-  // The default material, textured by the request, reaches the default object.
-  r = parse_ok({{"textures", {{"brick", {{"blob", 0}}}}},
-                {"materials", {{"default", {{"texture", "brick"}}}}}},
-               blobs);
-  ASSERT_EQ(r.warnings.size(), 1u);
-  EXPECT_EQ(r.warnings[0].rfind("/objects/0: material \"default\" has the texture", 0), 0u);
+  EXPECT_TRUE(parse_ok(j, blobs).warnings.empty());
 }
 
 // ---- inline meshes -------------------------------------------------------------------
