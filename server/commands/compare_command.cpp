@@ -264,6 +264,7 @@ int run_compare(std::span<char*> arguments) {
                 out.reference.profile.c_str());
   }
   nlohmann::ordered_json extra = {{"warnings", out.candidate.warnings}};
+  add_interface(extra, out.candidate.interfaces);
   return finish(out.metrics, request->compare->tolerance, json, quiet, extra);
 }
 

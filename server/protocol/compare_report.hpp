@@ -24,9 +24,9 @@ nlohmann::ordered_json metrics_json(const CompareResult& result);
 nlohmann::ordered_json tolerance_json(const CompareOptions& options);
 
 /// A compare's reply body (reply.hpp): the candidate's render fields (width, height,
-/// backend, profile, warnings, as for a render), then {"verdict", "metrics", "tolerance"};
-/// the images are "image" (the candidate), then "heatmap" and "reference" when the outcome
-/// has them.
+/// backend, profile, warnings, interface, as for a render), then {"verdict", "metrics",
+/// "tolerance"}; the images are "image" (the candidate), then "heatmap" and "reference" when the
+/// outcome has them.
 ReplyBody compare_reply_body(const CompareOutcome& outcome, const CompareOptions& tolerance);
 
 /// A few lines for a terminal, ending with the verdict in capitals.

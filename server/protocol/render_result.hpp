@@ -1,6 +1,7 @@
 // What a render or a compare produced, as the replies carry it: the PNG bytes, the image's
-// size, the renderer's statistics and warnings. Plain data, filled by the service
-// (service/render_service.hpp) and encoded by protocol/reply.hpp and protocol/compare_report.hpp.
+// size, the renderer's statistics, its warnings and the shader interfaces it bound. Plain
+// data, filled by the service (service/render_service.hpp) and encoded by protocol/reply.hpp
+// and protocol/compare_report.hpp.
 #pragma once
 
 #include <cstdint>
@@ -20,6 +21,8 @@ struct RenderResult {
   std::string backend;                ///< the backend that served, or "reference"
   std::string profile;                ///< "core" or "compatibility"; "" for the reference renderer
   std::vector<std::string> warnings;  ///< RenderOutput::warnings
+  /// RenderOutput::interfaces: the reply's "interface" (empty: built-in draws only).
+  std::vector<std::string> interfaces;
 };
 
 /// The outcome of "op": "compare".

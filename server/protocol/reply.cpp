@@ -106,11 +106,17 @@ Reply error_reply(const ojson& id, const ReplyError& error) {
   return header_only(error_header(id, error));
 }
 
+void add_interface(ojson& fields, const std::vector<std::string>& interfaces) {
+  if (interfaces.size() == 1) fields["interface"] = interfaces.front();
+  if (interfaces.size() > 1) fields["interface"] = interfaces;
+}
+
 ReplyBody render_reply_body(const RenderResult& r) {
   ReplyBody body;
   body.fields = {{"width", r.width}, {"height", r.height}, {"backend", r.backend}};
   if (!r.profile.empty()) body.fields["profile"] = r.profile;
   if (!r.warnings.empty()) body.fields["warnings"] = r.warnings;
+  add_interface(body.fields, r.interfaces);
   body.images.push_back({"image", std::string(r.png.begin(), r.png.end())});
   return body;
 }

@@ -113,8 +113,13 @@ struct ReplyBody {
   std::vector<ReplyImage> images;
 };
 
+/// Sets "interface" (RenderResult::interfaces): the one name, or the list of them; nothing
+/// when there are none (built-in draws only).
+void add_interface(ReplyJson& fields, const std::vector<std::string>& interfaces);
+
 /// A render's body: {"width", "height", "backend", "profile" (when any), "warnings" (when
-/// any)} and the image.
+/// any), "interface" (custom shaders only: a name, or a list when the objects' programs
+/// differ)} and the image.
 ReplyBody render_reply_body(const RenderResult& result);
 
 /// A render's or a compare's success reply. `result` is the worker's result header: its

@@ -138,6 +138,7 @@ Result<const Image*> RenderService::draw(const Scene& scene, const std::string& 
   if (auto s = renderer.value()->render(scene, out); !s) return s.error();
   result.stats = out.stats;
   result.warnings = std::move(out.warnings);
+  result.interfaces = std::move(out.interfaces);
   result.backend = std::string(to_string(current_->backend()));
   return &out.image;
 }

@@ -16,6 +16,8 @@ shadepipe_pytest(protocol_transcripts protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_
 shadepipe_pytest(protocol_sockets protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_sockets.py)
 shadepipe_pytest(protocol_gltf protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_gltf.py)
 shadepipe_pytest(protocol_shader_cache protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_shader_cache.py)
+shadepipe_pytest(protocol_shader_presets protocol
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_shader_presets.py)
 shadepipe_pytest(protocol_inline_lighting protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_inline_lighting.py)
 shadepipe_pytest(protocol_cull_hidden protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_cull_hidden.py)

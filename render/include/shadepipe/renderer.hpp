@@ -103,6 +103,11 @@ struct RenderOutput {
   /// Things a caller should know that did not stop the render, once each: uniforms of a
   /// custom program that nothing set, attributes nothing feeds, compile warnings.
   std::vector<std::string> warnings;
+  /// The interfaces the render's custom programs were bound through, detected from what
+  /// each declares (api/SHADERS.md): "lecture", "modern", "angel", "learnopengl", or "none"
+  /// for a program that declares no name of any; each once, in that order. Empty when every
+  /// object was drawn with the built-in model.
+  std::vector<std::string> interfaces;
 };
 
 class Renderer {

@@ -2,6 +2,9 @@
 // custom_interface.hpp and api/SHADERS.md (which this file must match name for name).
 #include "program/custom_interface.hpp"
 
+#include "program/interface_values.hpp"
+#include "program/preset_interfaces.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -55,87 +58,6 @@ constexpr std::array kTypes{
     GlslType{GL_DOUBLE_MAT4x2, "dmat4x2", 'd', 4, 2},
     GlslType{GL_DOUBLE_MAT4x3, "dmat4x3", 'd', 4, 3},
 };
-
-bool is_float_vec(const GlslType& t, int n) {
-  return (t.base == 'f' || t.base == 'd') && !t.is_matrix() && t.rows == n;
-}
-bool is_float_mat(const GlslType& t, int n) {
-  return (t.base == 'f' || t.base == 'd') && t.columns == n && t.rows == n;
-}
-
-void push(std::vector<double>& out, const glm::dvec3& v) {
-  out.insert(out.end(), {v.x, v.y, v.z});
-}
-void push(std::vector<double>& out, const glm::dvec4& v) {
-  out.insert(out.end(), {v.x, v.y, v.z, v.w});
-}
-
-/// Appends a mat4 as the declared mat4 or (upper left) mat3.
-bool push_matrix(std::vector<double>& out, const GlslType& t, const glm::dmat4& m) {
-  const int n = is_float_mat(t, 4) ? 4 : is_float_mat(t, 3) ? 3 : 0;
-  if (n == 0) return false;
-  for (int c = 0; c < n; ++c)
-    for (int r = 0; r < n; ++r) out.push_back(m[c][r]);
-  return true;
-}
-bool push_matrix(std::vector<double>& out, const GlslType& t, const glm::dmat3& m) {
-  glm::dmat4 m4(m);
-  m4[3][3] = 1.0;
-  return push_matrix(out, t, m4);
-}
-
-/// An RGB colour as vec3, or vec4 with `alpha`.
-bool push_colour(std::vector<double>& out, const GlslType& t, const glm::dvec3& c, double alpha) {
-  if (is_float_vec(t, 3)) {
-    push(out, c);
-    return true;
-  }
-  if (is_float_vec(t, 4)) {
-    push(out, glm::dvec4(c, alpha));
-    return true;
-  }
-  return false;
-}
-
-/// A homogeneous position as vec4, or its xyz as vec3.
-bool push_position(std::vector<double>& out, const GlslType& t, const glm::dvec4& p) {
-  if (is_float_vec(t, 4)) {
-    push(out, p);
-    return true;
-  }
-  if (is_float_vec(t, 3)) {
-    push(out, glm::dvec3(p));
-    return true;
-  }
-  return false;
-}
-
-bool push_scalar(std::vector<double>& out, const GlslType& t, double v) {
-  if ((t.base == 'f' || t.base == 'd' || t.base == 'i' || t.base == 'u') && t.components() == 1) {
-    out.push_back(v);
-    return true;
-  }
-  return false;
-}
-
-/// The light's position in world space, homogeneous: w = 1 a point, w = 0 the unit direction
-/// towards the light. Lights given in view or object space are carried into world space.
-glm::dvec4 world_position(const DrawInputs& d, std::size_t i) {
-  const Light& l = d.scene->lights[i];
-  if (l.space == LightSpace::world)
-    return l.position.w == 0.0 ? glm::dvec4(glm::normalize(glm::dvec3(l.position)), 0.0)
-                               : l.position;
-  const EyeLight& e = d.frame->lights[i];
-  const glm::dmat4 inverse_view = glm::inverse(d.frame->view);
-  if (e.kind == LightKind::parallel)
-    return glm::dvec4(glm::normalize(glm::dmat3(inverse_view) * e.direction), 0.0);
-  return inverse_view * glm::dvec4(e.position, 1.0);
-}
-
-glm::dvec4 eye_position(const DrawInputs& d, std::size_t i) {
-  const EyeLight& e = d.frame->lights[i];
-  return e.kind == LightKind::parallel ? glm::dvec4(e.direction, 0.0) : glm::dvec4(e.position, 1.0);
-}
 
 /// Splits "uLights[3].position" into 3 and "position"; "uLight.position" into 0 and
 /// "position". False for anything else.
@@ -222,13 +144,7 @@ bool single_value(std::string_view name, const GlslType& t, const DrawInputs& d,
   if (name == "uModelView") return push_matrix(out, t, o.model_view);
   if (name == "uModelViewProjection")
     return push_matrix(out, t, d.frame->projection * o.model_view);
-  if (name == "uNormalMatrix") {
-    const glm::dmat3 mv(o.model_view);
-    const double det = glm::determinant(mv);
-    // The inverse transpose where it exists; the cofactor matrix (same directions) where not.
-    return push_matrix(out, t,
-                       std::abs(det) > 1e-300 ? glm::transpose(glm::inverse(mv)) : o.normal_matrix);
-  }
+  if (name == "uNormalMatrix") return push_matrix(out, t, normal_matrix_of(o));
   if (name == "uCameraPosition") return push_position(out, t, glm::dvec4(d.scene->camera.eye, 1.0));
   if (name == "uViewportSize") {
     if (!is_float_vec(t, 2)) return false;
@@ -322,6 +238,7 @@ int light_capacity(const std::vector<DeclaredUniform>& uniforms) {
     }
     for (std::string_view n : kLectureLightNames)
       if (u.name == n) capacity = std::max(capacity, u.size);
+    if (preset_takes_light_zero(u.name)) capacity = std::max(capacity, 1);
   }
   return capacity;
 }
@@ -330,10 +247,11 @@ std::optional<InterfaceValue> interface_value(const DeclaredUniform& u, const Dr
                                               int capacity, std::string& problem) {
   problem.clear();
   const std::size_t lights = d.scene->lights.size();
-  const auto mismatch = [&]() -> std::optional<InterfaceValue> {
-    problem = "uniform \"" + u.name + "\" is declared " + std::string(u.type.name) +
-              (u.array ? "[" + std::to_string(u.size) + "]" : "") +
-              ", but the interface binds it as " + expected_types(u.name) + "; it is left unset";
+  const auto mismatch = [&](std::string_view expected = {}) -> std::optional<InterfaceValue> {
+    problem =
+        "uniform \"" + u.name + "\" is declared " + std::string(u.type.name) +
+        (u.array ? "[" + std::to_string(u.size) + "]" : "") + ", but the interface binds it as " +
+        (expected.empty() ? expected_types(u.name) : std::string(expected)) + "; it is left unset";
     return std::nullopt;
   };
   InterfaceValue v;
@@ -349,12 +267,8 @@ std::optional<InterfaceValue> interface_value(const DeclaredUniform& u, const Dr
       v.elements = u.size;
       for (int i = 0; i < u.size; ++i) {
         const std::size_t li = static_cast<std::size_t>(i);
-        glm::dvec3 axis(0.0);
-        if (li < lights && d.scene->lights[li].spot)
-          axis = glm::normalize(glm::dmat3(glm::inverse(d.frame->view)) *
-                                d.frame->lights[li].direction);
-        if (!is_float_vec(u.type, 3)) return mismatch();
-        push(v.values, axis);
+        if (!push_vec3(v.values, u.type, li < lights ? world_spot_axis(d, li) : glm::dvec3(0.0)))
+          return mismatch();
       }
       return v;
     }
@@ -381,6 +295,10 @@ std::optional<InterfaceValue> interface_value(const DeclaredUniform& u, const Dr
     if (!modern_light(member, u.type, d, static_cast<std::size_t>(index), v.values))
       return mismatch();
     return v;
+  }
+  if (PresetValue preset = preset_value(u, d); preset.known) {
+    if (preset.value) return preset.value;
+    return mismatch(preset.expected);
   }
   bool known = false;
   if (single_value(u.name, u.type, d, v.values, known)) {

@@ -1,8 +1,9 @@
 // The interface a custom program is bound through (api/SHADERS.md), without GL calls: the
 // table of GLSL uniform types, the values the documented names take for one draw (the
-// lecture's names and the modern set), and the check of a request's uniform value against a
-// declared type. The renderer asks the linked program what it declares and fills in what
-// this file computes, so that this part is unit-tested without a context.
+// lecture's names and the modern set here; Angel's and LearnOpenGL's presets in
+// preset_interfaces.hpp), and the check of a request's uniform value against a declared type. The
+// renderer asks the linked program what it declares and fills in what this file computes, so that
+// this part is unit-tested without a context.
 #pragma once
 
 #include <GL/glcorearb.h>
@@ -61,7 +62,8 @@ TrsMatrices decompose_model(const glm::dmat4& model);
 
 /// How many lights the program's light interface can take: the largest light index it
 /// declares plus one (uLights[i]..., or the array length of light_position and friends);
-/// 1 for the non-array lecture names or a single uLight struct; 0 when it declares none.
+/// 1 for the non-array lecture names, a single uLight struct or the presets' single-light
+/// names; 0 when it declares none. (LearnOpenGL's lights by type: typed_light_room.)
 int light_capacity(const std::vector<DeclaredUniform>& uniforms);
 
 /// The value of a documented interface name for this draw: `values` holds `elements`

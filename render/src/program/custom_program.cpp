@@ -8,8 +8,12 @@
 #include <shadepipe/shader_diagnostics.hpp>
 
 #include <algorithm>
+#include <array>
 #include <memory>
 #include <set>
+
+#include "program/glsl_syntax.hpp"
+#include "program/name_distance.hpp"
 
 namespace shadepipe::detail {
 
@@ -23,7 +27,29 @@ std::string located(const ShaderDiagnostic& d) {
   return where + d.message;
 }
 
-Error compile_failure(const std::string& stage, const std::string& log, std::string path) {
+/// "a", "a and b", "a, b and c".
+std::string listed(const std::vector<std::string>& items) {
+  std::string out;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    if (i > 0) out += i + 1 == items.size() ? " and " : ", ";
+    out += items[i];
+  }
+  return out;
+}
+
+/// What a failing stage without a #version line is told first: that the line is missing and
+/// which version its syntax needs. "" for a source with the line.
+std::string missing_version(const std::string& stage, const std::string& source) {
+  if (source.empty() || glsl_version(source).explicit_directive) return {};
+  const SyntaxVersion v = syntax_version(source, stage == "fragment");
+  std::string hint = "it has no #version line, so it is compiled as GLSL 1.10";
+  if (v.number == 110 && !v.es) return hint + ", and nothing in its syntax needs a newer one; ";
+  return hint + ", but its syntax needs " + v.directive() + " or newer (" + listed(v.reasons) +
+         "); ";
+}
+
+Error compile_failure(const std::string& stage, const std::string& log, std::string path,
+                      const std::string& source = {}) {
   auto failure = std::make_shared<ShaderFailure>();
   failure->stage = stage;
   failure->log = log;
@@ -38,7 +64,9 @@ Error compile_failure(const std::string& stage, const std::string& log, std::str
   if (first.empty() && !failure->errors.empty()) first = located(failure->errors.front());
   const std::string what =
       stage == "link" ? "the program does not link" : "the " + stage + " shader does not compile";
-  Error e = make_error(ErrorCode::shader_compile, what + (first.empty() ? "" : ": " + first),
+  const std::string hint = missing_version(stage, source);
+  if (!hint.empty() && first.empty()) first = "the driver gives no message";
+  Error e = make_error(ErrorCode::shader_compile, what + (first.empty() ? "" : ": " + hint + first),
                        std::move(path));
   e.shader = std::move(failure);
   return e;
@@ -198,6 +226,121 @@ void append_lines(const std::string& text, std::vector<std::string>& out) {
   }
 }
 
+constexpr std::array kSemantics{VertexSemantic::position, VertexSemantic::normal,
+                                VertexSemantic::color, VertexSemantic::texcoord};
+constexpr std::array kSemanticKeys{"position", "normal", "color", "texcoord"};
+constexpr std::array kSemanticFeeds{
+    "the mesh's object-space positions", "the mesh's object-space normals",
+    "the mesh's vertex colours (glTF COLOR_0, an inline mesh's \"colors\")",
+    "the mesh's texture coordinates (glTF TEXCOORD_0, an inline mesh's \"texcoords\")"};
+
+/// The names a semantic may be fed through, in the order they are tried: the request's
+/// alone, else the default and the presets' (less any the request gives another semantic).
+std::vector<std::string> attribute_choices(const CustomShaders& s, VertexSemantic semantic) {
+  if (auto it = s.attributes.find(semantic); it != s.attributes.end()) return {it->second};
+  std::vector<std::string> out;
+  for (const AttributeName& a : attribute_names(semantic)) {
+    bool elsewhere = false;
+    for (const auto& [other, name] : s.attributes) elsewhere = elsewhere || name == a.name;
+    if (!elsewhere) out.emplace_back(a.name);
+  }
+  return out;
+}
+
+/// The name bound to each semantic's location before linking: the first choice the vertex
+/// source declares as an input, else the first choice ("" when there is none).
+std::array<std::string, 4> bound_attribute_names(const CustomShaders& s,
+                                                 const std::string& vertex) {
+  const std::vector<std::string> inputs = declared_vertex_inputs(vertex);
+  std::array<std::string, 4> out;
+  for (std::size_t k = 0; k < kSemantics.size(); ++k) {
+    const std::vector<std::string> choices = attribute_choices(s, kSemantics[k]);
+    if (choices.empty()) continue;
+    out[k] = choices.front();
+    for (const std::string& c : choices) {
+      if (std::find(inputs.begin(), inputs.end(), c) != inputs.end()) {
+        out[k] = c;
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+/// The semantic an attribute's name suggests (colour, texture coordinates, normal,
+/// position: "col", "tex" or "uv", "norm" or "nrm", "pos" or "vert"), or -1.
+int guessed_semantic(std::string_view name) {
+  std::string n = folded_name(name);
+  for (std::size_t at = n.find("vertex"); at != std::string::npos; at = n.find("vertex", at))
+    n.replace(at, 6, "vert");  // "vertex" holds "tex" but says position
+  const auto has = [&](const char* part) { return n.find(part) != std::string::npos; };
+  if (has("col")) return 2;
+  if (has("tex") || has("uv")) return 3;
+  if (has("norm") || has("nrm")) return 1;
+  if (has("pos") || has("vert")) return 0;
+  return -1;
+}
+
+/// The warning for an active attribute no semantic is fed through.
+std::string unfed_warning(const std::string& name, const std::array<std::string, 4>& fed,
+                          const std::array<GLint, 4>& locations) {
+  std::string w = "attribute \"" + name + "\" is not fed and reads a constant (0, 0, 0, 1); ";
+  std::vector<std::string> known(fed.begin(), fed.end());
+  for (VertexSemantic s : kSemantics)
+    for (const AttributeName& a : attribute_names(s)) known.emplace_back(a.name);
+  if (auto miss = nearest_miss(name, known)) w += "did you mean \"" + *miss + "\"? Or ";
+  const int k = guessed_semantic(name);
+  if (k < 0) {
+    std::vector<std::string> feeds;
+    const char* what[] = {"positions", "normals", "vertex colours", "texture coordinates"};
+    for (std::size_t i = 0; i < fed.size(); ++i)
+      feeds.push_back(std::string(what[i]) + " to \"" + fed[i] + "\"");
+    return w + "shadepipe feeds " + listed(feeds) + "; \"attributes\" renames them";
+  }
+  const std::size_t i = static_cast<std::size_t>(k);
+  w += "\"attributes\": {\"" + std::string(kSemanticKeys[i]) + "\": \"" + name + "\"} feeds it " +
+       kSemanticFeeds[i];
+  if (locations[i] >= 0) w += " (now fed to \"" + fed[i] + "\")";
+  return w;
+}
+
+/// "the lecture's interface" and the like, for the interface a uniform name belongs to.
+std::string interface_label(std::string_view name) {
+  bool shared = false;
+  const auto owner = uniform_interface(name, &shared);
+  if (shared) return "the lecture's and the modern interface";
+  switch (owner.value_or(Interface::modern)) {
+    case Interface::lecture:
+      return "the lecture's interface";
+    case Interface::modern:
+      return "the modern interface";
+    case Interface::angel:
+      return "Angel's interface";
+    case Interface::learnopengl:
+      return "LearnOpenGL's interface";
+  }
+  return {};
+}
+
+/// The warning for a declared uniform nothing set: why, when a preset leaves it out on
+/// purpose; the interface name it is a near miss of, when it is one.
+std::string unset_warning(const DeclaredUniform& u) {
+  const std::string head =
+      "uniform \"" + display_name(u) + "\" (" + std::string(u.type.name) + ") is ";
+  if (const std::string_view why = preset_unbound_reason(u.name); !why.empty())
+    return head + "not bound: " + std::string(why) +
+           "; it keeps its initial value unless \"uniforms\" gives it";
+  std::string w = head + "declared but nothing sets it: it keeps its initial value; ";
+  const std::string plain = without_indices(u.name);
+  const auto miss = u.type.base == 'o' || uniform_interface(u.name)
+                        ? std::nullopt
+                        : nearest_miss(plain, interface_uniform_names());
+  if (!miss) return w + "give it in \"uniforms\" or use a name of the documented interface";
+  const std::string suggestion = with_indices(*miss, u.name);
+  return w + "did you mean \"" + suggestion + "\" (" + interface_label(suggestion) +
+         ")? Names are bound only as written";
+}
+
 }  // namespace
 
 Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShaders& shaders,
@@ -206,12 +349,14 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
   CustomProgram out;
   const std::string vertex = capped(shaders.vertex, newest_glsl, "vertex", out.warnings);
   const std::string fragment = capped(shaders.fragment, newest_glsl, "fragment", out.warnings);
-  const std::string position_name = shaders.attribute(VertexSemantic::position);
-  const std::string normal_name = shaders.attribute(VertexSemantic::normal);
+  const std::array<std::string, 4> bound = bound_attribute_names(shaders, vertex);
   // Warnings from here on are the driver's: what a cached binary has to say again.
   const std::size_t first_driver_warning = out.warnings.size();
-  const std::string_view key[] = {"custom", vertex, fragment, position_name, normal_name};
-  const AttributeBinding attributes[] = {{0, position_name.c_str()}, {1, normal_name.c_str()}};
+  const std::string_view key[] = {"custom", vertex,   fragment, bound[0],
+                                  bound[1], bound[2], bound[3]};
+  std::vector<AttributeBinding> attributes;
+  for (std::size_t k = 0; k < bound.size(); ++k)
+    if (!bound[k].empty()) attributes.push_back({static_cast<GLuint>(k), bound[k].c_str()});
   // Linked from source: the driver's warnings, which are also what a cache hit reports.
   const BuildNotes driver_warnings = [&](const BuildLogs& logs) {
     collect_warnings("vertex shader", logs.vertex, out.warnings);
@@ -224,9 +369,10 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
   if (built->failed) {
     switch (*built->failed) {
       case BuildStep::vertex:
-        return compile_failure("vertex", built->logs.vertex, shaders.path + "/vertex");
+        return compile_failure("vertex", built->logs.vertex, shaders.path + "/vertex", vertex);
       case BuildStep::fragment:
-        return compile_failure("fragment", built->logs.fragment, shaders.path + "/fragment");
+        return compile_failure("fragment", built->logs.fragment, shaders.path + "/fragment",
+                               fragment);
       case BuildStep::link:
         return compile_failure("link", built->logs.link, shaders.path);
     }
@@ -235,30 +381,50 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
   if (use.hit) append_lines(built->notes, out.warnings);
   const GLuint p = out.program.get();
 
-  // Attributes: the two the renderer feeds, and a warning for any other.
+  // Attributes: the four semantics the renderer feeds, and a warning for any other.
+  std::array<std::string, 4> fed = bound;
+  std::array<GLint, 4> locations{-1, -1, -1, -1};
+  std::vector<Interface> attribute_interfaces;
+  for (std::size_t k = 0; k < kSemantics.size(); ++k) {
+    for (const std::string& c : attribute_choices(shaders, kSemantics[k])) {
+      locations[k] = gl.GetAttribLocation(p, c.c_str());
+      if (locations[k] < 0) continue;
+      fed[k] = c;
+      for (const AttributeName& a : attribute_names(kSemantics[k]))
+        if (a.name == c && a.preset) attribute_interfaces.push_back(*a.preset);
+      break;
+    }
+  }
+  out.position = locations[0];
+  out.normal = locations[1];
+  out.color = locations[2];
+  out.texcoord = locations[3];
   GLint count = 0, max_length = 0;
   gl.GetProgramiv(p, GL_ACTIVE_ATTRIBUTES, &count);
   gl.GetProgramiv(p, GL_ACTIVE_ATTRIBUTE_MAX_LENGTH, &max_length);
   std::vector<char> name(static_cast<std::size_t>(std::max(max_length, 1)) + 1);
+  std::vector<std::string> active;
   for (GLint i = 0; i < count; ++i) {
     GLint size = 0;
     GLenum type = 0;
     gl.GetActiveAttrib(p, static_cast<GLuint>(i), static_cast<GLsizei>(name.size()), nullptr, &size,
                        &type, name.data());
     const std::string n = name.data();
-    if (n.starts_with("gl_") || n == position_name || n == normal_name) continue;
-    out.warnings.push_back("attribute \"" + n +
-                           "\" is not fed and reads a constant (0, 0, 0, 1); shadepipe feeds "
-                           "\"" +
-                           position_name + "\" (position) and \"" + normal_name +
-                           "\" (normal): rename them with \"attributes\", e.g. {\"position\": \"" +
-                           n + "\"}");
+    if (n.starts_with("gl_")) continue;
+    active.push_back(n);
+    bool is_fed = false;
+    for (std::size_t k = 0; k < fed.size(); ++k)
+      is_fed = is_fed || (locations[k] >= 0 && n == fed[k]);
+    if (!is_fed) out.warnings.push_back(unfed_warning(n, fed, locations));
   }
-  out.position = gl.GetAttribLocation(p, position_name.c_str());
-  out.normal = gl.GetAttribLocation(p, normal_name.c_str());
-  if (out.position < 0)
-    out.warnings.push_back("the program declares no position attribute \"" + position_name +
-                           "\": no vertex positions reach it");
+  if (out.position < 0) {
+    std::string w = "the program declares no position attribute \"" + fed[0] + "\"";
+    if (!shaders.attributes.contains(VertexSemantic::position))
+      w += " (nor Angel's \"vPosition\" or LearnOpenGL's \"aPos\")";
+    w += ": no vertex positions reach it";
+    if (auto miss = nearest_miss(fed[0], active)) w += "; did you mean \"" + *miss + "\"?";
+    out.warnings.push_back(std::move(w));
+  }
 
   // Uniforms: every active one outside a block.
   gl.GetProgramiv(p, GL_ACTIVE_UNIFORMS, &count);
@@ -306,6 +472,8 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
     out.uniforms.push_back(std::move(slot));
   }
   out.light_capacity = light_capacity(declared);
+  out.typed_lights = typed_light_room(declared);
+  out.interfaces = detect_interfaces(declared, attribute_interfaces);
   if (std::string e = gl::drain_errors(gl); !e.empty())
     return make_error(ErrorCode::gl_error, "introspecting the program raised " + e, shaders.path);
   return out;
@@ -364,9 +532,7 @@ Status bind_custom_uniforms(const gl::Api& gl, CustomProgram& program, const Cus
     if (!problem.empty())
       warnings.push_back(problem);
     else if (std::find(set.begin(), set.end(), true) == set.end())
-      warnings.push_back("uniform \"" + display_name(u) + "\" (" + std::string(u.type.name) +
-                         ") is declared but nothing sets it: it keeps its initial value; give "
-                         "it in \"uniforms\" or use a name of the documented interface");
+      warnings.push_back(unset_warning(u));
     // Whatever is still unset goes back to its initial value.
     for (std::size_t e = 0; e < set.size(); ++e) {
       if (set[e] || !slot.dirty[e]) continue;
@@ -374,18 +540,20 @@ Status bind_custom_uniforms(const gl::Api& gl, CustomProgram& program, const Cus
       slot.dirty[e] = false;
     }
   }
-  for (const auto& [name, value] : shaders.uniforms)
-    if (!used.contains(name))
-      warnings.push_back("uniform \"" + name +
-                         "\" in the request is not an active uniform of the program (not "
-                         "declared, or unused and optimised away); it is ignored");
-  if (program.light_capacity > 0 &&
-      draw.scene->lights.size() > static_cast<std::size_t>(program.light_capacity)) {
-    warnings.push_back("the program takes " + std::to_string(program.light_capacity) +
-                       (program.light_capacity == 1 ? " light" : " lights") +
-                       " but the scene has " + std::to_string(draw.scene->lights.size()) +
-                       "; the rest are left out");
+  std::vector<std::string> declared;  // the candidates of near misses, when there are any
+  for (const auto& [name, value] : shaders.uniforms) {
+    if (used.contains(name)) continue;
+    if (declared.empty())
+      for (const UniformSlot& slot : program.uniforms) declared.push_back(slot.decl.name);
+    std::string w = "uniform \"" + name +
+                    "\" in the request is not an active uniform of the program (not declared, or "
+                    "unused and optimised away); it is ignored";
+    if (auto miss = nearest_miss(name, declared)) w += "; did you mean \"" + *miss + "\"?";
+    warnings.push_back(std::move(w));
   }
+  if (std::string w = lights_left_out(program.light_capacity, program.typed_lights, *draw.frame);
+      !w.empty())
+    warnings.push_back(std::move(w));
   return Ok{};
 }
 

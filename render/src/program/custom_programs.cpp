@@ -17,10 +17,13 @@ std::string custom_key(const CustomShaders& s) {
   std::string key = s.vertex;
   key += '\0';
   key += s.fragment;
-  key += '\0';
-  key += s.attribute(VertexSemantic::position);
-  key += '\0';
-  key += s.attribute(VertexSemantic::normal);
+  // The request's attribute names, not the defaults: a name the request gives is the only
+  // one tried, a default leaves the presets' names to be tried after it.
+  for (const auto& [semantic, name] : s.attributes) {
+    key += '\0';
+    key += std::to_string(static_cast<int>(semantic));
+    key += name;
+  }
   return key;
 }
 

@@ -1,6 +1,6 @@
 // The custom programs a renderer keeps, by everything that changes what is compiled or
-// linked (both sources and the attribute names). A grader sends many different programs,
-// so they are bounded: past the bound the whole set is dropped and rebuilt on demand, the
+// linked (both sources and the attribute names the request gives). A grader sends many different
+// programs, so they are bounded: past the bound the whole set is dropped and rebuilt on demand, the
 // binary cache (program_cache.hpp) making that cheap across processes.
 #pragma once
 

@@ -84,7 +84,8 @@ struct Renderer::Impl {
   detail::MeshCache meshes;
   detail::RenderTarget target;
   GLuint current_program = 0;
-  std::vector<std::string> warnings;  ///< of the render in progress
+  std::vector<std::string> warnings;    ///< of the render in progress
+  std::vector<std::string> interfaces;  ///< of the render in progress (RenderOutput)
 
   Impl(Context& c, const RendererOptions& options)
       : context(&c),
@@ -192,6 +193,7 @@ struct Renderer::Impl {
     detail::GpuMesh& g = *mesh.value();
     use_program(p.program.get());
     warnings.insert(warnings.end(), p.warnings.begin(), p.warnings.end());
+    detail::add_interface_names(interfaces, p.interfaces);
     const detail::DrawInputs inputs{&scene, &frame, &o};
     if (auto s = detail::bind_custom_uniforms(gl, p, shaders, inputs, warnings); !s)
       return s.error();
@@ -281,8 +283,10 @@ struct Renderer::Impl {
   Status render(const Scene& scene, const RenderOptions& options, RenderOutput& out) {
     out.stats = RenderStats{};
     out.warnings.clear();
+    out.interfaces.clear();
     RenderStats& stats = out.stats;
     warnings.clear();
+    interfaces.clear();
     if (std::string w = binary_cache.take_setup_warning(); !w.empty()) warnings.push_back(w);
     const detail::Stopwatch t_scene;
     auto frame = detail::prepare_frame(scene);
@@ -345,6 +349,8 @@ struct Renderer::Impl {
     for (std::string& warning : warnings)
       if (seen.insert(warning).second) out.warnings.push_back(std::move(warning));
     warnings.clear();
+    out.interfaces = std::move(interfaces);
+    interfaces.clear();
     return Ok{};
   }
 };

@@ -31,7 +31,9 @@ using nlohmann::json;
 using namespace std::string_view_literals;
 
 constexpr std::array kShaderFields{"vertex"sv, "fragment"sv, "uniforms"sv, "attributes"sv};
-constexpr std::array kAttributeFields{"position"sv, "normal"sv};
+constexpr std::array kAttributeFields{"position"sv, "normal"sv, "color"sv, "texcoord"sv};
+constexpr std::array kSemantics{VertexSemantic::position, VertexSemantic::normal,
+                                VertexSemantic::color, VertexSemantic::texcoord};
 
 /// Segments "name", "name[3]", joined by "."; each name a GLSL identifier.
 bool valid_uniform_name(std::string_view s) {
@@ -158,12 +160,16 @@ CustomShaders parse_shaders(const Field& f, std::size_t max_shader_bytes) {
       if (!valid_uniform_name(n) || n.find_first_of(".[") != std::string::npos ||
           n.starts_with("gl_"))
         invalid("\"" + n + "\" at " + q.path + " is not a GLSL attribute name", q.path);
-      s.attributes[semantic == "position" ? VertexSemantic::position : VertexSemantic::normal] = n;
+      for (std::size_t k = 0; k < kAttributeFields.size(); ++k)
+        if (semantic == kAttributeFields[k]) s.attributes[kSemantics[k]] = n;
     }
-    if (s.attribute(VertexSemantic::position) == s.attribute(VertexSemantic::normal))
-      invalid("position and normal cannot both be fed to \"" +
-                  s.attribute(VertexSemantic::position) + "\"",
-              attributes.path);
+    // Every semantic is fed to a name of its own (the defaults included).
+    for (std::size_t a = 0; a < kSemantics.size(); ++a)
+      for (std::size_t b = a + 1; b < kSemantics.size(); ++b)
+        if (s.attribute(kSemantics[a]) == s.attribute(kSemantics[b]))
+          invalid(std::string(kAttributeFields[a]) + " and " + std::string(kAttributeFields[b]) +
+                      " cannot both be fed to \"" + s.attribute(kSemantics[a]) + "\"",
+                  attributes.path);
   }
   return s;
 }

@@ -9,6 +9,7 @@
 #include <shadepipe/compare.hpp>
 #include <shadepipe/shader_diagnostics.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -496,6 +497,286 @@ TEST(CustomShaders, PerObjectShadersMixWithTheBuiltInModel) {
   EXPECT_EQ(right[1], 255);
   const std::uint8_t* left = image.pixel(23, 16);
   EXPECT_GT(left[0], left[1]);  // the built-in red material
+}
+
+// ---- interface presets --------------------------------------------------------------
+
+/// A shader pair of tests/fixtures/shaders/, written in a preset's convention.
+json fixture_program(const std::string& vertex, const std::string& fragment) {
+  const std::string dir = std::string(SHADEPIPE_SOURCE_DIR) + "/tests/fixtures/shaders/";
+  return {{"vertex", read_text(dir + vertex)}, {"fragment", read_text(dir + fragment)}};
+}
+
+/// The default sphere, and a torus moved, turned and scaled (uniformly when `uniform`, for
+/// shaders that turn normals with the model-view matrix itself) seen from elsewhere.
+std::vector<json> preset_scenes(bool uniform) {
+  const json scale = uniform ? json{0.9, 0.9, 0.9} : json{1.2, 0.8, 1.0};
+  return {{{"width", 128}, {"height", 128}},
+          {{"width", 128},
+           {"height", 128},
+           {"camera", {{"eye", {1, 2, 4}}}},
+           {"objects",
+            {{{"mesh", {{"primitive", "torus"}}},
+              {"transform",
+               {{"translate", {0.2, -0.1, 0}},
+                {"rotate", {{"axis", {1, 1, 0}}, {"deg", 35}}},
+                {"scale", scale}}}}}}}};
+}
+
+/// Compares like against_builtin, and checks the candidate's interfaces and warnings.
+CompareResult preset_against_builtin(RenderService& service, json j, const char* interface) {
+  j["op"] = "compare";
+  auto outcome = service.compare(parse(j));
+  EXPECT_TRUE(outcome.ok()) << (outcome.ok() ? "" : outcome.error().message);
+  if (!outcome.ok()) return {};
+  EXPECT_EQ(outcome->candidate.interfaces, std::vector<std::string>{interface});
+  EXPECT_TRUE(outcome->reference.interfaces.empty());
+  EXPECT_EQ(outcome->candidate.warnings, std::vector<std::string>{});
+  return outcome->metrics;
+}
+
+TEST(ShaderPresets, AngelReproducesTheBuiltInModel) {
+  SERVICE_OR_SKIP(service);
+  for (const char* program : {"phong", "gouraud"}) {
+    const bool gouraud = std::string(program) == "gouraud";
+    for (const json& scene : preset_scenes(gouraud)) {
+      SCOPED_TRACE(std::string(program) + " " + scene.dump());
+      json j = scene;
+      j["shaders"] = fixture_program(std::string("angel/") + program + ".vert",
+                                     std::string("angel/") + program + ".frag");
+      if (gouraud) j["shading"] = "gouraud";
+      const CompareResult r = preset_against_builtin(*service, j, "angel");
+      ASSERT_EQ(r.pixels, 128u * 128u);
+      EXPECT_LE(r.max_error, 1.0 / 255.0 + 1e-12);
+    }
+  }
+}
+
+TEST(ShaderPresets, LearnOpenGLReproducesTheBuiltInModel) {
+  SERVICE_OR_SKIP(service);
+  // The materials chapter: Phong's reflected vector, so the reference uses it too.
+  for (const json& scene : preset_scenes(false)) {
+    SCOPED_TRACE(scene.dump());
+    json j = scene;
+    j["reflection"] = "phong";
+    j["shaders"] = fixture_program("learnopengl/lighting.vert", "learnopengl/materials.frag");
+    const CompareResult r = preset_against_builtin(*service, j, "learnopengl");
+    ASSERT_EQ(r.pixels, 128u * 128u);
+    EXPECT_LE(r.max_error, 1.0 / 255.0 + 1e-12);
+  }
+  // The basic chapter writes ambientStrength 0.1, specularStrength 0.5 and the exponent 32
+  // into the shader: lightColor = Ld and objectColor = kd match the built-in model where
+  // ka La = 0.1 kd Ld and ks Ls = 0.5 kd Ld (api/SHADERS.md).
+  json basic = {
+      {"width", 128},
+      {"height", 128},
+      {"reflection", "phong"},
+      {"lights", {{{"position", {2, 2, 2, 1}}, {"ambient", {1, 1, 1}}}}},
+      {"materials",
+       {{"m",
+         {{"diffuse", {0.8, 0.3, 0.3}},
+          {"ambient", {0.08, 0.03, 0.03}},
+          {"specular", {0.4, 0.15, 0.15}},
+          {"shininess", 32}}}}},
+      {"objects", {{{"material", "m"}}}},
+      {"shaders", fixture_program("learnopengl/lighting.vert", "learnopengl/basic_lighting.frag")}};
+  const CompareResult r = preset_against_builtin(*service, basic, "learnopengl");
+  EXPECT_LE(r.max_error, 1.0 / 255.0 + 1e-12);
+}
+
+TEST(ShaderPresets, RequestNamesWin) {
+  SERVICE_OR_SKIP(service);
+  json j = {{"width", 32},
+            {"height", 32},
+            {"shaders", fixture_program("angel/phong.vert", "angel/phong.frag")}};
+  j["shaders"]["uniforms"] = {{"AmbientProduct", {0, 0.5, 0, 1}},
+                              {"DiffuseProduct", {0, 0, 0, 1}},
+                              {"SpecularProduct", {0, 0, 0, 1}}};
+  auto result = service->render(parse(j));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  const Image image = decode(result->png);
+  EXPECT_EQ(image.pixel(16, 16)[0], 0);
+  EXPECT_EQ(image.pixel(16, 16)[1], 128);
+  EXPECT_EQ(image.pixel(16, 16)[2], 0);
+  EXPECT_EQ(result->interfaces, std::vector<std::string>{"angel"});
+  // An explicit attribute name wins over the preset's: vPosition is then not fed.
+  j["shaders"]["attributes"] = {{"position", "aPosition"}};
+  result = service->render(parse(j));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_EQ(decode(result->png).pixel(16, 16)[1], 0);  // nothing reaches the screen
+  std::string all;
+  for (const std::string& w : result->warnings) all += w + "\n";
+  EXPECT_NE(all.find("the program declares no position attribute \"aPosition\": no vertex "
+                     "positions reach it; did you mean \"vPosition\"?"),
+            std::string::npos)
+      << all;
+}
+
+TEST(ShaderPresets, TheReplySaysWhichInterfacesWereBound) {
+  SERVICE_OR_SKIP(service);
+  const json angel = fixture_program("angel/gouraud.vert", "angel/gouraud.frag");
+  json j = {{"width", 32},
+            {"height", 16},
+            {"objects",
+             {{{"transform", {{"translate", {-1, 0, 0}}}}, {"shaders", angel}},
+              {{"transform", {{"translate", {1, 0, 0}}}}, {"shaders", lecture_program("phong")}},
+              {{"transform", {{"translate", {0, 1, 0}}}}}}}};
+  auto result = service->render(parse(j));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_EQ(result->interfaces, (std::vector<std::string>{"lecture", "angel"}));
+  // Built-in draws only: none.
+  result = service->render(parse({{"width", 8}, {"height", 8}}));
+  ASSERT_TRUE(result.ok());
+  EXPECT_TRUE(result->interfaces.empty());
+  // A program that declares no documented name, and one fed through Angel's vColor alone.
+  const std::string vertex = std::string("#version 330 core\n") +
+                             "in vec4 aPosition;\nin vec4 vColor;\nuniform mat4 uMVP;\n"
+                             "out vec4 c;\nvoid main() { c = vColor; gl_Position = uMVP * "
+                             "aPosition; }\n";
+  const std::string fragment =
+      "#version 330 core\nin vec4 c;\nout vec4 o;\nvoid main() { o = c; }\n";
+  json none = {{"width", 8},
+               {"height", 8},
+               {"shaders",
+                {{"vertex", vertex},
+                 {"fragment", fragment},
+                 {"uniforms", {{"uMVP", std::vector<double>(16, 0.0)}}}}}};
+  result = service->render(parse(none));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_EQ(result->interfaces, std::vector<std::string>{"angel"});
+  EXPECT_EQ(result->warnings, std::vector<std::string>{});  // vColor is the colour attribute
+  none["shaders"]["attributes"] = {{"color", "vColor"}};
+  result = service->render(parse(none));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_EQ(result->interfaces, std::vector<std::string>{"angel"});
+  none["shaders"]["vertex"] = vertex.substr(0, vertex.find("in vec4 vColor")) +
+                              "uniform mat4 uMVP;\nvoid main() { gl_Position = uMVP * "
+                              "aPosition; }\n";
+  none["shaders"]["fragment"] = "#version 330 core\nout vec4 o;\nvoid main() { o = vec4(1.0); }\n";
+  none["shaders"].erase("attributes");
+  result = service->render(parse(none));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_EQ(result->interfaces, std::vector<std::string>{"none"});
+}
+
+// ---- hints ------------------------------------------------------------------------------
+
+std::vector<std::string> render_warnings(RenderService& service, const json& j) {
+  auto result = service.render(parse(j));
+  EXPECT_TRUE(result.ok()) << (result.ok() ? "" : result.error().message);
+  return result.ok() ? result->warnings : std::vector<std::string>{};
+}
+
+TEST(ShaderHints, NearMissesOfInterfaceNames) {
+  SERVICE_OR_SKIP(service);
+  // The lecture's names with the casing of another convention.
+  const std::string vertex =
+      "#version 330 core\nin vec4 aPosition;\nuniform mat4 uRotate;\nuniform mat4 uView;\n"
+      "uniform mat4 uProjection;\nvoid main() { gl_Position = uProjection * uView * uRotate * "
+      "aPosition; }\n";
+  const std::string fragment =
+      "#version 330 core\nuniform vec3 uColor;\nout vec4 c;\nvoid main() { c = vec4(uColor, "
+      "1.0); }\n";
+  const json j = {{"width", 8},
+                  {"height", 8},
+                  {"shaders",
+                   {{"vertex", vertex},
+                    {"fragment", fragment},
+                    {"uniforms", {{"uColour", {1, 0, 0}}, {"uColor", {0, 1, 0}}}}}}};
+  EXPECT_EQ(render_warnings(*service, j),
+            (std::vector<std::string>{
+                "uniform \"uRotate\" (mat4) is declared but nothing sets it: it keeps its initial "
+                "value; did you mean \"urotate\" (the lecture's interface)? Names are bound only "
+                "as written",
+                "uniform \"uColour\" in the request is not an active uniform of the program (not "
+                "declared, or unused and optimised away); it is ignored; did you mean "
+                "\"uColor\"?"}));
+}
+
+TEST(ShaderHints, UnfedAttributesSayWhatWouldFeedThem) {
+  SERVICE_OR_SKIP(service);
+  const std::string vertex =
+      "#version 330 core\nin vec4 aPosition;\nin vec4 vColour;\nin vec2 inTex;\n"
+      "in vec3 inNormal;\nin vec4 weights;\nuniform mat4 uModelViewProjection;\nout vec4 c;\n"
+      "void main() { c = vColour + vec4(inTex, 0.0, 0.0) + vec4(inNormal, 0.0) + weights;\n"
+      "  gl_Position = uModelViewProjection * aPosition; }\n";
+  const std::string fragment =
+      "#version 330 core\nin vec4 c;\nout vec4 o;\nvoid main() { o = c; }\n";
+  std::vector<std::string> w = render_warnings(
+      *service,
+      {{"width", 8}, {"height", 8}, {"shaders", {{"vertex", vertex}, {"fragment", fragment}}}});
+  std::sort(w.begin(), w.end());
+  EXPECT_EQ(w, (std::vector<std::string>{
+                   "attribute \"inNormal\" is not fed and reads a constant (0, 0, 0, 1); did you "
+                   "mean \"aNormal\"? Or \"attributes\": {\"normal\": \"inNormal\"} feeds it the "
+                   "mesh's object-space normals",
+                   "attribute \"inTex\" is not fed and reads a constant (0, 0, 0, 1); "
+                   "\"attributes\": {\"texcoord\": \"inTex\"} feeds it the mesh's texture "
+                   "coordinates (glTF TEXCOORD_0, an inline mesh's \"texcoords\")",
+                   "attribute \"vColour\" is not fed and reads a constant (0, 0, 0, 1); did you "
+                   "mean \"vColor\"? Or \"attributes\": {\"color\": \"vColour\"} feeds it the "
+                   "mesh's vertex colours (glTF COLOR_0, an inline mesh's \"colors\")",
+                   "attribute \"weights\" is not fed and reads a constant (0, 0, 0, 1); "
+                   "shadepipe feeds positions to \"aPosition\", normals to \"aNormal\", vertex "
+                   "colours to \"aColor\" and texture coordinates to \"aTexCoord\"; "
+                   "\"attributes\" renames them"}));
+}
+
+TEST(ShaderHints, UnmappedLearnOpenGLNames) {
+  SERVICE_OR_SKIP(service);
+  const std::string fragment =
+      "#version 330 core\nstruct Light { vec3 position; vec3 direction; float cutOff;\n"
+      "  float outerCutOff; vec3 diffuse; };\nuniform Light light;\nin vec3 FragPos;\n"
+      "in vec3 Normal;\nout vec4 FragColor;\nvoid main() {\n"
+      "  vec3 L = normalize(light.position - FragPos);\n"
+      "  float theta = dot(L, normalize(-light.direction));\n"
+      "  float i = clamp((theta - light.outerCutOff) / (light.cutOff - light.outerCutOff), "
+      "0.0, 1.0);\n"
+      "  FragColor = vec4(light.diffuse * i * max(dot(normalize(Normal), L), 0.0), 1.0);\n}\n";
+  json j = {
+      {"width", 8},
+      {"height", 8},
+      {"lights",
+       {{{"position", {0, 0, 3, 1}}, {"spot", {{"direction", {0, 0, -1}}, {"cutoff_deg", 20}}}},
+        {{"position", {0, 1, 0, 0}}}}},
+      {"shaders",
+       {{"vertex", read_text(std::string(SHADEPIPE_SOURCE_DIR) +
+                             "/tests/fixtures/shaders/learnopengl/lighting.vert")},
+        {"fragment", fragment}}}};
+  EXPECT_EQ(render_warnings(*service, j),
+            (std::vector<std::string>{
+                "uniform \"light.outerCutOff\" (float) is not bound: the built-in model's spot "
+                "cone has a hard edge at cutOff and no outer cone for a soft one; it keeps its "
+                "initial value unless \"uniforms\" gives it",
+                "the program takes 1 light but the scene has 2; the rest are left out"}));
+}
+
+TEST(ShaderHints, MissingVersionLineComesFirst) {
+  SERVICE_OR_SKIP(service);
+  // A template whose #version line is commented out: GLSL 1.10 knows neither layout nor out.
+  const std::string fragment =
+      "// #version 330 core\nlayout(location = 0) out vec4 color;\nuniform vec3 uColor;\n"
+      "void main() { color = vec4(uColor, 1.0); }\n";
+  Request r = parse(
+      {{"shaders",
+        {{"vertex", std::string("#version 330 core\n") + kModernVertex}, {"fragment", fragment}}}});
+  auto result = service->render(r);
+  ASSERT_FALSE(result.ok());
+  const Error& e = result.error();
+  EXPECT_EQ(e.code, ErrorCode::shader_compile);
+  ASSERT_TRUE(e.shader);
+  ASSERT_FALSE(e.shader->errors.empty());
+  const ShaderDiagnostic& first = e.shader->errors[0];
+  std::string located = "line " + std::to_string(first.line);
+  if (first.column > 0) located += ":" + std::to_string(first.column);
+  EXPECT_EQ(e.message,
+            "the fragment shader does not compile: it has no #version line, so it is compiled as "
+            "GLSL 1.10, but its syntax needs #version 330 or newer (\"out\" fragment outputs and "
+            "layout qualifiers); " +
+                located + ": " + first.message);
+  // The structured diagnostics stay the driver's.
+  EXPECT_EQ(e.shader->log.find("#version line"), std::string::npos);
+  EXPECT_EQ(first.message.find("#version line"), std::string::npos);
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "protocol/render_result.hpp"
 #include "protocol/reply.hpp"
 
 namespace shadepipe::server {
@@ -125,6 +126,20 @@ TEST(Reply, ErrorsFromAWorkerRoundTrip) {
   EXPECT_EQ(back.message, "boom");
   EXPECT_EQ(back.path, "/objects/0");
   EXPECT_EQ(reply_error_from_json(ReplyJson::parse("[]")).code, "internal");
+}
+
+TEST(Reply, InterfaceIsANameOrAListAndAbsentForBuiltInDraws) {
+  RenderResult r;
+  r.backend = "egl-surfaceless";
+  EXPECT_FALSE(render_reply_body(r).fields.contains("interface"));
+  r.interfaces = {"angel"};
+  EXPECT_EQ(render_reply_body(r).fields["interface"], "angel");
+  r.interfaces = {"lecture", "none"};
+  EXPECT_EQ(render_reply_body(r).fields["interface"], ReplyJson::parse(R"(["lecture", "none"])"));
+  // After the warnings, as api/PROTOCOL.md lists the fields.
+  r.warnings = {"w"};
+  const std::string header = dump_line(render_reply_body(r).fields);
+  EXPECT_LT(header.find("\"warnings\""), header.find("\"interface\""));
 }
 
 }  // namespace

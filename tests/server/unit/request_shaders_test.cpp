@@ -73,6 +73,18 @@ TEST(RequestShaders, PerObjectShadersAndAttributes) {
   EXPECT_EQ(r->scene.objects[1].shaders->attribute(VertexSemantic::position), "inPos");
 }
 
+TEST(RequestShaders, ColourAndTexcoordAttributes) {
+  auto r = parse_request(with_shaders({{"attributes", {{"color", "vColor"}, {"texcoord", "uv"}}}}));
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(r->scene.shaders->attribute(VertexSemantic::color), "vColor");
+  EXPECT_EQ(r->scene.shaders->attribute(VertexSemantic::texcoord), "uv");
+  EXPECT_EQ(r->scene.shaders->attribute(VertexSemantic::position), "aPosition");
+  // Two semantics cannot share a name, a default one included.
+  const Error e = failure(with_shaders({{"attributes", {{"color", "aNormal"}}}}));
+  EXPECT_EQ(e.path, "/shaders/attributes");
+  EXPECT_EQ(e.message, "normal and color cannot both be fed to \"aNormal\"");
+}
+
 TEST(RequestShaders, Rejections) {
   EXPECT_EQ(failure({{"shaders", {{"vertex", kVert}}}}).path, "/shaders/fragment");
   EXPECT_EQ(failure({{"shaders", {{"vertex", kVert}, {"fragment", 3}}}}).path, "/shaders/fragment");
@@ -85,8 +97,8 @@ TEST(RequestShaders, Rejections) {
             "/shaders/uniforms/u/1");
   EXPECT_EQ(failure(with_shaders({{"uniforms", {{"u", json::array()}}}})).path,
             "/shaders/uniforms/u");
-  EXPECT_EQ(failure(with_shaders({{"attributes", {{"texcoord", "t"}}}})).path,
-            "/shaders/attributes/texcoord");
+  EXPECT_EQ(failure(with_shaders({{"attributes", {{"tangent", "t"}}}})).path,
+            "/shaders/attributes/tangent");
   EXPECT_EQ(failure(with_shaders({{"attributes", {{"position", "gl_Vertex"}}}})).path,
             "/shaders/attributes/position");
   EXPECT_EQ(failure({{"objects", {{{"shaders", {{"vertex", kVert}}}}}}}).path,
