@@ -473,6 +473,7 @@ Result<CustomProgram> build_custom_program(const gl::Api& gl, const CustomShader
   }
   out.light_capacity = light_capacity(declared);
   out.typed_lights = typed_light_room(declared);
+  out.light_products = angel_light_products(vertex, fragment);
   out.interfaces = detect_interfaces(declared, attribute_interfaces);
   if (std::string e = gl::drain_errors(gl); !e.empty())
     return make_error(ErrorCode::gl_error, "introspecting the program raised " + e, shaders.path);
@@ -551,6 +552,8 @@ Status bind_custom_uniforms(const gl::Api& gl, CustomProgram& program, const Cus
     if (auto miss = nearest_miss(name, declared)) w += "; did you mean \"" + *miss + "\"?";
     warnings.push_back(std::move(w));
   }
+  for (const LightProduct& product : program.light_products)
+    if (!shaders.uniforms.contains(product.uniform)) warnings.push_back(product.warning);
   if (std::string w = lights_left_out(program.light_capacity, program.typed_lights, *draw.frame);
       !w.empty())
     warnings.push_back(std::move(w));

@@ -35,7 +35,8 @@ struct CustomProgram {
   gl::Program program;
   std::vector<UniformSlot> uniforms;
   int light_capacity = 0;
-  TypedLightRoom typed_lights;  ///< LearnOpenGL's dirLight, pointLights[i], spotLight
+  TypedLightRoom typed_lights;               ///< LearnOpenGL's dirLight, pointLights[i], spotLight
+  std::vector<LightProduct> light_products;  ///< Angel's light position times a matrix
   /// The interfaces detected from what the program declares (detect_interfaces).
   std::vector<Interface> interfaces;
   GLint position = -1;  ///< attribute locations the mesh is fed at (-1: not declared)

@@ -158,6 +158,13 @@ std::vector<std::string> declared_vertex_inputs(std::string_view source) {
   return out;
 }
 
+bool multiplies(std::string_view source, std::string_view left, std::string_view right) {
+  const std::vector<std::string_view> ts = tokens(source);
+  for (std::size_t i = 0; i + 2 < ts.size(); ++i)
+    if (ts[i] == left && ts[i + 1] == "*" && ts[i + 2] == right) return true;
+  return false;
+}
+
 std::string SyntaxVersion::directive() const {
   if (es) return number > 110 ? "#version 300 es" : "#version 100";
   return "#version " + std::to_string(number);

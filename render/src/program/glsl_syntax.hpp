@@ -1,9 +1,10 @@
 // What a GLSL source's text says before any driver sees it: the vertex inputs it declares
 // (so that the attribute names of an interface preset can be bound to their locations
-// before linking) and the GLSL version its syntax needs (for the compile failure of a source
-// whose #version line is missing). A small hand-written scanner: comments and preprocessor
-// lines are skipped, declarations at global scope are read by their qualifiers. It guides
-// binding and hints only; what the program declares is asked of the linked program.
+// before linking), the GLSL version its syntax needs (for the compile failure of a source
+// whose #version line is missing) and the products of two names it forms (for a hint on
+// Angel's light position). A small hand-written scanner: comments and preprocessor lines
+// are skipped, declarations at global scope are read by their qualifiers. It guides binding
+// and hints only; what the program declares is asked of the linked program.
 #pragma once
 
 #include <string>
@@ -15,6 +16,10 @@ namespace shadepipe::detail {
 /// The names a vertex source declares as inputs at global scope (`in` or `attribute`
 /// variables, `layout(...)` ones included), in source order.
 std::vector<std::string> declared_vertex_inputs(std::string_view source);
+
+/// Whether the source multiplies `left` by `right` directly: the tokens `left * right`, in
+/// any spacing and parentheses around the product ("(ModelView*LightPosition).xyz").
+bool multiplies(std::string_view source, std::string_view left, std::string_view right);
 
 /// The oldest GLSL version whose syntax a source uses, as far as the scanner can tell.
 struct SyntaxVersion {

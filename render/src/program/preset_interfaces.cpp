@@ -8,6 +8,7 @@
 #include <array>
 #include <charconv>
 
+#include "program/glsl_syntax.hpp"
 #include "program/interface_values.hpp"
 
 namespace shadepipe::detail {
@@ -234,6 +235,34 @@ std::string_view preset_unbound_reason(std::string_view name) {
     return "the built-in model's spot cone has a hard edge at cutOff and no outer cone for a "
            "soft one";
   return {};
+}
+
+std::vector<LightProduct> angel_light_products(const std::string& vertex,
+                                               const std::string& fragment) {
+  struct Matrix {
+    std::string_view name, space, effect;
+  };
+  const Matrix matrices[] = {{"ModelView", "object", "moves the light with the object"},
+                             {"modelViewMatrix", "object", "moves the light with the object"},
+                             {"uModelViewMatrix", "object", "moves the light with the object"},
+                             {"View", "world", "is not the light's eye-space position"}};
+  std::vector<LightProduct> out;
+  for (std::string_view light : {"LightPosition"sv, "lightPosition"sv, "uLightPosition"sv}) {
+    for (const auto& [stage, source] : {std::pair{"vertex", &vertex}, {"fragment", &fragment}}) {
+      for (const Matrix& m : matrices) {
+        if (!multiplies(*source, m.name, light)) continue;
+        const std::string l(light);
+        out.push_back({l, "the " + std::string(stage) + " shader computes " + std::string(m.name) +
+                              " * " + l + ", but " + l +
+                              " is bound in eye space already (api/SHADERS.md, Angel's "
+                              "interface): the product " +
+                              std::string(m.effect) + "; give \"" + l + "\" in \"uniforms\", in " +
+                              std::string(m.space) +
+                              " space, if that is the application's convention"});
+      }
+    }
+  }
+  return out;
 }
 
 TypedLightRoom typed_light_room(const std::vector<DeclaredUniform>& uniforms) {

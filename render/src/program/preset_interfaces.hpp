@@ -32,6 +32,16 @@ bool preset_takes_light_zero(std::string_view name);
 /// LearnOpenGL's outerCutOff, which the model has no soft spot edge for.
 std::string_view preset_unbound_reason(std::string_view name);
 
+/// A stage that multiplies Angel's light position by a matrix itself (some of Angel's
+/// examples compute ModelView * LightPosition): the warning the draw gets when the
+/// interface binds that uniform, which is in eye space already.
+struct LightProduct {
+  std::string uniform;  ///< "LightPosition", "lightPosition" or "uLightPosition"
+  std::string warning;
+};
+std::vector<LightProduct> angel_light_products(const std::string& vertex,
+                                               const std::string& fragment);
+
 /// The lights of LearnOpenGL's multiple-lights chapter a program declares room for:
 /// dirLight takes the scene's first parallel light, spotLight its first spot light,
 /// pointLights[i] its i-th point light (without a spot).

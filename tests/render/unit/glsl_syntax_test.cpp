@@ -1,5 +1,6 @@
-// The GLSL syntax scanner (program/glsl_syntax.hpp): the vertex inputs a source declares and
-// the version its syntax needs, comments, preprocessor lines and function parameters aside.
+// The GLSL syntax scanner (program/glsl_syntax.hpp): the vertex inputs a source declares,
+// the products of two names it forms and the version its syntax needs, comments,
+// preprocessor lines and function parameters aside.
 #include <gtest/gtest.h>
 
 #include <string>
@@ -23,6 +24,15 @@ TEST(GlslSyntax, VertexInputs) {
             (std::vector<std::string>{"aPos", "aNormal", "aColor"}));
   EXPECT_EQ(declared_vertex_inputs("attribute highp vec4 vPosition;\nvarying vec3 vNormal;\n"),
             std::vector<std::string>{"vPosition"});
+}
+
+TEST(GlslSyntax, Products) {
+  EXPECT_TRUE(multiplies("vec3 L = (ModelView*LightPosition).xyz;", "ModelView", "LightPosition"));
+  EXPECT_TRUE(multiplies("x = View *\n  LightPosition;", "View", "LightPosition"));
+  EXPECT_FALSE(
+      multiplies("x = ModelView * vPosition; y = LightPosition;", "ModelView", "LightPosition"));
+  EXPECT_FALSE(multiplies("// ModelView * LightPosition\n", "ModelView", "LightPosition"));
+  EXPECT_FALSE(multiplies("x = uModelView * LightPosition;", "ModelView", "LightPosition"));
 }
 
 TEST(GlslSyntax, VersionTheSyntaxNeeds) {

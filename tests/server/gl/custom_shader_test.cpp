@@ -2,8 +2,10 @@
 // core and compatibility, compiles and draws on the profile chosen for it; compile and link
 // failures come back with the student's own line numbers; request uniforms of every kind
 // reach the program and mismatches are errors naming the uniform; the lecture's and the
-// modern interface reproduce the built-in Phong model; the classic mistakes of the worked
-// grading example get the verdicts its README promises.
+// modern interface reproduce the built-in Phong model, and so do shaders written in Angel's
+// and LearnOpenGL's conventions (tests/fixtures/shaders/), through interfaces the reply
+// names; near misses, unfed attributes, unmapped names and a missing #version line get
+// hints with exact wording.
 #include <gtest/gtest.h>
 
 #include <shadepipe/compare.hpp>
@@ -584,6 +586,47 @@ TEST(ShaderPresets, LearnOpenGLReproducesTheBuiltInModel) {
   EXPECT_LE(r.max_error, 1.0 / 255.0 + 1e-12);
 }
 
+TEST(ShaderPresets, LearnOpenGLLightsByTypeReproduceTheBuiltInModel) {
+  SERVICE_OR_SKIP(service);
+  // In the request's order: a point light, a parallel one, a spot and another point light;
+  // dirLight takes light 1, spotLight light 2, pointLights[0] and [1] lights 0 and 3. The
+  // ambient terms of the attenuated lights are 0 (LearnOpenGL attenuates them, the model
+  // does not).
+  json j = {{"width", 128},
+            {"height", 128},
+            {"reflection", "phong"},
+            {"lights",
+             {{{"position", {2, 2, 2, 1}},
+               {"ambient", {0, 0, 0}},
+               {"diffuse", {0.5, 0.4, 0.3}},
+               {"attenuation", {1, 0.1, 0.05}}},
+              {{"position", {0.3, 0.5, 1, 0}},
+               {"ambient", {0.1, 0.1, 0.1}},
+               {"diffuse", {0.3, 0.3, 0.3}},
+               {"specular", {0.2, 0.2, 0.2}}},
+              {{"position", {0, 0, 3, 1}},
+               {"ambient", {0.05, 0, 0}},
+               {"diffuse", {0.4, 0.4, 0.6}},
+               {"spot", {{"direction", {0, 0, -1}}, {"cutoff_deg", 12}}},
+               {"attenuation", {1, 0.05, 0}}},
+              {{"position", {-2, 1, 3, 1}}, {"ambient", {0, 0, 0}}, {"diffuse", {0.2, 0.5, 0.2}}}}},
+            {"shaders",
+             fixture_program("learnopengl/lighting.vert", "learnopengl/multiple_lights.frag")}};
+  const CompareResult r = preset_against_builtin(*service, j, "learnopengl");
+  ASSERT_EQ(r.pixels, 128u * 128u);
+  EXPECT_LE(r.max_error, 1.0 / 255.0 + 1e-12);
+  // A fifth light has no struct to go to.
+  j["lights"].push_back({{"position", {0, 3, 0, 1}}});
+  j.erase("op");
+  auto result = service->render(parse(j));
+  ASSERT_TRUE(result.ok()) << result.error().message;
+  EXPECT_EQ(result->warnings,
+            std::vector<std::string>{
+                "the program takes one parallel light (dirLight), 2 point lights (pointLights) "
+                "and one spot light (spotLight); the scene's light 4 (counted from 0 in the "
+                "request's order) is left out"});
+}
+
 TEST(ShaderPresets, RequestNamesWin) {
   SERVICE_OR_SKIP(service);
   json j = {{"width", 32},
@@ -749,6 +792,30 @@ TEST(ShaderHints, UnmappedLearnOpenGLNames) {
                 "cone has a hard edge at cutOff and no outer cone for a soft one; it keeps its "
                 "initial value unless \"uniforms\" gives it",
                 "the program takes 1 light but the scene has 2; the rest are left out"}));
+}
+
+TEST(ShaderHints, AngelLightPositionMultipliedByTheShader) {
+  SERVICE_OR_SKIP(service);
+  // Some of Angel's examples carry the light through ModelView in the shader: LightPosition
+  // is then meant in object space, not in the eye space shadepipe binds it in.
+  json shaders = fixture_program("angel/gouraud.vert", "angel/gouraud.frag");
+  std::string vertex = shaders["vertex"];
+  const std::string eye = "LightPosition.xyz - pos";
+  ASSERT_NE(vertex.find(eye), std::string::npos);
+  vertex.replace(vertex.find(eye), eye.size(), "(ModelView*LightPosition).xyz - pos");
+  shaders["vertex"] = vertex;
+  json j = {{"width", 64}, {"height", 64}, {"shading", "gouraud"}, {"shaders", shaders}};
+  EXPECT_EQ(render_warnings(*service, j),
+            std::vector<std::string>{
+                "the vertex shader computes ModelView * LightPosition, but LightPosition is "
+                "bound in eye space already (api/SHADERS.md, Angel's interface): the product "
+                "moves the light with the object; give \"LightPosition\" in \"uniforms\", in "
+                "object space, if that is the application's convention"});
+  // Given in object space (the sphere's model matrix is the identity: the world position),
+  // it matches the built-in model, and the warning is gone.
+  j["shaders"]["uniforms"] = {{"LightPosition", {2, 2, 2, 1}}};
+  const CompareResult r = preset_against_builtin(*service, j, "angel");
+  EXPECT_LE(r.max_error, 1.0 / 255.0 + 1e-12);
 }
 
 TEST(ShaderHints, MissingVersionLineComesFirst) {
