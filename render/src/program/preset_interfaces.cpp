@@ -249,6 +249,7 @@ std::vector<LightProduct> angel_light_products(const std::string& vertex,
   std::vector<LightProduct> out;
   for (std::string_view light : {"LightPosition"sv, "lightPosition"sv, "uLightPosition"sv}) {
     for (const auto& [stage, source] : {std::pair{"vertex", &vertex}, {"fragment", &fragment}}) {
+      if (source->find(light) == std::string::npos) continue;  // the common case: cheap
       for (const Matrix& m : matrices) {
         if (!multiplies(*source, m.name, light)) continue;
         const std::string l(light);
