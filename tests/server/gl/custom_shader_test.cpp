@@ -147,6 +147,18 @@ TEST(CustomShaders, EveryVersionCompilesAndDraws) {
 
 // ---- failures ---------------------------------------------------------------------------
 
+/// The error of rendering a fragment source that must not compile, with a good vertex stage.
+Error fragment_failure(RenderService& service, const std::string& fragment) {
+  auto result =
+      service.render(parse({{"shaders",
+                             {{"vertex", std::string("#version 330 core\n") + kModernVertex},
+                              {"fragment", fragment}}}}));
+  EXPECT_FALSE(result.ok());
+  if (result.ok()) return {};
+  EXPECT_EQ(result.error().code, ErrorCode::shader_compile);
+  return result.error();
+}
+
 TEST(CustomShaders, CompileErrorsComeBackOnTheStudentsLines) {
   SERVICE_OR_SKIP(service);
   const std::string fragment =
@@ -158,13 +170,7 @@ TEST(CustomShaders, CompileErrorsComeBackOnTheStudentsLines) {
       "  vec3 c = uColr;\n"     // 6: the typo
       "  color = vec4(c, 1.0);\n"
       "}\n";
-  Request r = parse(
-      {{"shaders",
-        {{"vertex", std::string("#version 330 core\n") + kModernVertex}, {"fragment", fragment}}}});
-  auto result = service->render(r);
-  ASSERT_FALSE(result.ok());
-  const Error& e = result.error();
-  EXPECT_EQ(e.code, ErrorCode::shader_compile);
+  const Error e = fragment_failure(*service, fragment);
   EXPECT_EQ(e.path, "/shaders/fragment");
   ASSERT_TRUE(e.shader);
   EXPECT_EQ(e.shader->stage, "fragment");
@@ -824,13 +830,7 @@ TEST(ShaderHints, MissingVersionLineComesFirst) {
   const std::string fragment =
       "// #version 330 core\nlayout(location = 0) out vec4 color;\nuniform vec3 uColor;\n"
       "void main() { color = vec4(uColor, 1.0); }\n";
-  Request r = parse(
-      {{"shaders",
-        {{"vertex", std::string("#version 330 core\n") + kModernVertex}, {"fragment", fragment}}}});
-  auto result = service->render(r);
-  ASSERT_FALSE(result.ok());
-  const Error& e = result.error();
-  EXPECT_EQ(e.code, ErrorCode::shader_compile);
+  const Error e = fragment_failure(*service, fragment);
   ASSERT_TRUE(e.shader);
   ASSERT_FALSE(e.shader->errors.empty());
   const ShaderDiagnostic& first = e.shader->errors[0];
