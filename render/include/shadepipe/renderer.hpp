@@ -108,6 +108,11 @@ struct RenderOutput {
   /// textures nothing reads, a texture on a mesh without texture coordinates, compile
   /// warnings.
   std::vector<std::string> warnings;
+  /// The interfaces the render's custom programs were bound through, detected from what
+  /// each declares (api/SHADERS.md): "lecture", "modern", "angel", "learnopengl", or "none"
+  /// for a program that declares no name of any; each once, in that order. Empty when every
+  /// object was drawn with the built-in model.
+  std::vector<std::string> interfaces;
 };
 
 class Renderer {

@@ -106,7 +106,8 @@ struct Renderer::Impl {
   detail::RenderTarget target;
   GLint max_texture_units = 0;  ///< GL_MAX_COMBINED_TEXTURE_IMAGE_UNITS
   GLuint current_program = 0;
-  std::vector<std::string> warnings;  ///< of the render in progress
+  std::vector<std::string> warnings;    ///< of the render in progress
+  std::vector<std::string> interfaces;  ///< of the render in progress (RenderOutput)
   /// Scene textures a draw of the render in progress read (by a material or a sampler).
   std::set<std::string> textures_read;
 
@@ -241,6 +242,7 @@ struct Renderer::Impl {
       p.units_assigned = true;
     }
     if (auto s = detail::check_sampler_uniforms(p.samplers, shaders); !s) return s.error();
+    detail::add_interface_names(interfaces, p.interfaces);
     const detail::DrawInputs inputs{&scene, &frame, &o};
     if (auto s = detail::bind_custom_uniforms(gl, p, shaders, inputs, warnings); !s)
       return s.error();
@@ -408,10 +410,12 @@ struct Renderer::Impl {
   Status render(const Scene& scene, const RenderOptions& options, RenderOutput& out) {
     out.stats = RenderStats{};
     out.warnings.clear();
+    out.interfaces.clear();
     RenderStats& stats = out.stats;
     warnings.clear();
     textures_read.clear();
     textures.begin_render();
+    interfaces.clear();
     if (std::string w = binary_cache.take_setup_warning(); !w.empty()) warnings.push_back(w);
     const detail::Stopwatch t_scene;
     auto frame = detail::prepare_frame(scene);
@@ -479,6 +483,8 @@ struct Renderer::Impl {
     for (std::string& warning : warnings)
       if (seen.insert(warning).second) out.warnings.push_back(std::move(warning));
     warnings.clear();
+    out.interfaces = std::move(interfaces);
+    interfaces.clear();
     return Ok{};
   }
 };
