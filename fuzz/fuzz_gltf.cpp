@@ -9,8 +9,11 @@
 //
 // A hostile asset must give a typed Error, never `internal`; an accepted one a scene whose
 // meshes are sound: three coordinates per vertex, finite; normals absent or one per vertex;
-// indices in whole triangles and inside the vertices; triangles and objects within the
-// limits; finite transforms; materials named by objects present. Loading through a
+// colours (RGBA in [0, 1]) and texture coordinates (finite) absent or one per vertex;
+// indices in whole primitives of the mesh's topology and inside the vertices; triangles
+// (points and segments counting one each) and objects within the limits; finite
+// transforms; materials named by objects present, and textures by materials, each with an
+// image of width * height RGBA bytes. Loading through a
 // GltfCache must agree with load_gltf, and a second load hits the cache.
 #include <cmath>
 #include <cstddef>
@@ -47,19 +50,46 @@ void check_scene(const GltfScene& s, const GltfLimits& limits) {
     for (const double p : m.positions) check(std::isfinite(p), "finite positions");
     check(m.normals.empty() || m.normals.size() == m.positions.size(), "a normal per vertex");
     const std::size_t vertices = m.positions.size() / 3;
-    if (m.indices.empty()) {
-      check(vertices % 3 == 0, "an unindexed mesh is whole triangles");
-      triangles += vertices / 3;
-    } else {
-      check(m.indices.size() % 3 == 0, "indices come in whole triangles");
-      for (const std::uint32_t i : m.indices) check(i < vertices, "indices inside the vertices");
-      triangles += m.indices.size() / 3;
+    check(m.colors.empty() || m.colors.size() == 4 * vertices, "a colour per vertex");
+    for (const double c : m.colors) check(c >= 0.0 && c <= 1.0, "colours in [0, 1]");
+    check(m.texcoords.empty() || m.texcoords.size() == 2 * vertices, "a (u, v) per vertex");
+    for (const double t : m.texcoords) check(std::isfinite(t), "finite texture coordinates");
+    for (const std::uint32_t i : m.indices) check(i < vertices, "indices inside the vertices");
+    const std::size_t n = m.indices.empty() ? vertices : m.indices.size();
+    switch (m.topology) {
+      case Topology::triangles:
+        check(n % 3 == 0, "whole triangles");
+        triangles += n / 3;
+        break;
+      case Topology::lines:
+        check(n % 2 == 0 && n > 0, "whole segments");
+        triangles += n / 2;
+        break;
+      case Topology::line_loop:
+      case Topology::line_strip:
+        check(n >= 2, "a line has two vertices");
+        triangles += m.topology == Topology::line_loop ? n : n - 1;
+        break;
+      case Topology::points:
+        check(n >= 1, "a point");
+        triangles += n;
+        break;
     }
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) check(std::isfinite(o.model[c][r]), "finite node transforms");
     check(o.material.empty() || s.materials.contains(o.material), "materials exist");
   }
   check(triangles <= limits.max_triangles, "triangles within the limit");
+  for (const auto& [name, material] : s.materials)
+    check(material.diffuse_texture.empty() || s.textures.contains(material.diffuse_texture),
+          "textures exist");
+  for (const auto& [name, texture] : s.textures) {
+    check(texture.image != nullptr, "a texture has an image");
+    const Image& im = *texture.image;
+    check(im.width > 0 && im.height > 0 &&
+              im.rgba.size() == std::size_t(im.width) * std::size_t(im.height) * 4,
+          "an image of width * height RGBA bytes");
+  }
 }
 
 }  // namespace

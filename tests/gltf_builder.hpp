@@ -1,6 +1,7 @@
 // Small glTF 2.0 assets written by the tests themselves (never downloaded): a builder that
-// packs typed arrays into one buffer, adds bufferViews, accessors, meshes and nodes, and
-// writes the result as a GLB or as a .gltf with a data: URI (or an external .bin).
+// packs typed arrays into one buffer, adds bufferViews, accessors, meshes, nodes, images,
+// samplers and textures, and writes the result as a GLB or as a .gltf with a data: URI (or
+// an external .bin).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -121,6 +122,30 @@ class GltfBuilder {
     if (mode >= 0) prim["mode"] = mode;
     doc["meshes"].push_back({{"primitives", json::array({prim})}});
     return static_cast<int>(doc["meshes"].size()) - 1;
+  }
+
+  /// A mesh with one primitive given whole (attributes, indices, mode, material, targets);
+  /// its index.
+  int add_primitive(json primitive) {
+    doc["meshes"].push_back({{"primitives", json::array({std::move(primitive)})}});
+    return static_cast<int>(doc["meshes"].size()) - 1;
+  }
+
+  /// An image whose bytes lie in a bufferView of buffer 0; its index.
+  int add_image(const std::vector<std::uint8_t>& bytes, const std::string& mime_type) {
+    const int view = add_view(bytes.data(), bytes.size());
+    doc["images"].push_back({{"bufferView", view}, {"mimeType", mime_type}});
+    return static_cast<int>(doc["images"].size()) - 1;
+  }
+
+  int add_sampler(json sampler) {
+    doc["samplers"].push_back(std::move(sampler));
+    return static_cast<int>(doc["samplers"].size()) - 1;
+  }
+
+  int add_texture(json texture) {
+    doc["textures"].push_back(std::move(texture));
+    return static_cast<int>(doc["textures"].size()) - 1;
   }
 
   int add_node(json node) {

@@ -1,13 +1,18 @@
-// glTF 2.0 assets (.gltf and .glb) as scene values: one InlineMesh per primitive instance,
-// placed by its node's world transform, plus the asset's materials, KHR_lights_punctual
-// lights and cameras mapped onto shadepipe's lecture model, ready to merge into a Scene.
+// glTF 2.0 assets (.gltf and .glb) as scene values: one InlineMesh per primitive instance
+// (triangles, lines or points, with vertex colours and texture coordinates), placed by its
+// node's world transform, plus the asset's materials with their base colour textures,
+// KHR_lights_punctual lights and cameras mapped onto shadepipe's lecture model, ready to
+// merge into a Scene. What the asset has that is not drawn is listed in
+// GltfScene::warnings with its glTF pointer.
 //
 // Assets come from clients, so loading is defensive throughout: file references resolve
-// only beneath an asset root, the JSON is depth-checked before it is parsed, images are
-// never decoded (scenes draw no textures), and every accessor, bufferView and sparse range
-// is checked against its buffer before a byte is read. A hostile asset gets a typed Error
-// (invalid_gltf with the glTF path in Error::path, asset_denied, limit_exceeded), never a
-// crash. api/REQUEST.md ("glTF") documents the mappings.
+// only beneath an asset root, the JSON is depth-checked before it is parsed, only the images
+// of base colour textures are read, and only PNGs are decoded, within
+// GltfLimits::max_texture_bytes (told from the PNG header before decoding), and every
+// accessor, bufferView and sparse range is checked against its buffer before a byte is
+// read. A hostile asset gets a typed Error (invalid_gltf with the glTF path in Error::path,
+// asset_denied, limit_exceeded), never a crash. api/REQUEST.md ("glTF") documents the
+// mappings.
 #pragma once
 
 #include <glm/glm.hpp>
@@ -31,9 +36,13 @@ struct GltfLimits {
   std::size_t max_bytes = std::size_t{256} << 20;      ///< the asset, and each external buffer
   std::size_t max_json_bytes = std::size_t{64} << 20;  ///< the JSON (a .gltf, a GLB's chunk)
   int max_json_depth = 64;                             ///< nested arrays/objects in the JSON
-  std::uint64_t max_triangles = 8'000'000;             ///< summed over all primitive instances
-  std::size_t max_objects = 4096;                      ///< primitive instances
-  std::uint64_t max_vertices = 24'000'000;             ///< per accessor (elements read)
+  /// Summed over all primitive instances; each point and each line segment counts as one.
+  std::uint64_t max_triangles = 8'000'000;
+  std::size_t max_objects = 4096;           ///< primitive instances
+  std::uint64_t max_vertices = 24'000'000;  ///< per accessor (elements read)
+  /// Decoded RGBA bytes of the asset's images (4 per pixel), summed; an image file or
+  /// data: URI is also at most max_bytes.
+  std::size_t max_texture_bytes = std::size_t{256} << 20;
 };
 
 struct GltfOptions {
@@ -54,7 +63,9 @@ struct GltfOptions {
 struct GltfObject {
   std::string name;  ///< "NODE/PRIMITIVE": the node's name (or index), the primitive's index
   int node = -1, mesh = -1, primitive = -1;
-  InlineMesh mesh_data;   ///< positions, normals, indices in the primitive's own space
+  /// The primitive in its own space: positions, normals, indices, its topology (strips and
+  /// fans of triangles already expanded), COLOR_0 and TEXCOORD_0.
+  InlineMesh mesh_data;
   glm::dmat4 model{1.0};  ///< the node's world transform (scene root = identity), in double
   std::string material;   ///< key into GltfScene::materials; empty when the file gives none
 };
@@ -76,9 +87,24 @@ struct GltfCamera {
 struct GltfScene {
   int scene = -1;  ///< the scene that was loaded, -1 when the asset has none
   std::vector<GltfObject> objects;
-  std::map<std::string, Material> materials;  ///< by material name (or "material" + index)
+  /// By the material's name, or its index when the name is empty, not unique, has a '/' or
+  /// is all digits. A base colour texture sets Material::diffuse_texture to a key of
+  /// `textures` (and its KHR_texture_transform, diffuse_texture_transform).
+  std::map<std::string, Material> materials;
+  /// The base colour textures the materials use, by the texture's name or index (the rule of
+  /// materials). Keys are the asset's own: a request prefixes them with the object's name,
+  /// as it does materials ("duck/0"), so they cannot clash with a request's textures.
+  std::map<std::string, Texture> textures;
   std::vector<GltfLight> lights;
   std::vector<GltfCamera> cameras;
+  /// Illuminance in lux that maps onto the lecture's unit light (api/REQUEST.md, "glTF
+  /// lights"): the most that any one of the asset's lights delivers to its bounds. 0 when
+  /// the asset has no light with an intensity above 0.
+  double reference_lux = 0.0;
+  /// What the asset has that is not drawn, each "glTF POINTER: TEXT" (pointers of the same
+  /// text listed together, a few at most), e.g. "glTF /animations/0: animations are not
+  /// played; the asset is drawn in its rest pose".
+  std::vector<std::string> warnings;
 };
 
 /// Loads a .glb (by its magic) or a .gltf (JSON text) from memory. External URIs resolve

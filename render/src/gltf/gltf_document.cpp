@@ -307,29 +307,6 @@ std::uint64_t base64_length(std::string_view payload) {
   return n / 4 * 3 + (r == 2 ? 1 : r == 3 ? 2 : 0);
 }
 
-/// Percent-decoding exactly as tinygltf's dlib::urldecode does before it joins a URI to
-/// its base directory ('+' becomes a space; "%2e%2e" becomes "..").
-std::string url_decode(std::string_view s) {
-  const auto hex = [](char c) -> int {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return 0;
-  };
-  std::string out;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '+') {
-      out += ' ';
-    } else if (s[i] == '%' && s.size() > i + 2) {
-      out += static_cast<char>(hex(s[i + 1]) << 4 | hex(s[i + 2]));
-      i += 2;
-    } else {
-      out += s[i];
-    }
-  }
-  return out;
-}
-
 // ---- the document checks -------------------------------------------------------------
 
 constexpr std::array kSupportedRequired{
@@ -342,13 +319,21 @@ constexpr std::array kAccessorTypes{"SCALAR"sv, "VEC2"sv, "VEC3"sv, "VEC4"sv,
 constexpr std::array kCameraTypes{"perspective"sv, "orthographic"sv};
 constexpr std::array kAlphaModes{"OPAQUE"sv, "MASK"sv, "BLEND"sv};
 constexpr std::array kLightTypes{"directional"sv, "point"sv, "spot"sv};
-/// Sections a scene never needs: removed before tinygltf sees the document.
+/// Extensions whose content is drawn (or, for KHR_mesh_quantization, read); every other name
+/// in extensionsUsed gets a note.
+constexpr std::array kSupportedUsed{"KHR_lights_punctual"sv, "KHR_materials_emissive_strength"sv,
+                                    "KHR_mesh_quantization"sv, "KHR_texture_transform"sv};
+/// Sections tinygltf never sees: textures, samplers and images are read by the checks here
+/// (tinygltf's image loading trusts its offsets), animations and skins are not drawn.
 constexpr std::array kUnusedSections{"images"sv, "textures"sv, "samplers"sv, "animations"sv,
                                      "skins"sv};
+constexpr std::array kMagFilters{9728, 9729};
+constexpr std::array kMinFilters{9728, 9729, 9984, 9985, 9986, 9987};
+constexpr std::array kWraps{33071, 33648, 10497};
 
 struct Counts {
   std::size_t buffers = 0, views = 0, accessors = 0, meshes = 0, nodes = 0, scenes = 0, cameras = 0,
-              materials = 0, lights = 0;
+              materials = 0, lights = 0, textures = 0, samplers = 0, images = 0;
 };
 
 class Checker {
@@ -359,6 +344,12 @@ class Checker {
 
   /// Decoded external URI -> the pointer of the buffer that names it (for FsCallback errors).
   std::map<std::string, std::string> external_uris;
+  /// Read from the sections tinygltf does not see (gltf_document.hpp).
+  std::vector<MaterialTextures> material_textures;
+  std::vector<TextureEntry> textures;
+  std::vector<SamplerEntry> samplers;
+  std::vector<ImageEntry> images;
+  std::vector<Note> notes;
 
   void run() {
     expect_object(doc_, "");
@@ -373,9 +364,12 @@ class Checker {
     cameras_ = array_field(doc_, "cameras", "", true);
     materials_ = array_field(doc_, "materials", "", true);
     lights_ = lights_array();
-    n_ = Counts{count_of(buffers_), count_of(views_),     count_of(accessors_),
-                count_of(meshes_),  count_of(nodes_),     count_of(scenes_),
-                count_of(cameras_), count_of(materials_), count_of(lights_)};
+    textures_ = array_field(doc_, "textures", "", true);
+    samplers_ = array_field(doc_, "samplers", "", true);
+    images_ = array_field(doc_, "images", "", true);
+    n_ = Counts{count_of(buffers_), count_of(views_),    count_of(accessors_), count_of(meshes_),
+                count_of(nodes_),   count_of(scenes_),   count_of(cameras_),   count_of(materials_),
+                count_of(lights_),  count_of(textures_), count_of(samplers_),  count_of(images_)};
     check_buffers();
     check_views();
     check_accessors();
@@ -385,6 +379,10 @@ class Checker {
     check_cameras();
     check_materials();
     check_lights();
+    check_samplers();
+    check_images();
+    check_textures();
+    note_left_out();
   }
 
  private:
@@ -419,7 +417,8 @@ class Checker {
         bad(p, "the asset requires the extension \"" + name +
                    "\", which shadepipe does not "
                    "support (supported: KHR_lights_punctual, KHR_materials_emissive_strength, "
-                   "KHR_mesh_quantization; texture extensions are accepted and ignored)");
+                   "KHR_mesh_quantization, KHR_texture_transform; KHR_texture_basisu and "
+                   "EXT_texture_webp are accepted, their textures left out)");
     }
   }
 
@@ -699,13 +698,21 @@ class Checker {
       const json& mat = (*materials_)[m];
       const std::string p = pointer_append("/materials", m);
       string_field(mat, "name", p);
+      MaterialTextures uses;
       if (const json* pbr = member(mat, "pbrMetallicRoughness")) {
         const std::string pp = pointer_append(p, "pbrMetallicRoughness");
         expect_object(*pbr, pp);
         numbers_field(*pbr, "baseColorFactor", pp, 4, 0.0, 1.0);
         (void)number_field(*pbr, "metallicFactor", pp, 0.0, 1.0);
         (void)number_field(*pbr, "roughnessFactor", pp, 0.0, 1.0);
+        uses.base_color = texture_info(*pbr, "baseColorTexture", pp);
+        if (texture_info(*pbr, "metallicRoughnessTexture", pp))
+          uses.others.push_back(pointer_append(pp, "metallicRoughnessTexture"));
       }
+      for (const std::string_view slot :
+           {"normalTexture"sv, "occlusionTexture"sv, "emissiveTexture"sv})
+        if (texture_info(mat, slot, p)) uses.others.push_back(pointer_append(p, slot));
+      material_textures.push_back(std::move(uses));
       numbers_field(mat, "emissiveFactor", p, 3, 0.0, 1.0);
       (void)enum_field(mat, "alphaMode", p, kAlphaModes, false);
       (void)number_field(mat, "alphaCutoff", p, 0.0, kMax);
@@ -718,6 +725,127 @@ class Checker {
           expect_object(*strength, sp);
           (void)number_field(*strength, "emissiveStrength", sp, 0.0, kMax);
         }
+      }
+    }
+  }
+
+  /// The textureInfo `key` of `o`, checked (index, texCoord, KHR_texture_transform).
+  std::optional<TextureRef> texture_info(const json& o, std::string_view key,
+                                         const std::string& path) {
+    const json* info = member(o, key);
+    if (info == nullptr) return std::nullopt;
+    TextureRef out;
+    out.pointer = pointer_append(path, key);
+    expect_object(*info, out.pointer);
+    out.texture = index_field(*info, "index", out.pointer, n_.textures, "texture", true);
+    out.tex_coord = uint_field(*info, "texCoord", out.pointer, INT_MAX).value_or(0);
+    const json* ext = member(*info, "extensions");
+    if (ext == nullptr) return out;
+    const std::string ep = pointer_append(out.pointer, "extensions");
+    expect_object(*ext, ep);
+    const json* t = member(*ext, "KHR_texture_transform");
+    if (t == nullptr) return out;
+    const std::string tp = pointer_append(ep, "KHR_texture_transform");
+    expect_object(*t, tp);
+    numbers_field(*t, "offset", tp, 2);
+    numbers_field(*t, "scale", tp, 2);
+    const double rotation = number_field(*t, "rotation", tp, -std::numeric_limits<double>::max(),
+                                         std::numeric_limits<double>::max())
+                                .value_or(0.0);
+    if (const auto set = uint_field(*t, "texCoord", tp, INT_MAX)) out.tex_coord = *set;
+    const auto pair = [&](std::string_view name, double fallback) {
+      const json* v = member(*t, name);
+      return v == nullptr ? glm::dvec2(fallback)
+                          : glm::dvec2((*v)[0].get<double>(), (*v)[1].get<double>());
+    };
+    const glm::dvec2 offset = pair("offset", 0.0), scale = pair("scale", 1.0);
+    // KHR_texture_transform: T * R * S, with R = [cos sin; -sin cos] written row by row.
+    // glm is column-major: m[column][row].
+    const double c = std::cos(rotation), sn = std::sin(rotation);
+    glm::dmat3 translation(1.0), rotate(1.0), scaling(1.0);
+    translation[2] = glm::dvec3(offset, 1.0);
+    rotate[0] = glm::dvec3(c, -sn, 0.0);
+    rotate[1] = glm::dvec3(sn, c, 0.0);
+    scaling[0][0] = scale.x;
+    scaling[1][1] = scale.y;
+    out.transform = translation * rotate * scaling;
+    return out;
+  }
+
+  void check_samplers() {
+    for (std::size_t i = 0; i < n_.samplers; ++i) {
+      const json& v = (*samplers_)[i];
+      const std::string p = pointer_append("/samplers", i);
+      string_field(v, "name", p);
+      SamplerEntry out;
+      out.mag_filter = enum_code(v, "magFilter", p, kMagFilters, 0);
+      out.min_filter = enum_code(v, "minFilter", p, kMinFilters, 0);
+      out.wrap_s = enum_code(v, "wrapS", p, kWraps, 10497);
+      out.wrap_t = enum_code(v, "wrapT", p, kWraps, 10497);
+      samplers.push_back(out);
+    }
+  }
+
+  /// An integer field that must be one of `allowed` (GL enumerations), or `fallback`.
+  template <std::size_t N>
+  int enum_code(const json& o, std::string_view key, const std::string& path,
+                const std::array<int, N>& allowed, int fallback) {
+    const auto v = uint_field(o, key, path, INT_MAX);
+    if (!v) return fallback;
+    if (std::find(allowed.begin(), allowed.end(), static_cast<int>(*v)) == allowed.end()) {
+      std::string list;
+      for (std::size_t k = 0; k < N; ++k) list += (k > 0 ? ", " : "") + std::to_string(allowed[k]);
+      bad(pointer_append(path, key), "is " + std::to_string(*v) + ", not one of " + list);
+    }
+    return static_cast<int>(*v);
+  }
+
+  void check_images() {
+    for (std::size_t i = 0; i < n_.images; ++i) {
+      const json& v = (*images_)[i];
+      const std::string p = pointer_append("/images", i);
+      string_field(v, "name", p);
+      string_field(v, "mimeType", p);
+      ImageEntry out;
+      out.buffer_view = index_field(v, "bufferView", p, n_.views, "bufferView");
+      if (const json* mime = member(v, "mimeType")) out.mime_type = mime->get<std::string>();
+      const json* uri = member(v, "uri");
+      if (uri != nullptr) {
+        if (!uri->is_string()) wrong_type(*uri, pointer_append(p, "uri"), "a string");
+        out.uri = uri->get<std::string>();
+      }
+      if ((uri != nullptr) == (out.buffer_view >= 0))
+        bad(p, "an image needs exactly one of \"uri\" and \"bufferView\"");
+      images.push_back(std::move(out));
+    }
+  }
+
+  void check_textures() {
+    for (std::size_t i = 0; i < n_.textures; ++i) {
+      const json& v = (*textures_)[i];
+      const std::string p = pointer_append("/textures", i);
+      string_field(v, "name", p);
+      TextureEntry out;
+      if (const json* name = member(v, "name")) out.name = name->get<std::string>();
+      out.sampler = index_field(v, "sampler", p, n_.samplers, "sampler");
+      out.source = index_field(v, "source", p, n_.images, "image");
+      textures.push_back(std::move(out));
+    }
+  }
+
+  /// Notes on the sections that are removed unread, and on extensions not supported.
+  void note_left_out() {
+    if (const json* animations = array_field(doc_, "animations", "", false))
+      for (std::size_t i = 0; i < animations->size(); ++i)
+        notes.push_back({pointer_append("/animations", i),
+                         "animations are not played; the asset is drawn in its rest pose"});
+    if (const json* used = member(doc_, "extensionsUsed")) {
+      for (std::size_t i = 0; i < used->size(); ++i) {
+        const auto name = (*used)[i].get<std::string>();
+        if (std::find(kSupportedUsed.begin(), kSupportedUsed.end(), name) == kSupportedUsed.end())
+          notes.push_back({pointer_append("/extensionsUsed", i),
+                           "the extension \"" + name +
+                               "\" is not supported; what it adds to the asset is left out"});
       }
     }
   }
@@ -763,6 +891,9 @@ class Checker {
   const json* cameras_ = nullptr;
   const json* materials_ = nullptr;
   const json* lights_ = nullptr;
+  const json* textures_ = nullptr;
+  const json* samplers_ = nullptr;
+  const json* images_ = nullptr;
   Counts n_;
 };
 
@@ -902,6 +1033,11 @@ Document load(std::span<const std::uint8_t> bytes, const GltfOptions& options,
     bad("", "tinygltf refused the asset: " + err);
   }
   out.files = std::move(state.files);
+  out.material_textures = std::move(checker.material_textures);
+  out.textures = std::move(checker.textures);
+  out.samplers = std::move(checker.samplers);
+  out.images = std::move(checker.images);
+  out.notes = std::move(checker.notes);
 
   // tinygltf must have kept every element, in order, and loaded each buffer in full: the
   // JSON pointers of later errors rely on it.
@@ -940,6 +1076,27 @@ Document load(std::span<const std::uint8_t> bytes, const GltfOptions& options,
 }
 
 }  // namespace
+
+std::string url_decode(std::string_view s) {
+  const auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return 0;
+  };
+  std::string out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '+') {
+      out += ' ';
+    } else if (s[i] == '%' && s.size() > i + 2) {
+      out += static_cast<char>(hex(s[i + 1]) << 4 | hex(s[i + 2]));
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
 
 int json_depth(std::string_view text, int limit) {
   int depth = 0, deepest = 0;

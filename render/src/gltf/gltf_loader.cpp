@@ -33,11 +33,13 @@
 
 #include "gltf/asset_root.hpp"
 #include "gltf/gltf_document.hpp"
+#include "gltf/gltf_textures.hpp"
 
 namespace shadepipe {
 namespace {
 
 using gltf_detail::Document;
+using gltf_detail::Note;
 
 /// "PATH: MESSAGE", invalid_gltf (every path here names a value, none is the root).
 [[noreturn]] void bad(const std::string& path, const std::string& message) {
@@ -301,73 +303,201 @@ std::vector<double> read_accessor(const tinygltf::Model& model, std::size_t inde
 
 // ---- primitives ----------------------------------------------------------------------
 
-/// The number of triangles a primitive gives, from its accessors' counts alone.
-std::uint64_t triangles_of(const tinygltf::Model& model, const tinygltf::Primitive& prim) {
+/// What a primitive draws, counted as the limits count it: triangles (after strips and fans
+/// are expanded), line segments and points, from its accessors' counts alone.
+std::uint64_t elements_of(const tinygltf::Model& model, const tinygltf::Primitive& prim) {
   std::uint64_t n = 0;
   if (prim.indices >= 0) {
     n = model.accessors[static_cast<std::size_t>(prim.indices)].count;
   } else if (const auto it = prim.attributes.find("POSITION"); it != prim.attributes.end()) {
     n = model.accessors[static_cast<std::size_t>(it->second)].count;
   }
-  if (prim.mode == TINYGLTF_MODE_TRIANGLES) return n / 3;
-  return n >= 3 ? n - 2 : 0;
+  switch (prim.mode) {
+    case TINYGLTF_MODE_TRIANGLES:
+      return n / 3;
+    case TINYGLTF_MODE_POINTS:
+    case TINYGLTF_MODE_LINE_LOOP:
+      return n;
+    case TINYGLTF_MODE_LINE:
+      return n / 2;
+    case TINYGLTF_MODE_LINE_STRIP:
+      return n >= 2 ? n - 1 : 0;
+    default:  // TRIANGLE_STRIP, TRIANGLE_FAN
+      return n >= 3 ? n - 2 : 0;
+  }
 }
 
-bool draws_triangles(const tinygltf::Primitive& prim) {
-  return prim.mode == TINYGLTF_MODE_TRIANGLES || prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP ||
-         prim.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+/// An attribute accessor of `prim` checked to hold one element per vertex, or nullopt when
+/// the primitive has no such attribute.
+std::optional<std::size_t> attribute(const tinygltf::Primitive& prim, const std::string& name) {
+  const auto it = prim.attributes.find(name);
+  if (it == prim.attributes.end()) return std::nullopt;
+  return static_cast<std::size_t>(it->second);
 }
 
+void check_count(const tinygltf::Model& model, std::size_t index, std::size_t vertices,
+                 const std::string& attribute_path) {
+  const std::uint64_t count = model.accessors[index].count;
+  if (count != vertices)
+    bad(attribute_path,
+        "has " + std::to_string(count) + " elements but POSITION has " + std::to_string(vertices));
+}
+
+/// COLOR_0 as RGBA in [0, 1]: FLOAT, or normalized UNSIGNED_BYTE or UNSIGNED_SHORT; VEC3 (alpha
+/// 1) or VEC4 (glTF 2.0, 3.7.2.1).
+std::vector<double> read_colours(const tinygltf::Model& model, std::size_t index,
+                                 std::size_t vertices, const std::string& attribute_path,
+                                 const GltfLimits& limits) {
+  const tinygltf::Accessor& a = model.accessors[index];
+  const std::string ap = accessor_path(index);
+  if (a.type != TINYGLTF_TYPE_VEC3 && a.type != TINYGLTF_TYPE_VEC4)
+    bad(pointer_append(ap, "type"),
+        std::string("is ") + type_name(a.type) + ", but COLOR_0 must be VEC3 or VEC4");
+  const bool integer = a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                       a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+  if (a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT && !integer)
+    bad(pointer_append(ap, "componentType"),
+        "COLOR_0 must be FLOAT, UNSIGNED_BYTE or UNSIGNED_SHORT, got " +
+            std::to_string(a.componentType));
+  if (integer && !a.normalized)
+    bad(pointer_append(ap, "normalized"),
+        "COLOR_0 of UNSIGNED_BYTE or UNSIGNED_SHORT must be "
+        "normalized");
+  check_count(model, index, vertices, attribute_path);
+  const std::vector<double> values = read_accessor(model, index, a.type, limits);
+  const std::size_t n = a.type == TINYGLTF_TYPE_VEC3 ? 3 : 4;
+  std::vector<double> rgba;
+  rgba.reserve(vertices * 4);
+  for (std::size_t v = 0; v < vertices; ++v) {
+    for (std::size_t c = 0; c < 4; ++c) {
+      const double x = c < n ? values[v * n + c] : 1.0;
+      if (!std::isfinite(x)) bad(ap, "COLOR_0 element " + std::to_string(v) + " is not finite");
+      rgba.push_back(std::clamp(x, 0.0, 1.0));
+    }
+  }
+  return rgba;
+}
+
+/// TEXCOORD_0 as (u, v) per vertex: FLOAT, or (KHR_mesh_quantization) any integer type,
+/// normalized or not.
+std::vector<double> read_texcoords(const tinygltf::Model& model, std::size_t index,
+                                   std::size_t vertices, const std::string& attribute_path,
+                                   const GltfLimits& limits) {
+  check_count(model, index, vertices, attribute_path);
+  std::vector<double> uv = read_accessor(model, index, TINYGLTF_TYPE_VEC2, limits);
+  for (std::size_t k = 0; k < uv.size(); ++k)
+    if (!std::isfinite(uv[k]))
+      bad(accessor_path(index), "TEXCOORD_0 element " + std::to_string(k / 2) + " is not finite");
+  return uv;
+}
+
+/// The vertex sequence of a primitive: its indices, checked against the vertex count, or
+/// 0, 1, 2, ... without them.
+std::vector<std::uint32_t> vertex_order(const tinygltf::Model& model,
+                                        const tinygltf::Primitive& prim, std::size_t vertices,
+                                        const std::string& p, const GltfLimits& limits) {
+  std::vector<std::uint32_t> order;
+  if (prim.indices < 0) {
+    order.resize(vertices);
+    for (std::size_t k = 0; k < vertices; ++k) order[k] = static_cast<std::uint32_t>(k);
+    return order;
+  }
+  const auto index = static_cast<std::size_t>(prim.indices);
+  const tinygltf::Accessor& a = model.accessors[index];
+  if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+      a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+      a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+    bad(pointer_append(accessor_path(index), "componentType"),
+        "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+  if (a.normalized)
+    bad(pointer_append(accessor_path(index), "normalized"), "indices cannot be normalized");
+  const std::vector<double> values = read_accessor(model, index, TINYGLTF_TYPE_SCALAR, limits);
+  order.reserve(values.size());
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    if (!(values[k] < static_cast<double>(vertices)))
+      bad(accessor_path(index), "index " + json_reader::format_number(values[k]) + " at element " +
+                                    std::to_string(k) + " is not below the vertex count " +
+                                    std::to_string(vertices) + " of " + p);
+    order.push_back(static_cast<std::uint32_t>(values[k]));
+  }
+  return order;
+}
+
+Topology topology_of(int mode) {
+  switch (mode) {
+    case TINYGLTF_MODE_POINTS:
+      return Topology::points;
+    case TINYGLTF_MODE_LINE:
+      return Topology::lines;
+    case TINYGLTF_MODE_LINE_LOOP:
+      return Topology::line_loop;
+    case TINYGLTF_MODE_LINE_STRIP:
+      return Topology::line_strip;
+    default:
+      return Topology::triangles;
+  }
+}
+
+/// The primitive as an inline mesh. `textured`: its material has a base colour texture (a
+/// primitive without TEXCOORD_0 then gets a note). Notes on what it has that is not drawn
+/// go to `notes`.
 InlineMesh build_primitive(const tinygltf::Model& model, std::size_t mesh_index,
-                           std::size_t prim_index, const GltfLimits& limits) {
+                           std::size_t prim_index, bool textured, const GltfLimits& limits,
+                           std::vector<Note>& notes) {
   const tinygltf::Primitive& prim = model.meshes[mesh_index].primitives[prim_index];
   const std::string p = pointer_append(
       pointer_append(pointer_append("/meshes", mesh_index), "primitives"), prim_index);
-  const auto position = prim.attributes.find("POSITION");
-  if (position == prim.attributes.end()) bad(pointer_append(p, "attributes"), "has no POSITION");
-  const auto pos_index = static_cast<std::size_t>(position->second);
-  std::vector<double> positions = read_accessor(model, pos_index, TINYGLTF_TYPE_VEC3, limits);
+  const std::string attributes_path = pointer_append(p, "attributes");
+  const auto position = attribute(prim, "POSITION");
+  if (!position) bad(attributes_path, "has no POSITION");
+  std::vector<double> positions = read_accessor(model, *position, TINYGLTF_TYPE_VEC3, limits);
   for (std::size_t k = 0; k < positions.size(); ++k)
     if (!std::isfinite(positions[k]))
-      bad(accessor_path(pos_index), "POSITION element " + std::to_string(k / 3) + " is not finite");
+      bad(accessor_path(*position), "POSITION element " + std::to_string(k / 3) + " is not finite");
   const std::size_t vertices = positions.size() / 3;
 
   std::vector<double> normals;
-  if (const auto normal = prim.attributes.find("NORMAL"); normal != prim.attributes.end()) {
-    const auto index = static_cast<std::size_t>(normal->second);
-    normals = read_accessor(model, index, TINYGLTF_TYPE_VEC3, limits);
+  if (const auto normal = attribute(prim, "NORMAL")) {
+    normals = read_accessor(model, *normal, TINYGLTF_TYPE_VEC3, limits);
     if (normals.size() != positions.size())
-      bad(pointer_append(pointer_append(p, "attributes"), "NORMAL"),
-          "has " + std::to_string(normals.size() / 3) + " elements but POSITION has " +
-              std::to_string(vertices));
+      bad(pointer_append(attributes_path, "NORMAL"), "has " + std::to_string(normals.size() / 3) +
+                                                         " elements but POSITION has " +
+                                                         std::to_string(vertices));
     // A broken normal becomes zero, which build_mesh replaces by the face normal.
     for (double& x : normals)
       if (!std::isfinite(x)) x = 0.0;
   }
+  std::vector<double> colours, texcoords;
+  if (const auto colour = attribute(prim, "COLOR_0"))
+    colours =
+        read_colours(model, *colour, vertices, pointer_append(attributes_path, "COLOR_0"), limits);
+  if (const auto uv = attribute(prim, "TEXCOORD_0"))
+    texcoords =
+        read_texcoords(model, *uv, vertices, pointer_append(attributes_path, "TEXCOORD_0"), limits);
+  if (textured && texcoords.empty())
+    notes.push_back({attributes_path,
+                     "the primitive has no TEXCOORD_0, so its material's base colour texture "
+                     "cannot be mapped onto it"});
+  if (!prim.targets.empty())
+    notes.push_back(
+        {pointer_append(p, "targets"), "morph targets are not applied; the base shape is drawn"});
 
-  std::vector<std::uint32_t> order;  // the primitive's vertex sequence
-  if (prim.indices >= 0) {
-    const auto index = static_cast<std::size_t>(prim.indices);
-    const tinygltf::Accessor& a = model.accessors[index];
-    if (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
-        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-        a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
-      bad(pointer_append(accessor_path(index), "componentType"),
-          "indices must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
-    if (a.normalized)
-      bad(pointer_append(accessor_path(index), "normalized"), "indices cannot be normalized");
-    const std::vector<double> values = read_accessor(model, index, TINYGLTF_TYPE_SCALAR, limits);
-    order.reserve(values.size());
-    for (std::size_t k = 0; k < values.size(); ++k) {
-      if (!(values[k] < static_cast<double>(vertices)))
-        bad(accessor_path(index),
-            "index " + json_reader::format_number(values[k]) + " at element " + std::to_string(k) +
-                " is not below the vertex count " + std::to_string(vertices) + " of " + p);
-      order.push_back(static_cast<std::uint32_t>(values[k]));
-    }
-  } else {
-    order.resize(vertices);
-    for (std::size_t k = 0; k < vertices; ++k) order[k] = static_cast<std::uint32_t>(k);
+  std::vector<std::uint32_t> order = vertex_order(model, prim, vertices, p, limits);
+  InlineMesh mesh;
+  mesh.topology = topology_of(prim.mode);
+  if (mesh.topology != Topology::triangles) {
+    // Points and lines are kept as they are stored; loops and strips are expanded by
+    // build_mesh.
+    if (mesh.topology == Topology::lines && order.size() % 2 != 0)
+      bad(p, "LINES needs an even number of vertices, got " + std::to_string(order.size()));
+    if (mesh.topology != Topology::points && order.size() < 2)
+      bad(p, "has fewer than 2 vertices: no line to draw");
+    mesh.positions = std::move(positions);
+    mesh.normals = std::move(normals);
+    mesh.colors = std::move(colours);
+    mesh.texcoords = std::move(texcoords);
+    if (prim.indices >= 0) mesh.indices = std::move(order);
+    return mesh;
   }
 
   std::vector<std::uint32_t> triangles;
@@ -389,18 +519,26 @@ InlineMesh build_primitive(const tinygltf::Model& model, std::size_t mesh_index,
   }
   if (triangles.empty()) bad(p, "has fewer than 3 vertices: no triangle to draw");
 
-  InlineMesh mesh;
   if (normals.empty()) {
     // glTF 2.0, 3.7.2.1: without normals, flat normals. Unshared corners make the face
-    // normals build_mesh computes the flat ones.
-    mesh.positions.reserve(triangles.size() * 3);
-    for (const std::uint32_t v : triangles)
-      mesh.positions.insert(mesh.positions.end(),
-                            {positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]});
+    // normals build_mesh computes the flat ones; colours and texture coordinates follow
+    // their corners.
+    const auto copy = [&](const std::vector<double>& from, std::size_t n, std::vector<double>& to) {
+      if (from.empty()) return;
+      to.reserve(triangles.size() * n);
+      for (const std::uint32_t v : triangles)
+        to.insert(to.end(), from.begin() + static_cast<std::ptrdiff_t>(n * v),
+                  from.begin() + static_cast<std::ptrdiff_t>(n * v + n));
+    };
+    copy(positions, 3, mesh.positions);
+    copy(colours, 4, mesh.colors);
+    copy(texcoords, 2, mesh.texcoords);
     return mesh;
   }
   mesh.positions = std::move(positions);
   mesh.normals = std::move(normals);
+  mesh.colors = std::move(colours);
+  mesh.texcoords = std::move(texcoords);
   const bool identity =
       prim.indices < 0 && prim.mode == TINYGLTF_MODE_TRIANGLES;  // 0, 1, 2, ... as in the file
   if (!identity) mesh.indices = std::move(triangles);
@@ -463,8 +601,44 @@ glm::dvec3 transform_direction(const glm::dmat4& m, const glm::dvec3& d) {
   return glm::dvec3(m * glm::dvec4(d, 0.0));
 }
 
-/// KHR_lights_punctual -> lecture light, in world space (api/REQUEST.md, "glTF lights").
-Light map_light(const tinygltf::Light& l, const glm::dmat4& world, const std::string& node_path) {
+/// The asset's world bounding box (of its primitives' boxes), for the light rule.
+struct Bounds {
+  bool empty = true;
+  glm::dvec3 lo{0.0}, hi{0.0};
+  void add(const glm::dvec3& p) {
+    lo = empty ? p : glm::min(lo, p);
+    hi = empty ? p : glm::max(hi, p);
+    empty = false;
+  }
+};
+
+/// The distance at which a point or spot light's intensity is judged: from the light to the
+/// surface of the asset's box (from outside, to the box; from inside, to its nearest face),
+/// but at least 1/20 of the box's diagonal; 1 when there is no box (or both are 0).
+double reference_distance(const glm::dvec3& light, const Bounds& b) {
+  if (b.empty) return 1.0;
+  const glm::dvec3 outside = glm::max(glm::max(b.lo - light, glm::dvec3(0.0)), light - b.hi);
+  double d = glm::length(outside);
+  if (!(d > 0.0)) {
+    const glm::dvec3 in = glm::min(light - b.lo, b.hi - light);
+    d = std::min({in.x, in.y, in.z});
+  }
+  d = std::max(d, glm::length(b.hi - b.lo) / 20.0);
+  return d > 0.0 && std::isfinite(d) ? d : 1.0;
+}
+
+/// The illuminance in lux that a light delivers at its reference distance (directional:
+/// its intensity, which is in lux; point and spot: candela / d^2).
+double light_lux(const tinygltf::Light& l, const glm::dmat4& world, const Bounds& b) {
+  if (l.type == "directional") return l.intensity;
+  const double d = reference_distance(glm::dvec3(world[3]), b);
+  return l.intensity / (d * d);
+}
+
+/// KHR_lights_punctual -> lecture light, in world space, for an asset exposed so that
+/// `reference_lux` is the unit light (api/REQUEST.md, "glTF lights").
+Light map_light(const tinygltf::Light& l, const glm::dmat4& world, const std::string& node_path,
+                double reference_lux) {
   glm::dvec3 color(1.0);
   if (l.color.size() == 3) color = glm::dvec3(l.color[0], l.color[1], l.color[2]);
   const double intensity = l.intensity;
@@ -476,14 +650,17 @@ Light map_light(const tinygltf::Light& l, const glm::dmat4& world, const std::st
     if (!(glm::length(axis) > 0.0) || !std::isfinite(glm::length(axis)))
       bad(node_path, "the node's transform leaves its directional light no direction");
     out.position = glm::dvec4(-glm::normalize(axis), 0.0);
-    out.diffuse = out.specular = color * intensity;
+    const double scale = reference_lux > 0.0 ? intensity / reference_lux : 0.0;
+    out.diffuse = out.specular = color * (std::isfinite(scale) ? scale : 0.0);
     return out;
   }
   out.position = world * glm::dvec4(0.0, 0.0, 0.0, 1.0);
-  // intensity / d^2 (inverse square, in candela): attenuation 1 / (c2 d^2), c2 = 1 / intensity.
-  if (intensity > 0.0) {
+  // (intensity / reference_lux) / d^2: the inverse-square law in candela, exposed for the
+  // reference: attenuation 1 / (c2 d^2) with c2 = reference_lux / intensity.
+  const double c2 = intensity > 0.0 ? reference_lux / intensity : 0.0;
+  if (c2 > 0.0 && std::isfinite(c2)) {
     out.diffuse = out.specular = color;
-    out.attenuation = glm::dvec3(0.0, 0.0, 1.0 / intensity);
+    out.attenuation = glm::dvec3(0.0, 0.0, c2);
   } else {
     out.diffuse = out.specular = glm::dvec3(0.0);
   }
@@ -652,15 +829,60 @@ bool finite(const glm::dmat4& m) {
   return true;
 }
 
-GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) {
+/// Notes as GltfScene::warnings: one line per text, "glTF P1, P2, P3 and N more: TEXT", in
+/// the order the texts first appear; at most kMaxWarnings lines.
+std::vector<std::string> group_notes(const std::vector<Note>& notes) {
+  constexpr std::size_t kMaxWarnings = 32, kMaxPointers = 3;
+  struct Group {
+    std::string text;
+    std::vector<std::string> pointers;
+    std::size_t count = 0;
+  };
+  std::vector<Group> groups;
+  std::unordered_map<std::string, std::size_t> index;
+  for (const Note& n : notes) {
+    const auto [it, fresh] = index.emplace(n.text, groups.size());
+    if (fresh) groups.push_back({n.text, {}, 0});
+    Group& g = groups[it->second];
+    if (std::find(g.pointers.begin(), g.pointers.end(), n.pointer) != g.pointers.end()) continue;
+    if (g.pointers.size() < kMaxPointers) g.pointers.push_back(n.pointer);
+    ++g.count;
+  }
+  std::vector<std::string> out;
+  for (const Group& g : groups) {
+    if (out.size() + 1 == kMaxWarnings && groups.size() > kMaxWarnings) {
+      out.push_back("glTF: " + std::to_string(groups.size() - out.size()) +
+                    " more kinds of warning about the asset are left out");
+      break;
+    }
+    const std::size_t more = g.count - g.pointers.size();
+    std::string line = "glTF ";
+    for (std::size_t k = 0; k < g.pointers.size(); ++k) {
+      const bool last = k + 1 == g.pointers.size() && more == 0;
+      if (k > 0) line += last ? " and " : ", ";
+      line += g.pointers[k];
+    }
+    if (more > 0) line += " and " + std::to_string(more) + " more";
+    out.push_back(line + ": " + g.text);
+  }
+  return out;
+}
+
+GltfScene build_scene(const Document& doc, const GltfOptions& options,
+                      const gltf_detail::ImageAccess& access) {
+  const tinygltf::Model& model = doc.model;
   const GltfLimits& limits = options.limits;
   GltfScene out;
+  std::vector<Note> notes = doc.notes;
 
   std::vector<std::string> names;
   for (const auto& m : model.materials) names.push_back(m.name);
   const std::vector<std::string> material_names = segment_names(names);
   for (std::size_t m = 0; m < model.materials.size(); ++m)
     out.materials.emplace(material_names[m], map_material(model.materials[m]));
+  names.clear();
+  for (const auto& t : doc.textures) names.push_back(t.name);
+  gltf_detail::attach_textures(doc, material_names, segment_names(names), access, out, notes);
   names.clear();
   for (const auto& n : model.nodes) names.push_back(n.name);
   const std::vector<std::string> node_names = segment_names(names);
@@ -674,12 +896,19 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
     int node;
     glm::dmat4 parent_world;
   };
+  struct PendingLight {
+    GltfLight light;
+    glm::dmat4 world;
+    std::string node_path;
+  };
   std::vector<Visit> stack;
   for (auto it = roots.rbegin(); it != roots.rend(); ++it) stack.push_back({*it, glm::dmat4(1.0)});
   std::map<std::pair<std::size_t, std::size_t>, InlineMesh> built;
-  std::uint64_t triangles = 0;
+  std::uint64_t elements = 0;
   std::vector<std::pair<glm::dvec3, glm::dvec3>> bounds;  // world boxes of the instances
+  Bounds box;
   std::vector<std::size_t> infinite_cameras;
+  std::vector<PendingLight> lights;
   while (!stack.empty()) {
     const Visit v = stack.back();
     stack.pop_back();
@@ -692,20 +921,29 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
       stack.push_back({*c, world});
 
     if (node.mesh >= 0) {
+      if (node.skin >= 0)
+        notes.push_back({pointer_append(np, "skin"),
+                         "the skin is not applied; the mesh is drawn in its bind pose"});
       const auto m = static_cast<std::size_t>(node.mesh);
       const auto& prims = model.meshes[m].primitives;
       for (std::size_t p = 0; p < prims.size(); ++p) {
-        if (!draws_triangles(prims[p])) continue;  // points and lines are not drawn
-        triangles += triangles_of(model, prims[p]);
-        if (triangles > limits.max_triangles)
+        elements += elements_of(model, prims[p]);
+        if (elements > limits.max_triangles)
           over_limit("the glTF scene has more than " + std::to_string(limits.max_triangles) +
-                     " triangles (the limit)");
+                     " triangles (the limit; points and line segments count as one each)");
         if (out.objects.size() >= limits.max_objects)
           over_limit("the glTF scene has more than " + std::to_string(limits.max_objects) +
                      " primitive instances (the object limit)");
+        std::string material;
+        if (prims[p].material >= 0)
+          material = material_names[static_cast<std::size_t>(prims[p].material)];
         auto key = std::make_pair(m, p);
         auto it = built.find(key);
-        if (it == built.end()) it = built.emplace(key, build_primitive(model, m, p, limits)).first;
+        if (it == built.end()) {
+          const bool textured =
+              !material.empty() && !out.materials.at(material).diffuse_texture.empty();
+          it = built.emplace(key, build_primitive(model, m, p, textured, limits, notes)).first;
+        }
         GltfObject o;
         o.name = node_names[n] + "/" + std::to_string(p);
         o.node = static_cast<int>(n);
@@ -713,8 +951,7 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
         o.primitive = static_cast<int>(p);
         o.mesh_data = it->second;
         o.model = world;
-        if (prims[p].material >= 0)
-          o.material = material_names[static_cast<std::size_t>(prims[p].material)];
+        o.material = std::move(material);
         glm::dvec3 lo(std::numeric_limits<double>::max()), hi(-std::numeric_limits<double>::max());
         const auto& pos = o.mesh_data.positions;
         for (std::size_t k = 0; k + 2 < pos.size(); k += 3) {
@@ -727,6 +964,7 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
                              (corner & 4) ? hi.z : lo.z);
           const glm::dvec3 w(world * glm::dvec4(c, 1.0));
           bounds.emplace_back(w, w);
+          box.add(w);
         }
         out.objects.push_back(std::move(o));
       }
@@ -758,8 +996,7 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
       light.name = node_names[n];
       light.node = static_cast<int>(n);
       light.light = l;
-      light.light_data = map_light(model.lights[static_cast<std::size_t>(l)], world, np);
-      out.lights.push_back(std::move(light));
+      lights.push_back({std::move(light), world, np});
     }
   }
   // No zfar: far enough to see every instance's box, and at least 1000 x near.
@@ -770,6 +1007,27 @@ GltfScene build_scene(const tinygltf::Model& model, const GltfOptions& options) 
     for (const auto& b : bounds) deepest = std::max(deepest, glm::dot(b.first - cam.eye, view));
     cam.far = std::max(cam.far, 1.5 * deepest);
   }
+  // The lights are exposed together, for the brightest (api/REQUEST.md, "glTF lights").
+  for (const PendingLight& p : lights) {
+    const double lux =
+        light_lux(model.lights[static_cast<std::size_t>(p.light.light)], p.world, box);
+    if (lux > out.reference_lux) out.reference_lux = lux;
+  }
+  std::vector<char> range_noted(model.lights.size(), 0);
+  for (PendingLight& p : lights) {
+    const auto l = static_cast<std::size_t>(p.light.light);
+    const tinygltf::Light& source = model.lights[l];
+    p.light.light_data = map_light(source, p.world, p.node_path, out.reference_lux);
+    if (source.range > 0.0 && source.type != "directional" && !range_noted[l]) {
+      range_noted[l] = 1;
+      notes.push_back(
+          {pointer_append(pointer_append("/extensions/KHR_lights_punctual/lights", l), "range"),
+           "the range is not applied: the light falls off with the inverse square of the "
+           "distance at every distance"});
+    }
+    out.lights.push_back(std::move(p.light));
+  }
+  out.warnings = group_notes(notes);
   return out;
 }
 
@@ -784,7 +1042,12 @@ Result<GltfScene> load_checked(std::span<const std::uint8_t> bytes, const GltfOp
   auto doc = gltf_detail::parse_document(bytes, options, root ? &*root : nullptr);
   if (!doc) return doc.error();
   try {
-    GltfScene scene = build_scene(doc->model, options);
+    gltf_detail::ImageAccess access;
+    access.root = root ? &*root : nullptr;
+    access.base_dir = options.base_dir;
+    access.limits = &options.limits;
+    access.files = &doc->files;
+    GltfScene scene = build_scene(doc.value(), options, access);
     if (files != nullptr) *files = std::move(doc->files);
     return scene;
   } catch (json_reader::JsonFailure& f) {
@@ -802,10 +1065,11 @@ Result<GltfScene> load_checked(std::span<const std::uint8_t> bytes, const GltfOp
 std::string options_key(const GltfOptions& o) {
   const GltfLimits& l = o.limits;
   std::string key = o.asset_root;
-  for (const std::string& part : {o.base_dir, std::to_string(o.scene), o.scene_name,
-                                  std::to_string(l.max_bytes), std::to_string(l.max_json_bytes),
-                                  std::to_string(l.max_json_depth), std::to_string(l.max_triangles),
-                                  std::to_string(l.max_objects), std::to_string(l.max_vertices)}) {
+  for (const std::string& part :
+       {o.base_dir, std::to_string(o.scene), o.scene_name, std::to_string(l.max_bytes),
+        std::to_string(l.max_json_bytes), std::to_string(l.max_json_depth),
+        std::to_string(l.max_triangles), std::to_string(l.max_objects),
+        std::to_string(l.max_vertices), std::to_string(l.max_texture_bytes)}) {
     key += '\0';
     key += part;
   }
@@ -837,10 +1101,16 @@ std::uint64_t hash_bytes(std::span<const std::uint8_t> bytes) {
 
 std::size_t scene_bytes(const GltfScene& s) {
   std::size_t n = sizeof s;
-  for (const GltfObject& o : s.objects)
-    n += sizeof o + 8 * (o.mesh_data.positions.size() + o.mesh_data.normals.size()) +
-         4 * o.mesh_data.indices.size();
-  return n + 256 * (s.materials.size() + s.lights.size() + s.cameras.size());
+  for (const GltfObject& o : s.objects) {
+    const InlineMesh& m = o.mesh_data;
+    n += sizeof o +
+         8 * (m.positions.size() + m.normals.size() + m.colors.size() + m.texcoords.size()) +
+         4 * m.indices.size();
+  }
+  // Textures sharing an image count it each time: an upper bound is enough.
+  for (const auto& [name, t] : s.textures) n += t.image ? t.image->rgba.size() : 0;
+  for (const std::string& w : s.warnings) n += w.size();
+  return n + 256 * (s.materials.size() + s.textures.size() + s.lights.size() + s.cameras.size());
 }
 
 }  // namespace

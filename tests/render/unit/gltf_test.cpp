@@ -276,11 +276,12 @@ TEST(Gltf, StripsAndFansBecomeTriangleLists) {
   const int nrm = b.add_vec3(n);
   b.add_node({{"mesh", b.add_mesh(pos, nrm, -1, -1, 5)}});  // TRIANGLE_STRIP
   b.add_node({{"mesh", b.add_mesh(pos, nrm, -1, -1, 6)}});  // TRIANGLE_FAN
-  b.add_node({{"mesh", b.add_mesh(pos, nrm, -1, -1, 1)}});  // LINES: not drawn
+  b.add_node({{"mesh", b.add_mesh(pos, nrm, -1, -1, 1)}});  // LINES: kept as lines
   const GltfScene s = load_ok(b.glb());
-  ASSERT_EQ(s.objects.size(), 2u);
+  ASSERT_EQ(s.objects.size(), 3u);
   EXPECT_EQ(s.objects[0].mesh_data.indices, (std::vector<std::uint32_t>{0, 1, 2, 1, 3, 2}));
   EXPECT_EQ(s.objects[1].mesh_data.indices, (std::vector<std::uint32_t>{1, 2, 0, 2, 3, 0}));
+  EXPECT_EQ(s.objects[2].mesh_data.topology, Topology::lines);
 }
 
 // ---- hierarchy and scenes ------------------------------------------------------------
@@ -416,11 +417,14 @@ TEST(Gltf, PunctualLightsMapOntoTheLectureModel) {
   EXPECT_EQ(p.diffuse, glm::dvec3(1.0, 0.5, 0.25));
   EXPECT_EQ(p.specular, glm::dvec3(1.0, 0.5, 0.25));
   EXPECT_EQ(p.ambient, glm::dvec3(0.0));
-  EXPECT_EQ(p.attenuation, glm::dvec3(0.0, 0.0, 0.25));  // intensity / d^2
+  // Exposed for the brightest light on the cube's box: the sun's 2 lux (the lamp gives
+  // 4 / 2.5^2 = 0.64 there, the spot 1 / 8.75), so att = (4 / 2) / d^2.
+  EXPECT_EQ(s.reference_lux, 2.0);
+  EXPECT_EQ(p.attenuation, glm::dvec3(0.0, 0.0, 0.5));
   const Light& d = s.lights[1].light_data;
   EXPECT_EQ(d.position.w, 0.0);
   expect_near(glm::dvec3(d.position), glm::dvec3(0, 1, 0));  // arriving from +y
-  EXPECT_EQ(d.diffuse, glm::dvec3(2.0));
+  EXPECT_EQ(d.diffuse, glm::dvec3(1.0));
   const Light& sp = s.lights[2].light_data;
   ASSERT_TRUE(sp.spot.has_value());
   expect_near(sp.spot->direction, glm::dvec3(0, 0, -1));
@@ -599,14 +603,23 @@ TEST(GltfSafety, LoadGltfFileResolvesBuffersBesideTheFile) {
 
 // ---- regression vectors: images, depth, ranges ---------------------------------------
 
-TEST(GltfSafety, ImagesAreNeverOpenedOrDecoded) {
+TEST(GltfSafety, ImagesAreNeverHandedToTinygltf) {
   // {"images": [{"uri": "."}]} made tinygltf read the directory and abort with bad_alloc.
+  // Images are read by shadepipe, and only those of base colour textures: this one is
+  // refused like a buffer URI, the unused one is never opened.
   GltfBuilder b = cube_builder();
   b.doc["images"] = json::array({{{"uri", "."}}, {{"uri", "../../etc/hostname"}}});
   b.doc["textures"] = json::array({{{"source", 0}}});
   b.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  EXPECT_GLTF_ERROR(b.glb(), GltfOptions{}, ErrorCode::asset_denied, "/images/0/uri");
+  TempDir dir;
+  GltfOptions rooted;
+  rooted.asset_root = dir.path().string();
+  EXPECT_GLTF_ERROR(b.glb(), rooted, ErrorCode::asset_denied, "/images/0/uri");
+  b.doc["materials"][0]["pbrMetallicRoughness"].erase("baseColorTexture");
   const GltfScene s = load_ok(b.glb());
   EXPECT_EQ(s.objects.size(), 1u);
+  EXPECT_TRUE(s.textures.empty());
 
   // A 261 KB PNG data URI whose header claims 16384 x 16384 RGBA (1 GiB decoded).
   std::vector<std::uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};

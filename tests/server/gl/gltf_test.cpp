@@ -92,7 +92,11 @@ json inline_request() {
              {"ambient", {0, 0, 0}},
              {"diffuse", {1, 1, 1}},
              {"specular", {1, 1, 1}},
-             {"attenuation", {0, 0, 1.0 / 12.0}}}}},
+             // The lamp's 12 cd exposed for itself (api/REQUEST.md, "glTF lights"): the
+             // asset's box is x, z in [-0.6, 0.6] (Base), y in [-0.2, 0.9] (Top: 0.4 *
+             // (1.5 + 0.75)), so the lamp is |(1.4, 2.1, 1.9)| = sqrt(9.98) from it: c2 =
+             // (12 / 9.98) / 12.
+             {"attenuation", {0, 0, 1.0 / 9.98}}}}},
           {"objects",
            {{{"name", "a/Base/0"},
              {"mesh", mesh},

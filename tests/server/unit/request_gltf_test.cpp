@@ -215,6 +215,10 @@ TEST(RequestGltf, PunctualLightRendersLikeTheRequestLight) {
       {cube_with_lamp().glb()});
   // Without "lights", the asset's light replaces the default one.
   ASSERT_EQ(g.scene.lights.size(), 1u);
+  // Exposed for itself (api/REQUEST.md, "glTF lights"): 9 cd at the distance from the lamp
+  // to the cube's box, |(1, 1.5, 2)|, is the unit, so att = 1 / (c2 d^2), c2 = lux / 9.
+  const double d = std::sqrt(1.0 * 1.0 + 1.5 * 1.5 + 2.0 * 2.0);
+  const double lux = 9.0 / (d * d);
   const Request i = parse_ok(
       {{"camera", kCamera},
        {"materials", {{"box/Red", red_material()}}},
@@ -223,7 +227,7 @@ TEST(RequestGltf, PunctualLightRendersLikeTheRequestLight) {
           {"ambient", {0, 0, 0}},
           {"diffuse", {1.0, 0.9, 0.8}},
           {"specular", {1.0, 0.9, 0.8}},
-          {"attenuation", {0, 0, 1.0 / 9.0}}}}},
+          {"attenuation", {0, 0, lux / 9.0}}}}},
        {"objects",
         {{{"name", "box/Cube/0"}, {"mesh", cube_inline_mesh()}, {"material", "box/Red"}}}}});
   const Light& a = g.scene.lights[0];
