@@ -200,6 +200,20 @@ Result<glm::dmat4> view_matrix(const Camera& camera);
 /// Eye to clip space, OpenGL conventions (depth -1..1).
 glm::dmat4 projection_matrix(const Camera& camera, double aspect);
 
+/// The camera that frames everything the scene draws (what Camera::fit asks for, applied by
+/// both renderers when they prepare a frame): the view direction (target - eye), up, the
+/// projection and fov_y_deg are kept; target moves to the centre of the world bounding box
+/// of all objects, and the eye back along the view direction until every object lies
+/// inside the view with a margin (its extent at most 1/1.1 of the half-width and
+/// half-height: exact for the shapes drawn, each primitive's surface and every vertex of an
+/// inline mesh, under its model matrix). Perspective: near is half the depth of the nearest
+/// point, far 1.5 times the depth of the farthest. Orthographic: ortho_height is set, the
+/// eye stands one bounding-box radius r before the nearest point, near = r / 2 and far lies
+/// r / 2 past the farthest point. Custom vertex shaders are not taken into account. With
+/// nothing drawn, the camera is returned as it is. The result has fit = false. Fails when
+/// the camera has no valid view (view_matrix) or the bounds are not finite.
+Result<Camera> fit_camera(const Scene& scene);
+
 /// Checks the invariants the renderers rely on (sizes, finite numbers, references between
 /// objects, materials and lights). Errors carry a JSON-pointer-like path into the scene.
 Status validate(const Scene& scene);

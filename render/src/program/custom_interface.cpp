@@ -229,7 +229,7 @@ bool single_value(std::string_view name, const GlslType& t, const DrawInputs& d,
     return push_matrix(out, t,
                        std::abs(det) > 1e-300 ? glm::transpose(glm::inverse(mv)) : o.normal_matrix);
   }
-  if (name == "uCameraPosition") return push_position(out, t, glm::dvec4(d.scene->camera.eye, 1.0));
+  if (name == "uCameraPosition") return push_position(out, t, glm::dvec4(d.frame->camera.eye, 1.0));
   if (name == "uViewportSize") {
     if (!is_float_vec(t, 2)) return false;
     out.insert(out.end(), {double(d.scene->width), double(d.scene->height)});

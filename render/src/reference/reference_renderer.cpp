@@ -291,7 +291,7 @@ void add_triangle(const Job& job, PreparedObject& obj, std::array<std::uint32_t,
 /// triangles sharing the edge produce bit-identical vertices.
 void clip_and_add(const Job& job, PreparedObject& obj, const std::array<EyeVertex, 3>& tri,
                   std::uint32_t face, bool mirrored) {
-  const double near = job.scene->camera.near;
+  const double near = job.frame->camera.near;
   std::array<double, 3> dist{};
   for (int k = 0; k < 3; ++k) dist[k] = -near - tri[k].p.z;  // >= 0 inside
   std::array<EyeVertex, 4> poly{};
@@ -346,7 +346,7 @@ void prepare_raster(const Job& job, PreparedObject& obj, const MeshData& mesh) {
   const EyeObject& e = *obj.eye;
   const Scene& scene = *job.scene;
   const std::span<const detail::EyeLight> lights(job.frame->lights);
-  const double near = scene.camera.near;
+  const double near = job.frame->camera.near;
   const bool mirrored = glm::determinant(glm::dmat3(e.model_view)) < 0.0;
 
   std::vector<EyeVertex> eye(mesh.positions.size());
@@ -513,7 +513,7 @@ class BandRenderer {
         rasterise(obj, obj.triangles[t], keep);
       return;
     }
-    const Camera& cam = job_.scene->camera;
+    const Camera& cam = job_.frame->camera;
     const SampleRange s = samples_in(obj.rect);
     for (int row = s.r0; row <= s.r1; ++row) {
       for (int col = s.c0; col <= s.c1; ++col) {
@@ -572,7 +572,7 @@ class BandRenderer {
       }
       return;
     }
-    const Camera& cam = job_.scene->camera;
+    const Camera& cam = job_.frame->camera;
     const SampleRange s = samples_in(obj.rect);
     for (int row = s.r0; row <= s.r1; ++row) {
       for (int col = s.c0; col <= s.c1; ++col) {
@@ -591,7 +591,7 @@ class BandRenderer {
   /// eye-space position, depth and attribute interpolated perspective-correctly.
   template <class Emit>
   void rasterise(const PreparedObject& obj, const ScreenTriangle& tri, Emit&& emit) {
-    const Camera& cam = job_.scene->camera;
+    const Camera& cam = job_.frame->camera;
     const auto [c0, c1, r0, r1] = samples_in(tri.rect);
     if (c0 > c1 || r0 > r1) return;
 
@@ -646,7 +646,7 @@ WindowRect primitive_rect(const Job& job, const PreparedObject& obj) {
     const glm::dvec3 corner(k & 1 ? h : -h, k & 2 ? hy : -hy, k & 4 ? h : -h);
     EyeVertex v;
     v.p = glm::dvec3(obj.eye->model_view * glm::dvec4(corner, 1.0));
-    if (!(-job.scene->camera.near - v.p.z >= 0.0)) return WindowRect{};
+    if (!(-job.frame->camera.near - v.p.z >= 0.0)) return WindowRect{};
     const ScreenVertex s = project(job, v);
     r = {std::min(r.xmin, s.x), std::max(r.xmax, s.x), std::min(r.ymin, s.y),
          std::max(r.ymax, s.y)};

@@ -229,7 +229,7 @@ struct Renderer::Impl {
     }
     if (key.exact_sphere)
       p.set_exact_sphere(o.model_view, std::get<SphereMesh>(o.object->mesh).radius,
-                         scene.camera.projection == Projection::orthographic);
+                         frame.camera.projection == Projection::orthographic);
 
     detail::GpuMesh& g = *mesh.value();
     gl.BindVertexArray(g.vao.get());

@@ -40,9 +40,15 @@ glm::dvec3 safe_normalize(const glm::dvec3& v) {
 Result<Frame> prepare_frame(const Scene& scene) {
   if (auto s = validate(scene); !s) return s.error();
   Frame frame;
-  frame.view = view_matrix(scene.camera).value();
+  frame.camera = scene.camera;
+  if (scene.camera.fit) {
+    auto fitted = fit_camera(scene);
+    if (!fitted) return fitted.error();
+    frame.camera = fitted.value();
+  }
+  frame.view = view_matrix(frame.camera).value();
   frame.projection =
-      projection_matrix(scene.camera, static_cast<double>(scene.width) / scene.height);
+      projection_matrix(frame.camera, static_cast<double>(scene.width) / scene.height);
 
   std::vector<EyeObject> opaque, blended;
   for (const Object& o : scene.objects) {

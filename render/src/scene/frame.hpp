@@ -42,6 +42,9 @@ struct EyeObject {
 };
 
 struct Frame {
+  /// The camera the frame is seen from: the scene's, or fit_camera's when Camera::fit is
+  /// set. Renderers read it here, never from the scene.
+  Camera camera;
   glm::dmat4 view{1.0};
   glm::dmat4 projection{1.0};
   std::vector<EyeLight> lights;    ///< in the scene's order
