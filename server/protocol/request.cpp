@@ -86,6 +86,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   if (auto v = in["height"]) s.height = limited(v, limits.max_height, "--max-height");
   if (auto v = in["background"]) s.background = colour34(v);
   const Imports imports = load_imports(in["objects"], limits, blobs, context);
+  r.warnings.insert(r.warnings.end(), imports.warnings.begin(), imports.warnings.end());
   if (auto v = in["camera"]) {
     // A glTF camera (after the camera's own field check) is the base the rest overrides.
     Camera base;
@@ -116,6 +117,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   }
   // An asset's materials, unless the request overrode them above.
   for (const auto& [name, material] : imports.materials) s.materials.emplace(name, material);
+  for (const auto& [name, texture] : imports.textures) s.textures.emplace(name, texture);
 
   if (auto v = in["objects"]) {
     check_count(v, "objects", limits.max_objects, "--max-objects");

@@ -35,6 +35,7 @@ std::shared_ptr<const GltfScene> load_asset(const Field& mesh, const RequestLimi
   GltfOptions options;
   options.asset_root = context.asset_root;
   options.limits.max_bytes = limits.max_asset_bytes;
+  options.limits.max_texture_bytes = limits.max_asset_bytes;  // decoded images, per asset
   options.limits.max_triangles = limits.max_triangles;
   options.limits.max_objects = static_cast<std::size_t>(limits.max_objects);
   constexpr std::uint64_t kMaxU64 = std::numeric_limits<std::uint64_t>::max();
@@ -96,7 +97,8 @@ std::shared_ptr<const GltfScene> load_asset(const Field& mesh, const RequestLimi
     std::string message = "the glTF asset of " + at.path + ": " + e.message;
     if (e.code == ErrorCode::limit_exceeded) {
       message += " (the server's limits: --max-asset-bytes " +
-                 std::to_string(limits.max_asset_bytes) + " per asset or file, --max-triangles " +
+                 std::to_string(limits.max_asset_bytes) +
+                 " per asset or file, and of decoded images per asset, --max-triangles " +
                  std::to_string(limits.max_triangles) + ", --max-objects " +
                  std::to_string(limits.max_objects) + ")";
     }
@@ -170,8 +172,14 @@ Imports load_imports(const Field& objects, const RequestLimits& limits, Blobs bl
     import.scene = load_asset(mesh_field, limits, blobs, context);
     const GltfScene& scene = *import.scene;
     const std::string prefix = import.name + "/";
-    for (const auto& [name, material] : scene.materials)
-      out.materials.emplace(prefix + name, material);
+    for (const auto& [name, material] : scene.materials) {
+      Material m = material;
+      if (!m.diffuse_texture.empty()) m.diffuse_texture = prefix + m.diffuse_texture;
+      out.materials.emplace(prefix + name, std::move(m));
+    }
+    for (const auto& [name, texture] : scene.textures) out.textures.emplace(prefix + name, texture);
+    for (const std::string& w : scene.warnings)
+      out.warnings.push_back("object " + in_quotes(import.name) + " (" + element.path + "): " + w);
     for (const GltfCamera& c : scene.cameras)
       out.cameras.emplace_back(prefix + c.name, place_camera(c.camera_data, import.transform));
     const auto lights = mesh->find("lights");

@@ -34,9 +34,13 @@ struct Import {
 /// The request's glTF assets and what they bring, named "NAME/..." after their objects.
 struct Imports {
   std::vector<Import> list;
-  std::map<std::string, Material> materials;            ///< "NAME/MATERIAL"
+  std::map<std::string, Material> materials;  ///< "NAME/MATERIAL" (textures renamed to match)
+  std::map<std::string, Texture> textures;    ///< "NAME/TEXTURE": the assets' base colour textures
   std::vector<std::pair<std::string, Light>> lights;    ///< "NAME/NODE", placed in the world
   std::vector<std::pair<std::string, Camera>> cameras;  ///< "NAME/NODE", placed in the world
+  /// What the assets have that is not drawn (GltfScene::warnings), each prefixed with its
+  /// object: `object "duck" (/objects/0): glTF /animations/0: ...`.
+  std::vector<std::string> warnings;
 
   const Import* find(std::size_t object) const {
     for (const Import& i : list)
