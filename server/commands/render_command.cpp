@@ -1,11 +1,26 @@
-// `shadepipe render`: one request from a file or stdin to a PNG file or stdout.
+// `shadepipe render`: one request from a file or stdin, or a glTF model file, to a PNG file
+// or stdout.
+//
+// A model file is rendered through the request parser, as the request
+// {"lights": [], "objects": [{"name": STEM, "mesh": {"gltf": {"file": PATH}}}]} with the
+// model's directory (or --asset-root) as the asset root, so that it is loaded, limited and
+// mapped exactly as a request's asset is; then the camera is fitted (from a raised
+// three-quarter view) and, when the asset brings no light, the command's headlight is
+// added. Messages name the model file, not the request nobody wrote.
+#include <algorithm>
+#include <cctype>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <numbers>
 #include <sstream>
 #include <string>
+
+#include <nlohmann/json.hpp>
 
 #include <shadepipe/json/json_text.hpp>
 
@@ -23,11 +38,23 @@ namespace {
 
 constexpr const char* kRenderHelp =
     R"(Usage: shadepipe render [REQUEST.json|-] [-o OUT.png|-] [options]
+       shadepipe render MODEL.glb|MODEL.gltf [-o OUT.png|-] [options]
 
 Renders one request (a JSON object, api/REQUEST.md) to a PNG. With no REQUEST the
 built-in default scene is drawn (a red sphere lit by one point light); `-` reads the
 request from stdin. The PNG goes to OUT.png (default: shadepipe.png), or to stdout with
 `-o -`. A summary line (size, backend, timings) goes to stderr unless --quiet.
+
+A file ending in .glb or .gltf is a glTF 2.0 model, rendered as it is: its scene's
+objects, materials and textures, its KHR_lights_punctual lights (or, when it has none, a
+white headlight: the default light's colours, parallel, arriving from view-space
+direction (0, 1, 2), above the camera), 512 x 512, seen from 30 degrees right of and 30 degrees above its front (+z,
+up +y) by a perspective camera fitted to the model ("camera": {"fit": true}); the
+model's own cameras are not used.
+Its external files (buffers, images) resolve beneath the model's directory, or beneath
+--asset-root DIR when given (MODEL must then lie beneath DIR). What the model has that
+is not drawn (animations, skins, other textures...) is printed as warnings. For another
+view, size or light, write a request naming the model (api/REQUEST.md, "glTF").
 
 Options:
   -o, --output FILE   where to write the PNG (`-` for stdout; default shadepipe.png)
@@ -46,6 +73,65 @@ Result<std::string> read_all(const std::string& path) {
   if (!in) return make_error(ErrorCode::io_error, "cannot read request file " + path);
   text << in.rdbuf();
   return text.str();
+}
+
+bool is_model(std::string_view path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".glb" || ext == ".gltf";
+}
+
+/// The model file's request (see the top of this file), or the error to report. `prefixes`
+/// gets the texts the parser puts before messages about the asset, which name the request
+/// nobody wrote: the caller removes them.
+Result<Request> model_request(const std::string& path, const CommonOptions& common,
+                              std::vector<std::string>& prefixes) {
+  namespace fs = std::filesystem;
+  std::string root = common.asset_root, relative;
+  if (root.empty()) {
+    const fs::path p(path);
+    root = p.has_parent_path() ? p.parent_path().string() : ".";
+    relative = p.filename().string();
+  } else {
+    std::error_code ec;
+    const fs::path base = fs::absolute(root, ec).lexically_normal();
+    const fs::path file = fs::absolute(path, ec).lexically_normal();
+    relative = file.lexically_relative(base).generic_string();
+    if (ec || relative.empty() || relative == "." || relative.starts_with(".."))
+      return make_error(ErrorCode::asset_denied,
+                        "the model " + path + " is not beneath --asset-root " + root);
+  }
+  std::string name = fs::path(path).stem().string();
+  if (name.empty()) name = "model";
+  const nlohmann::json j = {
+      {"lights", nlohmann::json::array()},
+      {"objects", {{{"name", name}, {"mesh", {{"gltf", {{"file", relative}}}}}}}}};
+  prefixes = {"the glTF asset of /objects/0/mesh/gltf/file: ",
+              "object " + nlohmann::json(name).dump() + " (/objects/0): "};
+  auto request = parse_request(j, common.limits, {}, ParseContext{root});
+  if (!request) return request.error();
+  // Seen from 30 degrees to the right and 30 degrees above the front (+z), so that a model's
+  // ground plane and top show; the distance comes from the fit.
+  const double az = std::numbers::pi / 6, el = std::numbers::pi / 6;
+  request->scene.camera.eye =
+      glm::dvec3(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
+  request->scene.camera.fit = true;
+  if (request->scene.lights.empty()) {
+    Light headlight;
+    // From above the camera: every face the camera sees is lit, the top most.
+    headlight.position = glm::dvec4(0.0, 1.0, 2.0, 0.0);
+    headlight.space = LightSpace::view;
+    request->scene.lights.push_back(headlight);
+  }
+  return request;
+}
+
+/// `text` without the first of `prefixes` it starts with.
+std::string without_prefix(const std::string& text, const std::vector<std::string>& prefixes) {
+  for (const std::string& p : prefixes)
+    if (text.starts_with(p)) return text.substr(p.size());
+  return text;
 }
 
 int fail(const Error& e, const std::string& source) {
@@ -90,16 +176,29 @@ int run_render(std::span<char*> arguments) {
 
   const auto t0 = std::chrono::steady_clock::now();
   std::string source = request_path.empty() ? "the default scene" : request_path;
-  std::string text = "{}";
-  if (!request_path.empty()) {
-    auto read = read_all(request_path);
-    if (!read) return fail(read.error(), source);
-    text = std::move(read.value());
+  const bool model = is_model(request_path);
+  std::vector<std::string> prefixes;
+  Result<Request> request = make_error(ErrorCode::internal, "no request was read");
+  if (model) {
+    request = model_request(request_path, common, prefixes);
+    if (!request) {
+      Error e = request.error();
+      e.message = request_path + ": " + without_prefix(e.message, prefixes);
+      e.path.clear();
+      return fail(e, source);
+    }
+  } else {
+    std::string text = "{}";
+    if (!request_path.empty()) {
+      auto read = read_all(request_path);
+      if (!read) return fail(read.error(), source);
+      text = std::move(read.value());
+    }
+    auto json = parse_json_text(text, common.json);
+    if (!json) return fail(json.error(), source);
+    request = parse_request(json.value(), common.limits, {}, ParseContext{common.asset_root});
+    if (!request) return fail(request.error(), source);
   }
-  auto json = parse_json_text(text, common.json);
-  if (!json) return fail(json.error(), source);
-  auto request = parse_request(json.value(), common.limits, {}, ParseContext{common.asset_root});
-  if (!request) return fail(request.error(), source);
   if (request->op != Op::render)
     return fail(make_error(ErrorCode::invalid_request,
                            "`shadepipe render` only renders; use `shadepipe info` for op info and "
@@ -127,7 +226,8 @@ int run_render(std::span<char*> arguments) {
   const double total =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   if (!quiet) {
-    for (const std::string& w : result->warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    for (const std::string& w : result->warnings)
+      std::fprintf(stderr, "warning: %s\n", without_prefix(w, prefixes).c_str());
     std::fprintf(stderr, "shadepipe: wrote %s (%dx%d, %zu bytes) with backend %s (%s) in %.0f ms\n",
                  output == "-" ? "the PNG to stdout" : output.c_str(), result->width,
                  result->height, result->png.size(), result->backend.c_str(),

@@ -144,6 +144,90 @@ def test_render_command_takes_an_asset_root(shadepipe_bin, tmp_path):
     assert "asset_denied" in denied.stderr
 
 
+def png_pixels(data):
+    """(width, height, rows of RGBA tuples) of an 8-bit RGB or RGBA PNG, as shadepipe writes
+    them (any of the five row filters)."""
+    import zlib
+
+    pos, idat, width, height, channels = 8, b"", 0, 0, 4
+    while pos < len(data):
+        length, kind = struct.unpack(">I4s", data[pos:pos + 8])
+        body = data[pos + 8:pos + 8 + length]
+        if kind == b"IHDR":
+            width, height, depth, colour = struct.unpack(">IIBB", body[:10])
+            assert depth == 8 and colour in (2, 6)
+            channels = 3 if colour == 2 else 4
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + length
+    raw = zlib.decompress(idat)
+    stride = width * channels
+    rows, previous = [], bytearray(stride)
+    for y in range(height):
+        kind = raw[y * (stride + 1)]
+        line = bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - channels] if i >= channels else 0
+            b = previous[i]
+            c = previous[i - channels] if i >= channels else 0
+            if kind == 1:
+                line[i] = (line[i] + a) & 255
+            elif kind == 2:
+                line[i] = (line[i] + b) & 255
+            elif kind == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif kind == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append([tuple(line[x * channels:x * channels + 3]) + (255,) * (channels == 3)
+                     + tuple(line[x * channels + 3:x * channels + channels]) for x in range(width)])
+        previous = line
+    return width, height, rows
+
+
+def test_render_command_renders_a_model_file_framed(shadepipe_bin, tmp_path):
+    """`shadepipe render MODEL.glb` draws the model alone: fitted, lit by the headlight, what
+    it leaves out said on stderr; a .gltf finds its buffer beside it."""
+    import subprocess
+
+    doc, binary = cube_document()
+    doc["animations"] = [{"channels": [], "samplers": []}]
+    (tmp_path / "cube.glb").write_bytes(glb(doc, binary))
+    out = tmp_path / "out.png"
+    ran = subprocess.run([shadepipe_bin, "render", str(tmp_path / "cube.glb"), "-o", str(out)],
+                         capture_output=True, text=True)
+    assert ran.returncode == 0, ran.stderr
+    assert ("warning: glTF /animations/0: animations are not played; the asset is drawn in its "
+            "rest pose\n") in ran.stderr
+    width, height, rows = png_pixels(out.read_bytes())
+    assert (width, height) == (512, 512)
+    lit = [(x, y) for y in range(0, 512, 2) for x in range(0, 512, 2) if max(rows[y][x][:3]) > 0]
+    xs, ys = [p[0] for p in lit], [p[1] for p in lit]
+    # Framed: the cube reaches the 1/1.1 margin on one side at least, and stays inside it.
+    assert min(xs) >= 20 and max(xs) <= 492 and min(ys) >= 20 and max(ys) <= 492
+    assert max(xs) - min(xs) > 380 or max(ys) - min(ys) > 380
+    # The three faces the raised three-quarter view sees are all lit, the top the most.
+    top, front, right = rows[130][240], rows[330][170], rows[300][380]
+    assert top[0] > front[0] > right[0] > 40, (top, front, right)
+
+    models = tmp_path / "models"
+    models.mkdir()
+    doc, binary = cube_document("cube.bin")
+    (models / "cube.bin").write_bytes(binary)
+    (models / "cube.gltf").write_text(json.dumps(doc))
+    for extra in ([], ["--asset-root", str(tmp_path)]):
+        ran = subprocess.run([shadepipe_bin, "render", str(models / "cube.gltf"), "-o", str(out),
+                              "--quiet"] + extra, capture_output=True, text=True)
+        assert ran.returncode == 0, ran.stderr
+        assert png_pixels(out.read_bytes())[2] == rows
+    outside = subprocess.run([shadepipe_bin, "render", str(models / "cube.gltf"), "-o", str(out),
+                              "--asset-root", str(tmp_path / "elsewhere")],
+                             capture_output=True, text=True)
+    assert outside.returncode != 0
+    assert "asset_denied" in outside.stderr and "not beneath --asset-root" in outside.stderr
+
+
 def _hostile_blobs():
     """(name, asset bytes, expected code, expected glTF pointer in the message or None)."""
     doc, binary = cube_document()

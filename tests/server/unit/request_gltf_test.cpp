@@ -18,6 +18,7 @@
 #include <shadepipe/gltf.hpp>
 #include <shadepipe/json/json_text.hpp>
 #include <shadepipe/mesh.hpp>
+#include <shadepipe/png.hpp>
 #include <shadepipe/reference.hpp>
 
 #include "gltf_builder.hpp"
@@ -282,6 +283,59 @@ TEST(RequestGltf, MaterialsAndLightsAreOverriddenByName) {
                                {cube_with_lamp().glb()});
   EXPECT_EQ(all.scene.objects.at(0).material, "chalk");
   EXPECT_EQ(all.scene.objects.at(0).shading, Shading::flat);
+}
+
+TEST(RequestGltf, AssetTexturesAndWarningsJoinTheRequestUnderTheObjectsName) {
+  GltfBuilder b = cube_builder();
+  Image texel;
+  texel.width = texel.height = 1;
+  texel.rgba = {10, 20, 30, 255};
+  auto png = encode_png(texel);
+  ASSERT_TRUE(png.ok());
+  const int image = b.add_image(png.value(), "image/png");
+  b.add_texture({{"name", "Paint"}, {"source", image}});
+  b.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  b.doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] =
+      b.add_array(std::vector<float>(48, 0.5f), 5126, "VEC2", 2);
+  b.doc["animations"] = {{{"channels", json::array()}}};
+  const std::vector<std::vector<std::uint8_t>> blobs{b.glb(), b.glb()};
+  const Request r = parse_ok({{"materials", {{"a/Red", {{"shininess", 5}}}}},
+                              {"objects",
+                               {{{"name", "a"}, {"mesh", {{"gltf", {{"blob", 0}}}}}},
+                                {{"name", "b"}, {"mesh", {{"gltf", {{"blob", 1}}}}}}}}},
+                             blobs);
+  ASSERT_EQ(r.scene.textures.size(), 2u);
+  EXPECT_EQ(r.scene.textures.at("a/Paint").image->rgba, texel.rgba);
+  EXPECT_EQ(r.scene.textures.at("b/Paint").image->rgba, texel.rgba);
+  // The asset's material points at its own object's texture, also when overridden.
+  EXPECT_EQ(r.scene.materials.at("a/Red").diffuse_texture, "a/Paint");
+  EXPECT_EQ(r.scene.materials.at("a/Red").shininess, 5.0);
+  EXPECT_EQ(r.scene.materials.at("b/Red").diffuse_texture, "b/Paint");
+  EXPECT_EQ(r.warnings,
+            (std::vector<std::string>{
+                "object \"a\" (/objects/0): glTF /animations/0: animations are not played; the "
+                "asset is drawn in its rest pose",
+                "object \"b\" (/objects/1): glTF /animations/0: animations are not played; the "
+                "asset is drawn in its rest pose"}));
+  // Decoded images count towards --max-asset-bytes per asset: 64 x 64 RGBA is 16 KiB, its
+  // PNG and the GLB a small part of that.
+  GltfBuilder big = cube_builder();
+  Image plain;
+  plain.width = plain.height = 64;
+  plain.rgba.assign(64 * 64 * 4, 200);
+  big.add_texture({{"source", big.add_image(encode_png(plain).value(), "image/png")}});
+  big.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  RequestLimits small;
+  small.max_asset_bytes = 8192;
+  ASSERT_LT(big.glb().size(), small.max_asset_bytes);
+  const Error e =
+      parse_fail({{"objects", {{{"mesh", {{"gltf", {{"blob", 0}}}}}}}}}, {big.glb()}, {}, small);
+  EXPECT_EQ(e.code, ErrorCode::limit_exceeded);
+  EXPECT_EQ(e.path, "/objects/0/mesh/gltf/blob");
+  EXPECT_NE(e.message.find("/images/0: the image is 64 x 64"), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("--max-asset-bytes 8192 per asset or file, and of decoded images"),
+            std::string::npos)
+      << e.message;
 }
 
 TEST(RequestGltf, NamesUnderAnAssetsPrefixMustExist) {
