@@ -70,6 +70,10 @@ struct ParseContext {
   /// Parsed glTF assets kept between requests, so one model sent for many requests is
   /// parsed once. Owned by the caller (one per worker; not thread-safe); nullptr: no cache.
   GltfCache* gltf_cache = nullptr;
+  /// Decode the images of textures (GltfOptions::decode_images). The supervisor, which only
+  /// validates, turns it off: images are then checked up to their PNG headers and limits,
+  /// libpng never runs there, and the textures' images are null.
+  bool decode_images = true;
 };
 
 /// A parsed, validated request.

@@ -190,10 +190,11 @@ void ClientStreams::on_message(ClientStream& c, std::vector<std::string> blobs) 
     return;
   }
   const auto t0 = Clock::now();
-  // glTF assets are checked here too (CPU only; images are never decoded), so a broken
-  // asset costs no worker time. A small cache spares re-parsing a model sent many times.
+  // glTF assets are checked here too (CPU only; images are checked up to their PNG headers,
+  // never decoded), so a broken asset costs no worker time. A small cache spares re-parsing
+  // a model sent many times.
   auto request = parse_request(p.doc, options_.common.limits, blob_views(blobs),
-                               ParseContext{options_.common.asset_root, &gltf_cache_});
+                               ParseContext{options_.common.asset_root, &gltf_cache_, false});
   p.parse_ms += ms_between(t0, Clock::now());
   if (!request) {
     deliver(c.id, p.seq, error_reply(p.id, reply_error(request.error())));

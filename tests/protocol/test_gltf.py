@@ -126,6 +126,55 @@ def test_blob_and_file_assets_render_like_the_inline_cube(serve, tmp_path):
         assert wire.image_of(r) == expected, r.id
 
 
+def png_bytes(width, height, rgba):
+    """An 8-bit RGBA PNG of `rgba` (one tuple per pixel, rows top first), filter none."""
+    import zlib
+
+    def chunk(kind, body):
+        return (struct.pack(">I", len(body)) + kind + body
+                + struct.pack(">I", zlib.crc32(kind + body) & 0xFFFFFFFF))
+
+    rows = b"".join(b"\0" + bytes(c for px in rgba[y * width:(y + 1) * width] for c in px)
+                    for y in range(height))
+    header = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(rows))
+            + chunk(b"IEND", b""))
+
+
+def test_textures_are_checked_by_the_supervisor_and_warnings_reach_the_reply(serve):
+    """A textured asset renders (its image decoded by the worker only); what it leaves out is
+    in the reply's warnings; a texture past the limit is refused before any worker."""
+    doc, binary = cube_document()
+    image = png_bytes(2, 2, [(255, 0, 0, 255)] * 4)
+    doc["bufferViews"].append({"buffer": 0, "byteOffset": len(binary), "byteLength": len(image)})
+    binary += image
+    doc["buffers"][0]["byteLength"] = len(binary)
+    doc["images"] = [{"bufferView": 3, "mimeType": "image/png"}]
+    doc["textures"] = [{"source": 0}]
+    doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {"index": 0}
+    doc["materials"][0]["normalTexture"] = {"index": 0}
+    asset = glb(doc, binary)
+    s = serve()
+    r = s.call(gltf_request("tex", {"blob": 0}, [asset]))
+    assert r.ok, r.header
+    assert ('object "cube" (/objects/0): glTF /materials/0/normalTexture: the texture is not '
+            "applied (only base colour textures are drawn)") in r.header["warnings"]
+    assert ('object "cube" (/objects/0): glTF /meshes/0/primitives/0/attributes: the primitive '
+            "has no TEXCOORD_0, so its material's base colour texture cannot be mapped onto "
+            "it") in r.header["warnings"]
+    pid = worker_pid(r)
+
+    huge = bytearray(image)
+    huge[16:24] = struct.pack(">II", 65536, 65536)  # 16 GiB decoded, by its header
+    big = glb(doc, binary[:-len(image)] + bytes(huge))
+    refused = s.call(gltf_request("huge", {"blob": 0}, [big]))
+    assert not refused.ok
+    assert refused.header["error"]["code"] == "limit_exceeded"
+    assert "/images/0: the image is 65536 x 65536" in refused.header["error"]["message"]
+    again = s.call(gltf_request("again", {"blob": 0}, [asset]))
+    assert again.ok and worker_pid(again) == pid
+
+
 def test_render_command_takes_an_asset_root(shadepipe_bin, tmp_path):
     import subprocess
 
@@ -180,8 +229,8 @@ def png_pixels(data):
                 p = a + b - c
                 pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
                 line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
-        rows.append([tuple(line[x * channels:x * channels + 3]) + (255,) * (channels == 3)
-                     + tuple(line[x * channels + 3:x * channels + channels]) for x in range(width)])
+        pixels = [tuple(line[x * channels:(x + 1) * channels]) for x in range(width)]
+        rows.append([p if channels == 4 else p + (255,) for p in pixels])
         previous = line
     return width, height, rows
 

@@ -57,6 +57,11 @@ struct GltfOptions {
   /// When not empty, the scene with this name (overrides `scene`).
   std::string scene_name;
   GltfLimits limits;
+  /// Decode the images of base colour textures. False (for a process that only validates,
+  /// such as the server's supervisor): the images are read and their PNG headers checked
+  /// against the limits, but libpng never runs, and each Texture's image is null; a PNG
+  /// that does not decode is then only found where the asset is loaded with decoding.
+  bool decode_images = true;
 };
 
 /// One primitive of one node.
@@ -92,8 +97,9 @@ struct GltfScene {
   /// `textures` (and its KHR_texture_transform, diffuse_texture_transform).
   std::map<std::string, Material> materials;
   /// The base colour textures the materials use, by the texture's name or index (the rule of
-  /// materials). Keys are the asset's own: a request prefixes them with the object's name,
-  /// as it does materials ("duck/0"), so they cannot clash with a request's textures.
+  /// materials); their images are null when GltfOptions::decode_images is false. Keys are the
+  /// asset's own: a request prefixes them with the object's name, as it does materials ("duck/0"),
+  /// so they cannot clash with a request's textures.
   std::map<std::string, Texture> textures;
   std::vector<GltfLight> lights;
   std::vector<GltfCamera> cameras;

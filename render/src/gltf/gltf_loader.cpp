@@ -1047,6 +1047,7 @@ Result<GltfScene> load_checked(std::span<const std::uint8_t> bytes, const GltfOp
     access.base_dir = options.base_dir;
     access.limits = &options.limits;
     access.files = &doc->files;
+    access.decode = options.decode_images;
     GltfScene scene = build_scene(doc.value(), options, access);
     if (files != nullptr) *files = std::move(doc->files);
     return scene;
@@ -1066,7 +1067,8 @@ std::string options_key(const GltfOptions& o) {
   const GltfLimits& l = o.limits;
   std::string key = o.asset_root;
   for (const std::string& part :
-       {o.base_dir, std::to_string(o.scene), o.scene_name, std::to_string(l.max_bytes),
+       {o.base_dir, std::to_string(o.scene), o.scene_name,
+        std::string(o.decode_images ? "decode" : "headers"), std::to_string(l.max_bytes),
         std::to_string(l.max_json_bytes), std::to_string(l.max_json_depth),
         std::to_string(l.max_triangles), std::to_string(l.max_objects),
         std::to_string(l.max_vertices), std::to_string(l.max_texture_bytes)}) {

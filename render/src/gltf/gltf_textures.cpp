@@ -85,8 +85,9 @@ class ImageReader {
   ImageReader(const Document& doc, const ImageAccess& access, std::vector<Note>& notes)
       : doc_(doc), access_(access), notes_(notes) {}
 
-  /// The decoded image, or null when its format is not decoded (noted once).
-  std::shared_ptr<const Image> get(int index) {
+  /// The decoded image (null when ImageAccess::decode is false), or nullopt when its format
+  /// is not decoded (noted once).
+  std::optional<std::shared_ptr<const Image>> get(int index) {
     const auto it = decoded_.find(index);
     if (it != decoded_.end()) return it->second;
     auto image = load(index);
@@ -95,7 +96,7 @@ class ImageReader {
   }
 
  private:
-  std::shared_ptr<const Image> load(int index) {
+  std::optional<std::shared_ptr<const Image>> load(int index) {
     const ImageEntry& entry = doc_.images[static_cast<std::size_t>(index)];
     const std::string p = pointer_append("/images", static_cast<std::size_t>(index));
     const std::vector<std::uint8_t> bytes = read(entry, p);
@@ -105,7 +106,7 @@ class ImageReader {
       notes_.push_back({p, "the image is " + what +
                                ", and only PNG images are decoded: the textures using it are "
                                "left out (their materials keep their factors)"});
-      return nullptr;
+      return std::nullopt;
     }
     const auto size = png_size(bytes);
     if (!size) bad(p, "the PNG has no IHDR chunk after its signature");
@@ -118,9 +119,10 @@ class ImageReader {
                             "images to more than " + std::to_string(limit) +
                             " bytes (the limit on texture bytes)",
                         p);
+    used_ += need;
+    if (!access_.decode) return std::shared_ptr<const Image>();
     auto image = decode_png(bytes);
     if (!image) bad(p, "the PNG does not decode: " + image.error().message);
-    used_ += need;
     return std::make_shared<const Image>(std::move(image.value()));
   }
 
@@ -174,7 +176,7 @@ class ImageReader {
   const Document& doc_;
   const ImageAccess& access_;
   std::vector<Note>& notes_;
-  std::map<int, std::shared_ptr<const Image>> decoded_;
+  std::map<int, std::optional<std::shared_ptr<const Image>>> decoded_;
   std::uint64_t used_ = 0;
 };
 
@@ -234,7 +236,7 @@ void attach_textures(const Document& doc, const std::vector<std::string>& materi
     if (fresh) {
       const TextureEntry& entry = doc.textures[t];
       const std::string tp = pointer_append("/textures", t);
-      std::shared_ptr<const Image> image;
+      std::optional<std::shared_ptr<const Image>> image;
       if (entry.source < 0) {
         notes.push_back({tp,
                          "the texture has no PNG or JPEG source (only an extension's), so "
@@ -244,7 +246,7 @@ void attach_textures(const Document& doc, const std::vector<std::string>& materi
       }
       if (image) {
         Texture texture;
-        texture.image = std::move(image);
+        texture.image = std::move(*image);
         if (entry.sampler >= 0)
           apply_sampler(doc.samplers[static_cast<std::size_t>(entry.sampler)], texture);
         scene.textures.emplace(texture_names[t], std::move(texture));

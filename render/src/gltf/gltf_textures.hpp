@@ -6,6 +6,7 @@
 // TEXCOORD sets) is noted, never dropped silently.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,7 @@ struct ImageAccess {
   std::string base_dir;             ///< the asset's directory beneath the root
   const GltfLimits* limits = nullptr;
   std::vector<FileStamp>* files = nullptr;  ///< every file read is added (cache revalidation)
+  bool decode = true;  ///< false: PNG headers checked (and counted) only; Texture::image null
 };
 
 /// Adds to `scene.textures` the textures of the materials' base colour textures, keyed by

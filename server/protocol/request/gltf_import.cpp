@@ -36,6 +36,7 @@ std::shared_ptr<const GltfScene> load_asset(const Field& mesh, const RequestLimi
   options.asset_root = context.asset_root;
   options.limits.max_bytes = limits.max_asset_bytes;
   options.limits.max_texture_bytes = limits.max_asset_bytes;  // decoded images, per asset
+  options.decode_images = context.decode_images;
   options.limits.max_triangles = limits.max_triangles;
   options.limits.max_objects = static_cast<std::size_t>(limits.max_objects);
   constexpr std::uint64_t kMaxU64 = std::numeric_limits<std::uint64_t>::max();

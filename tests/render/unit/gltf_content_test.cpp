@@ -452,6 +452,33 @@ TEST(GltfContent, DecodedImagesStayWithinTheLimit) {
       << corrupt.message;
 }
 
+TEST(GltfContent, WithoutDecodingOnlyTheHeadersAreChecked) {
+  // What the server's supervisor does: the texture is there, its image is not decoded.
+  GltfOptions o;
+  o.decode_images = false;
+  const GltfScene s = load_ok(textured(png_image).glb(), o);
+  ASSERT_EQ(s.textures.count("checker"), 1u);
+  EXPECT_EQ(s.textures.at("checker").image, nullptr);
+  EXPECT_EQ(s.materials.at("Tex").diffuse_texture, "checker");
+  // A PNG whose data is broken passes; its size still counts against the limit.
+  std::vector<std::uint8_t> png = png_of(checker());
+  png.resize(40);
+  const auto broken = textured([&](GltfBuilder& g) { return g.add_image(png, "image/png"); }).glb();
+  EXPECT_TRUE(load_gltf(broken, o).ok());
+  EXPECT_EQ(load_fail(broken).code, ErrorCode::invalid_gltf);
+  o.limits.max_texture_bytes = 15;
+  EXPECT_EQ(load_fail(broken, o).code, ErrorCode::limit_exceeded);
+  // The cache tells the two apart.
+  GltfCache cache;
+  const auto bytes = textured(png_image).glb();
+  o.limits.max_texture_bytes = 16;
+  ASSERT_TRUE(cache.load(bytes, o).ok());
+  auto decoded = cache.load(bytes, GltfOptions{});
+  ASSERT_TRUE(decoded.ok());
+  EXPECT_NE((*decoded)->textures.at("checker").image, nullptr);
+  EXPECT_EQ(cache.misses(), 2u);
+}
+
 TEST(GltfContent, Base64IsStrict) {
   using gltf_base64 = std::optional<std::vector<std::uint8_t>>;
   const auto decode = [](std::string_view s) -> gltf_base64 {
