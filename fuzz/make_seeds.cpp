@@ -124,7 +124,10 @@ std::vector<std::pair<std::string, Bytes>> gltf_assets() {
   modes.add_node({{"mesh", modes.add_mesh(pos, -1, u8, -1, 6)}});  // fan
   modes.add_node({{"mesh", modes.add_mesh(pos, -1, u32)}});        // u32 list
   modes.add_node({{"mesh", modes.add_mesh(norm)}});                // unindexed, normalized
-  modes.add_node({{"mesh", modes.add_mesh(pos, -1, -1, -1, 0)}});  // points: refused
+  modes.add_node({{"mesh", modes.add_mesh(pos, -1, -1, -1, 0)}});  // points
+  modes.add_node({{"mesh", modes.add_mesh(pos, -1, u8, -1, 1)}});  // lines
+  modes.add_node({{"mesh", modes.add_mesh(pos, -1, -1, -1, 2)}});  // line loop
+  modes.add_node({{"mesh", modes.add_mesh(pos, -1, u8, -1, 3)}});  // line strip
   const std::vector<float> inter = {0, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 1};
   const int view = modes.add_view(inter.data(), inter.size() * 4, 24);
   const int ip = modes.add_accessor(view, 5126, 3, "VEC3");
@@ -141,7 +144,35 @@ std::vector<std::pair<std::string, Bytes>> gltf_assets() {
     add(std::string("uri_") + std::to_string(out.size()) + ".gltf",
         bytes_of(external_buffer(uri).doc.dump()));
 
-  // Images are never opened or decoded; an image bufferView past its buffer.
+  // Vertex colours, texture coordinates and a base colour texture: a PNG in a bufferView,
+  // a sampler, KHR_texture_transform; and the sections that are only warned about.
+  GltfBuilder textured = cube;
+  shadepipe::Image texels;
+  texels.width = texels.height = 2;
+  texels.rgba = {255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 128};
+  const auto png = shadepipe::encode_png(texels);
+  const std::vector<float> uv(48, 0.5f);
+  const std::vector<std::uint8_t> rgba(96, 200);
+  const int texcoords = textured.add_array(uv, 5126, "VEC2", 2);
+  const int colours = textured.add_array(rgba, 5121, "VEC4", 4, true);
+  textured.doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = texcoords;
+  textured.doc["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = colours;
+  const int sampler = textured.add_sampler(
+      {{"magFilter", 9728}, {"minFilter", 9987}, {"wrapS", 33071}, {"wrapT", 33648}});
+  const int image = textured.add_image(png.value(), "image/png");
+  textured.add_texture({{"source", image}, {"sampler", sampler}});
+  textured.doc["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"] = {
+      {"index", 0},
+      {"extensions",
+       {{"KHR_texture_transform", {{"offset", {0.5, 0}}, {"rotation", 1}, {"scale", {2, 2}}}}}}};
+  textured.doc["materials"][0]["normalTexture"] = {{"index", 0}};
+  textured.doc["animations"] = json::array({{{"channels", json::array()}}});
+  textured.doc["extensionsUsed"] = {"KHR_texture_transform", "KHR_materials_clearcoat"};
+  add("textured.glb", textured.glb());
+  add("textured.gltf", bytes_of(textured.gltf()));
+
+  // Images that materials use are read by the asset rules (these two are refused); an
+  // image bufferView past its buffer.
   GltfBuilder images = cube;
   images.doc["images"] = json::array({{{"uri", "."}}, {{"uri", "../../etc/hostname"}}});
   images.doc["textures"] = json::array({{{"source", 0}}});
