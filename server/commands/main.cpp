@@ -16,6 +16,8 @@ constexpr const char* kUsage =
 
 Usage:
   shadepipe render [REQUEST.json|-] [-o OUT.png|-] [options]   render one request to a PNG
+  shadepipe render MODEL.glb|MODEL.gltf [-o OUT.png|-] [options]
+                                                               a glTF model, framed and lit
   shadepipe info [options]                                     backend, GL renderer, limits
   shadepipe serve [--listen unix:PATH|tcp:HOST:PORT]... [options]
                                                                the service (api/PROTOCOL.md)

@@ -45,16 +45,16 @@ built-in default scene is drawn (a red sphere lit by one point light); `-` reads
 request from stdin. The PNG goes to OUT.png (default: shadepipe.png), or to stdout with
 `-o -`. A summary line (size, backend, timings) goes to stderr unless --quiet.
 
-A file ending in .glb or .gltf is a glTF 2.0 model, rendered as it is: its scene's
-objects, materials and textures, its KHR_lights_punctual lights (or, when it has none, a
-white headlight: the default light's colours, parallel, arriving from view-space
-direction (0, 1, 2), above the camera), 512 x 512, seen from 30 degrees right of and 30 degrees above its front (+z,
-up +y) by a perspective camera fitted to the model ("camera": {"fit": true}); the
-model's own cameras are not used.
-Its external files (buffers, images) resolve beneath the model's directory, or beneath
---asset-root DIR when given (MODEL must then lie beneath DIR). What the model has that
-is not drawn (animations, skins, other textures...) is printed as warnings. For another
-view, size or light, write a request naming the model (api/REQUEST.md, "glTF").
+A file ending in .glb or .gltf is a glTF 2.0 model, rendered as it is, 512 x 512:
+its scene's objects, materials and textures; its KHR_lights_punctual lights or, when it
+has none, a white headlight (the default light's colours, parallel, arriving from
+view-space direction (0, 1, 2), above the camera); seen from 30 degrees right of and 30
+degrees above its front (+z, up +y) by a perspective camera fitted to the model
+("camera": {"fit": true}). The model's own cameras are not used. Its external files
+(buffers, images) resolve beneath the model's directory, or beneath --asset-root DIR when
+given (MODEL must then lie beneath DIR). What the model has that is not drawn
+(animations, skins, other textures...) is printed as warnings. For another view, size or
+light, write a request naming the model (api/REQUEST.md, "glTF").
 
 Options:
   -o, --output FILE   where to write the PNG (`-` for stdout; default shadepipe.png)
