@@ -179,12 +179,16 @@ Imports load_imports(const Field& objects, const RequestLimits& limits, Blobs bl
       out.materials.emplace(prefix + name, std::move(m));
     }
     for (const auto& [name, texture] : scene.textures) out.textures.emplace(prefix + name, texture);
-    for (const std::string& w : scene.warnings)
+    const auto lights = mesh->find("lights");
+    const bool with_lights = lights == mesh->end() || lights->get<bool>();
+    for (const std::string& w : scene.warnings) {
+      // What is said of lights the request leaves out does not matter.
+      if (!with_lights && w.starts_with("glTF /extensions/KHR_lights_punctual/lights/")) continue;
       out.warnings.push_back("object " + in_quotes(import.name) + " (" + element.path + "): " + w);
+    }
     for (const GltfCamera& c : scene.cameras)
       out.cameras.emplace_back(prefix + c.name, place_camera(c.camera_data, import.transform));
-    const auto lights = mesh->find("lights");
-    if (lights == mesh->end() || lights->get<bool>()) {
+    if (with_lights) {
       for (const GltfLight& l : scene.lights)
         out.lights.emplace_back(prefix + l.name, place_light(l.light_data, import.transform));
     }

@@ -257,6 +257,18 @@ TEST(RequestGltf, AssetLightsMoveWithTheObjectAndFollowTheRequestsLights) {
       {cube_with_lamp().glb()});
   ASSERT_EQ(none.scene.lights.size(), 1u);  // the default light
   EXPECT_EQ(none.scene.lights[0].position, Light{}.position);
+  // A warning about the asset's lights goes with them.
+  GltfBuilder ranged = cube_with_lamp();
+  ranged.doc["extensions"]["KHR_lights_punctual"]["lights"][0]["range"] = 5;
+  const json box = {{"name", "box"}, {"mesh", {{"gltf", {{"blob", 0}}}}}};
+  EXPECT_EQ(parse_ok({{"objects", {box}}}, {ranged.glb()}).warnings,
+            (std::vector<std::string>{
+                "object \"box\" (/objects/0): glTF /extensions/KHR_lights_punctual/lights/0/range: "
+                "the range is not applied: the light falls off with the inverse square of the "
+                "distance at every distance"}));
+  json unlit = box;
+  unlit["mesh"]["lights"] = false;
+  EXPECT_TRUE(parse_ok({{"objects", {unlit}}}, {ranged.glb()}).warnings.empty());
 }
 
 TEST(RequestGltf, MaterialsAndLightsAreOverriddenByName) {
