@@ -292,6 +292,24 @@ TEST(GltfContent, BaseColourTextureWithItsSamplerAndTransform) {
   EXPECT_NEAR(c.y, 0.25, 1e-12);
   EXPECT_EQ(s.objects.at(0).mesh_data.texcoords, (std::vector<double>{0, 0, 1, 0, 1, 1}));
 
+  // The extension's own example: offset [0, 1], rotation pi/2, scale [0.5, 0.5] shows the
+  // lower left quadrant of the image (v grows downwards), turned clockwise by 90 degrees.
+  const GltfScene example = load_ok(
+      textured(
+          png_image,
+          {{"extensions",
+            {{"KHR_texture_transform",
+              {{"offset", {0, 1}}, {"rotation", std::numbers::pi / 2}, {"scale", {0.5, 0.5}}}}}}})
+          .glb());
+  const glm::dmat3 quadrant = example.materials.at("Tex").diffuse_texture_transform;
+  const glm::dvec2 corners[4][2] = {
+      {{0, 0}, {0, 1}}, {{1, 0}, {0, 0.5}}, {{0, 1}, {0.5, 1}}, {{1, 1}, {0.5, 0.5}}};
+  for (const auto& [from, to] : corners) {
+    const glm::dvec3 at = quadrant * glm::dvec3(from, 1.0);
+    EXPECT_NEAR(at.x, to.x, 1e-12) << from.x << ", " << from.y;
+    EXPECT_NEAR(at.y, to.y, 1e-12) << from.x << ", " << from.y;
+  }
+
   // glTF's default sampler: repeat, and Texture's filters (linear, mipmapped).
   const GltfScene d = load_ok(textured(png_image).glb());
   const Texture& dt = d.textures.at("checker");
