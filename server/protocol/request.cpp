@@ -4,8 +4,8 @@
 // Order matters in five places: glTF assets are loaded first (they bring materials, lights
 // and cameras that the request may override or choose by name: gltf_import.cpp), textures
 // before materials and materials before objects (each names the one before), objects
-// before lights (a light may move with a named object), and the triangle limit and the
-// warnings about textures that cannot apply come once every mesh is known. Custom
+// before lights (a light may move with a named object), and the triangle limit comes once
+// every mesh is known. Custom
 // shaders and the compare op's fields come last (custom_shader_fields.cpp,
 // compare_fields.cpp); the compare op's reference is a second request, parsed here.
 //
@@ -94,6 +94,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   const Imports imports = load_imports(in["objects"], limits, blobs, context);
   // Textures before materials, which name them.
   if (auto v = in["textures"]) s.textures = parse_textures(v, limits, blobs, context);
+  r.warnings.insert(r.warnings.end(), imports.warnings.begin(), imports.warnings.end());
   if (auto v = in["camera"]) {
     // A glTF camera (after the camera's own field check) is the base the rest overrides.
     Camera base;
@@ -133,6 +134,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
   }
   // An asset's materials, unless the request overrode them above.
   for (const auto& [name, material] : imports.materials) s.materials.emplace(name, material);
+  for (const auto& [name, texture] : imports.textures) s.textures.emplace(name, texture);
 
   if (auto v = in["objects"]) {
     check_count(v, "objects", limits.max_objects, "--max-objects");

@@ -72,9 +72,11 @@ struct ParseContext {
   /// Parsed glTF assets kept between requests, so one model sent for many requests is
   /// parsed once. Owned by the caller (one per worker; not thread-safe); nullptr: no cache.
   GltfCache* gltf_cache = nullptr;
-  /// false: the PNGs of "textures" are checked up to their header (the signature, the size
-  /// the IHDR chunk declares, the limits) but not decoded, and Texture::image stays null:
-  /// the supervisor's validation, which must stay cheap (the worker that renders decodes).
+  /// Decode the images of textures, the request's and its glTF assets'
+  /// (GltfOptions::decode_images). false: the PNGs are checked up to their header (the
+  /// signature, the size the IHDR chunk declares, the limits) but not decoded, libpng never
+  /// runs, and Texture::image stays null: the supervisor's validation, which must stay cheap
+  /// (the worker that renders decodes).
   bool decode_images = true;
 };
 

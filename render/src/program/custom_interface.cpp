@@ -145,7 +145,7 @@ bool single_value(std::string_view name, const GlslType& t, const DrawInputs& d,
   if (name == "uModelViewProjection")
     return push_matrix(out, t, d.frame->projection * o.model_view);
   if (name == "uNormalMatrix") return push_matrix(out, t, normal_matrix_of(o));
-  if (name == "uCameraPosition") return push_position(out, t, glm::dvec4(d.scene->camera.eye, 1.0));
+  if (name == "uCameraPosition") return push_position(out, t, glm::dvec4(d.frame->camera.eye, 1.0));
   if (name == "uViewportSize") {
     if (!is_float_vec(t, 2)) return false;
     out.insert(out.end(), {double(d.scene->width), double(d.scene->height)});

@@ -330,7 +330,7 @@ struct Renderer::Impl {
     }
     if (key.exact_sphere)
       p.set_exact_sphere(o.model_view, std::get<SphereMesh>(o.object->mesh).radius,
-                         scene.camera.projection == Projection::orthographic);
+                         frame.camera.projection == Projection::orthographic);
     if (key.diffuse_texture) p.set_texture_transform(o.material->diffuse_texture_transform);
     if (key.exposure) p.set_exposure(scene.exposure);
     if (auto s = check(detail::GlStage::program, subject); !s) return s;
