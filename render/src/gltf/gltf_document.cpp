@@ -759,16 +759,7 @@ class Checker {
                           : glm::dvec2((*v)[0].get<double>(), (*v)[1].get<double>());
     };
     const glm::dvec2 offset = pair("offset", 0.0), scale = pair("scale", 1.0);
-    // KHR_texture_transform: T * R * S, with R = [cos sin; -sin cos] written row by row.
-    // glm is column-major: m[column][row].
-    const double c = std::cos(rotation), sn = std::sin(rotation);
-    glm::dmat3 translation(1.0), rotate(1.0), scaling(1.0);
-    translation[2] = glm::dvec3(offset, 1.0);
-    rotate[0] = glm::dvec3(c, -sn, 0.0);
-    rotate[1] = glm::dvec3(sn, c, 0.0);
-    scaling[0][0] = scale.x;
-    scaling[1][1] = scale.y;
-    out.transform = translation * rotate * scaling;
+    out.transform = texture_transform(offset, rotation, scale);  // T * R * S
     return out;
   }
 
