@@ -20,6 +20,7 @@
 #include <shadepipe/reference.hpp>
 
 #include "gltf_builder.hpp"
+#include "gltf_loading.hpp"
 
 namespace shadepipe {
 namespace {
@@ -29,23 +30,8 @@ using nlohmann::json;
 using testing::bytes_of;
 using testing::GltfBuilder;
 
-GltfScene load_ok(const std::vector<std::uint8_t>& bytes, const GltfOptions& options = {}) {
-  auto r = load_gltf(bytes, options);
-  if (!r) {
-    ADD_FAILURE() << "rejected: " << r.error().message;
-    return {};
-  }
-  return std::move(r.value());
-}
-
-Error load_fail(const std::vector<std::uint8_t>& bytes, const GltfOptions& options = {}) {
-  auto r = load_gltf(bytes, options);
-  if (r) {
-    ADD_FAILURE() << "accepted a bad asset";
-    return {};
-  }
-  return r.error();
-}
+using testing::load_fail;
+using testing::load_ok;
 
 const std::vector<float> kQuad = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
 

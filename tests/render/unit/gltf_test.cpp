@@ -25,6 +25,7 @@
 #include "gltf/asset_root.hpp"
 #include "gltf/gltf_document.hpp"
 #include "gltf_builder.hpp"
+#include "gltf_loading.hpp"
 
 namespace shadepipe {
 namespace {
@@ -38,23 +39,8 @@ Result<GltfScene> load(const std::vector<std::uint8_t>& bytes, const GltfOptions
   return load_gltf(bytes, options);
 }
 
-GltfScene load_ok(const std::vector<std::uint8_t>& bytes, const GltfOptions& options = {}) {
-  auto r = load(bytes, options);
-  if (!r) {
-    ADD_FAILURE() << "rejected: " << r.error().message;
-    return {};
-  }
-  return std::move(r.value());
-}
-
-Error load_fail(const std::vector<std::uint8_t>& bytes, const GltfOptions& options = {}) {
-  auto r = load(bytes, options);
-  if (r) {
-    ADD_FAILURE() << "accepted a bad asset";
-    return {};
-  }
-  return r.error();
-}
+using testing::load_fail;
+using testing::load_ok;
 
 #define EXPECT_GLTF_ERROR(bytes, options, expected_code, expected_path)            \
   do {                                                                             \

@@ -23,6 +23,7 @@
 
 #include "gltf_builder.hpp"
 #include "protocol/request.hpp"
+#include "server/unit/request_parsing.hpp"
 
 namespace shadepipe::server {
 namespace {
@@ -32,32 +33,9 @@ using nlohmann::json;
 using shadepipe::testing::bytes_of;
 using shadepipe::testing::GltfBuilder;
 
-Result<Request> parse(const json& j, const std::vector<std::vector<std::uint8_t>>& blobs = {},
-                      const ParseContext& context = {}, const RequestLimits& limits = {}) {
-  std::vector<std::span<const std::uint8_t>> spans(blobs.begin(), blobs.end());
-  return parse_request(j, limits, spans, context);
-}
-
-Request parse_ok(const json& j, const std::vector<std::vector<std::uint8_t>>& blobs = {},
-                 const ParseContext& context = {}, const RequestLimits& limits = {}) {
-  auto r = parse(j, blobs, context, limits);
-  if (!r.ok()) {
-    ADD_FAILURE() << "rejected: " << to_string(r.error().code) << " " << r.error().message << " at "
-                  << r.error().path;
-    return {};
-  }
-  return std::move(r).value();
-}
-
-Error parse_fail(const json& j, const std::vector<std::vector<std::uint8_t>>& blobs = {},
-                 const ParseContext& context = {}, const RequestLimits& limits = {}) {
-  auto r = parse(j, blobs, context, limits);
-  if (r.ok()) {
-    ADD_FAILURE() << "accepted: " << j.dump();
-    return {};
-  }
-  return r.error();
-}
+using testing::parse;
+using testing::parse_fail;
+using testing::parse_ok;
 
 /// The cube of gltf_builder.hpp, node "Cube", material "Red".
 GltfBuilder cube_builder() {

@@ -20,40 +20,18 @@
 #include <shadepipe/png.hpp>
 
 #include "protocol/request.hpp"
+#include "server/unit/request_parsing.hpp"
 
 namespace shadepipe::server {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using Bytes = std::vector<std::uint8_t>;
+using testing::Bytes;
 
-Result<Request> parse(const json& j, const std::vector<Bytes>& blobs = {},
-                      const ParseContext& context = {}, const RequestLimits& limits = {}) {
-  std::vector<std::span<const std::uint8_t>> spans(blobs.begin(), blobs.end());
-  return parse_request(j, limits, spans, context);
-}
-
-Request parse_ok(const json& j, const std::vector<Bytes>& blobs = {},
-                 const ParseContext& context = {}, const RequestLimits& limits = {}) {
-  auto r = parse(j, blobs, context, limits);
-  if (!r.ok()) {
-    ADD_FAILURE() << "rejected: " << to_string(r.error().code) << " " << r.error().message << " at "
-                  << r.error().path;
-    return {};
-  }
-  return std::move(r).value();
-}
-
-Error parse_fail(const json& j, const std::vector<Bytes>& blobs = {},
-                 const ParseContext& context = {}, const RequestLimits& limits = {}) {
-  auto r = parse(j, blobs, context, limits);
-  if (r.ok()) {
-    ADD_FAILURE() << "accepted: " << j.dump();
-    return {};
-  }
-  return r.error();
-}
+using testing::parse;
+using testing::parse_fail;
+using testing::parse_ok;
 
 /// A width x height image whose pixel (x, y) is (x, y, 7, 255 - x).
 Image gradient(int width, int height) {
