@@ -16,6 +16,7 @@
 #include <set>
 #include <utility>
 
+#include <shadepipe/json/json_text.hpp>
 #include <shadepipe/json/messages.hpp>
 
 #include "context/context_impl.hpp"
@@ -476,7 +477,7 @@ struct Renderer::Impl {
     if (auto s = check(detail::GlStage::readback, {}); !s) return s;
     for (const auto& [name, texture] : scene.textures)
       if (!textures_read.contains(name))
-        warnings.push_back("texture \"" + name + "\" (/textures/" + name +
+        warnings.push_back("texture \"" + name + "\" (" + pointer_append("/textures", name) +
                            ") is read by no material of an object drawn with the built-in model "
                            "and by no sampler of that name: it is not used");
     std::set<std::string> seen;

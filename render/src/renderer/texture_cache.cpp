@@ -6,6 +6,8 @@
 #include <array>
 #include <cstring>
 
+#include <shadepipe/json/json_text.hpp>
+
 #include "renderer/draw_errors.hpp"
 #include "stopwatch.hpp"
 
@@ -94,7 +96,7 @@ Result<CachedTexture> TextureCache::get(const std::string& name, const Texture& 
     it->second.last_render = render_;
     return CachedTexture{it->second.texture.get(), it->second.opaque};
   }
-  const std::string path = "/textures/" + name;
+  const std::string path = pointer_append("/textures", name);
   if (image.width > max_size_ || image.height > max_size_)
     return make_error(ErrorCode::limit_exceeded,
                       "texture \"" + name + "\" is " + std::to_string(image.width) + "x" +

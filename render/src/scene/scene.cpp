@@ -6,6 +6,8 @@
 #include <set>
 #include <string>
 
+#include <shadepipe/json/json_text.hpp>
+
 namespace shadepipe {
 
 const Material* Scene::material(const std::string& name) const {
@@ -142,7 +144,7 @@ Status validate(const Scene& scene) {
           return invalid("transform must be finite", path + "/transform");
   }
   for (const auto& [name, m] : scene.materials) {
-    const std::string path = "/materials/" + name;
+    const std::string path = pointer_append("/materials", name);
     if (auto s = validate_colour(m.ambient, path + "/ambient"); !s) return s;
     if (auto s = validate_colour(glm::dvec3(m.diffuse), path + "/diffuse"); !s) return s;
     if (!(m.diffuse.w >= 0.0 && m.diffuse.w <= 1.0))
@@ -160,7 +162,7 @@ Status validate(const Scene& scene) {
         return invalid("the texture transform must be finite", path + "/texture");
   }
   for (const auto& [name, t] : scene.textures) {
-    const std::string path = "/textures/" + name;
+    const std::string path = pointer_append("/textures", name);
     if (!t.image) return invalid("texture \"" + name + "\" has no image", path);
     if (t.image->width < 1 || t.image->height < 1 ||
         t.image->rgba.size() != std::size_t(t.image->width) * std::size_t(t.image->height) * 4)
