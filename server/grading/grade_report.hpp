@@ -1,17 +1,13 @@
-// What `shadepipe grade` makes of the replies: per scene a verdict, points and the images
-// on disk (SCENE.png, SCENE.diff.png, SCENE.reference.png), a progress line on stderr; at
-// the end OUT/STUDENT/result.json, OUT/summary.json and the table on stdout
-// (examples/grading/README.md).
+// How `shadepipe grade` collects the replies: per scene a verdict, points and (when a
+// format shows them) the reply's PNGs, into GradeResults (grade_results.hpp); a progress
+// line per scene on stderr, and at the end the table on stdout: one row per student, one
+// column per scene (examples/grading/README.md). The files come from grade_formats.hpp.
 #pragma once
 
 #include <cstddef>
-#include <filesystem>
-#include <set>
-#include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "grading/grade_results.hpp"
 #include "grading/grading.hpp"
 #include "grading/submissions.hpp"
 #include "protocol/reply.hpp"
@@ -20,30 +16,23 @@ namespace shadepipe::server {
 
 class GradeReport {
  public:
-  /// Creates OUT/STUDENT for every submission (OUT itself must exist). `images`: write the
-  /// PNGs of the replies; `quiet`: no progress lines.
-  GradeReport(const Assignment& assignment, const std::vector<Submission>& submissions,
-              std::filesystem::path out_dir, bool images, bool quiet);
+  /// `keep_images`: keep the PNGs of the replies; `quiet`: no progress lines.
+  GradeReport(const Assignment& assignment, const std::vector<Submission>& submissions, bool single,
+              bool keep_images, bool quiet);
 
-  /// Scores one job's reply, writes its images and prints its progress line.
+  /// Scores one job's reply, keeps its images and prints its progress line.
   void add(const GradingJob& job, const ReplyMessage& reply, double seconds);
 
-  /// Writes every result.json and summary.json (`mode`: "serve" or "in-process") and
-  /// prints the table: one row per student, one column per scene.
-  void finish(const char* mode) const;
+  /// The results so far; `mode` is "serve" or "in-process".
+  GradeResults& results() { return results_; }
+
+  /// Prints the table: one row per student, one column per scene.
+  void print_table() const;
 
  private:
-  struct Student {
-    Submission submission;
-    std::vector<SceneOutcome> scenes;
-    nlohmann::ordered_json errors = nlohmann::ordered_json::array();
-    std::set<std::string> programs_with_errors;
-  };
-
   const Assignment& assignment_;
-  std::filesystem::path out_dir_;
-  bool images_, quiet_;
-  std::vector<Student> students_;
+  bool keep_images_, quiet_;
+  GradeResults results_;
   std::size_t total_ = 0, done_ = 0;
 };
 

@@ -165,7 +165,7 @@ Result<Assignment> load_assignment(const fs::path& file) {
 }
 
 Result<json> compare_request(const Assignment& a, const GradedScene& scene,
-                             const fs::path& submission) {
+                             const fs::path& submission, bool reference_image) {
   const GradedProgram& p = a.programs.at(scene.program);
   auto vertex = read_text(submission / p.vertex_file);
   if (!vertex) return make_error(ErrorCode::io_error, "the submission has no " + p.vertex_file);
@@ -187,6 +187,7 @@ Result<json> compare_request(const Assignment& a, const GradedScene& scene,
     r["reference"] = std::move(patch);
   }
   r["heatmap"] = true;
+  if (reference_image) r["reference_image"] = true;
   return r;
 }
 
@@ -196,7 +197,10 @@ SceneOutcome score_reply(const Assignment& a, const GradedScene& scene,
   if (!reply.value("ok", false)) {
     const nlohmann::ordered_json error = reply.value("error", nlohmann::ordered_json::object());
     out.error = error;
-    out.verdict = error.value("code", "") == "timeout" ? "timeout" : "error";
+    // io_error is the grader's: a shader file the assignment names is not in the submission,
+    // or the service ended. Every failure of the student's shaders has another code.
+    const std::string code = error.value("code", "");
+    out.verdict = code == "timeout" ? "timeout" : code == "io_error" ? "ungraded" : "error";
     return out;
   }
   out.verdict = reply.value("verdict", "fail");

@@ -55,21 +55,34 @@ struct Assignment {
 /// assignment) for anything malformed.
 Result<Assignment> load_assignment(const std::filesystem::path& file);
 
-/// The compare request of one scene for one submission folder. Fails with io_error naming
+/// The compare request of one scene for one submission folder; `reference_image` asks for
+/// the reference image as well (the report formats show it). Fails with io_error naming
 /// the missing shader file.
 Result<nlohmann::json> compare_request(const Assignment& assignment, const GradedScene& scene,
-                                       const std::filesystem::path& submission);
+                                       const std::filesystem::path& submission,
+                                       bool reference_image = false);
+
+/// The PNG files of one scene's reply, as bytes (empty when the reply had none).
+struct SceneImages {
+  std::string candidate;  ///< the student's render
+  std::string heatmap;    ///< the diff heatmap
+  std::string reference;  ///< the reference render
+};
 
 /// What one scene came to.
 struct SceneOutcome {
-  std::string
-      verdict;  ///< "pass", "warn", "fail", "error" (no image: compile error...) or "timeout"
+  /// "pass", "warn", "fail", "error" (no image: a compile error, a crash...), "timeout", or
+  /// "ungraded": the scene could not be graded through no fault of the shaders (a file the
+  /// assignment names is missing from the submission, or the grading service was lost).
+  std::string verdict;
   double earned = 0.0;
   nlohmann::ordered_json metrics;  ///< the reply's, when there was an image
   nlohmann::ordered_json error;    ///< the reply's error object, when there was none
   std::vector<std::string> warnings;
-  std::string candidate_png, diff_png;  ///< paths written, relative to the output folder
-  double seconds = 0.0;
+  SceneImages images;    ///< kept only when some report shows images
+  double seconds = 0.0;  ///< wall time of the request (the one field that varies run to run)
+
+  bool gradable() const { return verdict != "ungraded"; }
 };
 
 /// Scores one reply header: verdict and points from "verdict", or "error" / "timeout" from

@@ -27,15 +27,25 @@ Result<std::vector<Submission>> find_submissions(const fs::path& dir,
   return found;
 }
 
+bool holds_program_files(const fs::path& dir, const Assignment& assignment) {
+  std::error_code ec;
+  for (const auto& [name, program] : assignment.programs)
+    for (const std::string& file : {program.vertex_file, program.fragment_file})
+      if (fs::is_regular_file(dir / file, ec)) return true;
+  return false;
+}
+
 std::vector<GradingJob> grading_jobs(const Assignment& assignment,
-                                     const std::vector<Submission>& submissions) {
+                                     const std::vector<Submission>& submissions,
+                                     bool reference_images) {
   std::vector<GradingJob> jobs;
   for (std::size_t s = 0; s < submissions.size(); ++s) {
     for (std::size_t k = 0; k < assignment.scenes.size(); ++k) {
       GradingJob job;
       job.submission = s;
       job.scene = k;
-      auto r = compare_request(assignment, assignment.scenes[k], submissions[s].dir);
+      auto r =
+          compare_request(assignment, assignment.scenes[k], submissions[s].dir, reference_images);
       if (r)
         job.request = std::move(r.value());
       else

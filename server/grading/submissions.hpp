@@ -17,9 +17,13 @@ namespace shadepipe::server {
 
 /// One student's submission: a folder of shader files.
 struct Submission {
-  std::string name;  ///< the folder's name
+  std::string name;  ///< the folder's name, or the name given to a single submission
   std::filesystem::path dir;
 };
+
+/// Whether `dir` is one submission rather than a folder of them: it holds, directly, a file
+/// named like one of the assignment's vertex or fragment files.
+bool holds_program_files(const std::filesystem::path& dir, const Assignment& assignment);
 
 /// The folders of `dir` (not those whose name starts with "."), sorted by name; with `only`
 /// non-empty, just the ones it names. Fails with io_error when `dir` cannot be listed or
@@ -36,8 +40,9 @@ struct GradingJob {
 };
 
 /// Every scene of every submission, submission by submission, scenes in the assignment's
-/// order.
+/// order; `reference_images` asks each compare for the reference image too.
 std::vector<GradingJob> grading_jobs(const Assignment& assignment,
-                                     const std::vector<Submission>& submissions);
+                                     const std::vector<Submission>& submissions,
+                                     bool reference_images);
 
 }  // namespace shadepipe::server
