@@ -19,7 +19,8 @@ GradeReport::GradeReport(const Assignment& assignment, const std::vector<Submiss
   results_.assignment = &assignment;
   results_.single = single;
   for (const Submission& s : submissions)
-    results_.students.push_back({s, std::vector<SceneOutcome>(assignment.scenes.size()), {}});
+    results_.students.push_back(
+        {s, std::vector<SceneOutcome>(assignment.scenes.size()), nlohmann::ordered_json::array()});
   total_ = submissions.size() * assignment.scenes.size();
 }
 

@@ -5,7 +5,7 @@
 # write the same results, whose reply parts follow api/schema/reply.schema.json). pytest,
 # like tests/protocol (whose wire.py they share).
 set(shadepipe_grading_pytest /usr/bin/python3 -m pytest -q -p no:cacheprovider)
-foreach(name grading bounds compare_reply)
+foreach(name grading bounds compare_reply grade_modes)
   add_test(NAME grading_${name}
     COMMAND ${shadepipe_grading_pytest} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py)
   set_tests_properties(grading_${name} PROPERTIES
