@@ -65,6 +65,8 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/shadepipeConfigVers
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/shadepipeConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/shadepipeConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/shadepipe)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/shadepipe COMPONENT dev)
 install(EXPORT shadepipeTargets NAMESPACE shadepipe::
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/shadepipe)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/shadepipe COMPONENT dev)
+
+include(cmake/Packaging.cmake)

@@ -68,7 +68,9 @@ set_target_properties(shadepipe_render PROPERTIES
   OUTPUT_NAME shadepipe_render VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME render)
 
+# The versioned library runs the executable (package shadepipe); the .so link, the headers
+# and the CMake package are for building against it (libshadepipe-dev).
 install(TARGETS shadepipe_render EXPORT shadepipeTargets
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/shadepipe DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT shadepipe NAMELINK_COMPONENT dev
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev)
+install(DIRECTORY include/shadepipe DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)

@@ -20,4 +20,4 @@ target_link_libraries(shadepipe_server_core
 add_executable(shadepipe commands/main.cpp)
 target_link_libraries(shadepipe PRIVATE shadepipe_server_core shadepipe_warnings shadepipe_sanitizers)
 set_target_properties(shadepipe PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
-install(TARGETS shadepipe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS shadepipe RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT shadepipe)

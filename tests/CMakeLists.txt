@@ -77,6 +77,12 @@ add_test(NAME package_find_package_consumer
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/consumer)
 set_tests_properties(package_find_package_consumer PROPERTIES LABELS "package" SKIP_RETURN_CODE 77)
+# The Debian packages (cmake/Packaging.cmake): built by CPack, lintian-clean of errors, and
+# run from an unpacked root.
+add_test(NAME package_debian
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/deb.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/package_debian)
+set_tests_properties(package_debian PROPERTIES LABELS "package" SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The request JSON Schema against the examples and the canonical scenes (python3-jsonschema).
 add_test(NAME schema_requests
