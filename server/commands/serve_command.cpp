@@ -1,10 +1,14 @@
 // `shadepipe serve`: the rendering service on stdin/stdout and/or sockets (api/PROTOCOL.md).
 // This file only reads the command line; supervisor.hpp holds the service.
+#include <charconv>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 #include "commands/commands.hpp"
+#include "service/access_token.hpp"
 #include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
@@ -15,7 +19,7 @@ namespace shadepipe::server {
 namespace {
 
 constexpr const char* kServeHelp =
-    R"(Usage: shadepipe serve [--listen unix:PATH|tcp:HOST:PORT]... [options]
+    R"(Usage: shadepipe serve [--listen unix:PATH|tcp:HOST:PORT|systemd[:NAME]]... [options]
 
 Serves render requests framed as in api/PROTOCOL.md: each message is one line of JSON
 (the header) followed by the binary blobs its "blobs" field lists; each reply is framed
@@ -37,7 +41,23 @@ Transports:
   --listen ADDR       also serve ADDR: unix:PATH (a stale socket file is replaced and the
                       file removed at exit) or tcp:HOST:PORT (port 0 picks a free port);
                       each address is printed on stderr as "listening on ADDR"
+                      or systemd (every socket systemd passed: LISTEN_FDS, socket
+                      activation) or systemd:NAME (those of FileDescriptorName=NAME).
+                      With NOTIFY_SOCKET set it tells systemd READY=1 once it serves and
+                      STOPPING=1 when it begins to stop (Type=notify)
   --stdio             serve stdin/stdout too when --listen is given
+Access control (sockets only; stdin/stdout needs none):
+  --auth-token-file FILE  a connection's first message must be {"op": "auth", "token":
+                      T}, T the file's content without its trailing newline; anything
+                      else gets an unauthorized error and the connection is closed
+  --allow-unauthenticated  serve a TCP address reachable from other hosts (not loopback)
+                      without a token; without this or a token, such a --listen is refused
+  --socket-mode OCTAL permission bits of a Unix socket file (default 0660: the service's
+                      user and group may connect)
+  --max-connections N open socket connections; one more gets an overloaded error and is
+                      closed (default 64)
+  --idle-timeout-s S  close a connection that sends nothing for S seconds while none of
+                      its requests is being served; 0 never does (default 300)
 Service:
   --workers N         render worker processes (default 1). With fewer workers than
                       cores, each worker compresses a large PNG on two threads
@@ -103,6 +123,24 @@ int run_serve(std::span<char*> arguments) {
       if (!args.failed()) options.max_header_bytes = static_cast<std::size_t>(n);
     } else if (a == "-q" || a == "--quiet") {
       options.quiet = true;
+    } else if (a == "--auth-token-file") {
+      if (const auto v = args.value("a file name")) options.auth_token_file = *v;
+    } else if (a == "--allow-unauthenticated") {
+      options.allow_unauthenticated = true;
+    } else if (a == "--socket-mode") {
+      args.read(options.socket_mode, "octal permission bits from 0 to 0777",
+                [](std::string_view v) -> std::optional<unsigned> {
+                  unsigned mode = 0;
+                  const char* end = v.data() + v.size();
+                  const auto [p, ec] = std::from_chars(v.data(), end, mode, 8);
+                  if (v.empty() || ec != std::errc() || p != end || mode > 0777)
+                    return std::nullopt;
+                  return mode;
+                });
+    } else if (a == "--max-connections") {
+      at_least(args, options.max_connections, 1);
+    } else if (a == "--idle-timeout-s") {
+      at_least(args, options.idle_timeout_s, 0);
     } else if (!parse_common_option(args, options.common)) {
       std::fprintf(stderr, "shadepipe serve: unknown option \"%s\"; see shadepipe serve --help\n",
                    std::string(a).c_str());
@@ -112,6 +150,15 @@ int run_serve(std::span<char*> arguments) {
       std::fprintf(stderr, "shadepipe serve: %s\n", args.error().c_str());
       return kExitUsage;
     }
+  }
+
+  if (!options.auth_token_file.empty()) {
+    auto token = read_token_file(options.auth_token_file);
+    if (!token) {
+      std::fprintf(stderr, "shadepipe serve: %s\n", token.error().message.c_str());
+      return token.error().code == ErrorCode::invalid_request ? kExitUsage : kExitIo;
+    }
+    options.auth_token = std::move(token.value());
   }
 
   auto supervisor = Supervisor::create(options);

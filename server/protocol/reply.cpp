@@ -17,6 +17,8 @@ std::string_view to_string(ServiceError code) {
       return "invalid_utf8";
     case ServiceError::overloaded:
       return "overloaded";
+    case ServiceError::unauthorized:
+      return "unauthorized";
     case ServiceError::timeout:
       return "timeout";
     case ServiceError::worker_crashed:
@@ -220,6 +222,13 @@ Reply info_reply(const ojson& id, const ojson& fields) {
   for (const auto& [key, value] : fields.items()) header[key] = value;
   header["blobs"] = ojson::array();
   return header_only(header);
+}
+
+Reply auth_reply(const ojson& id, bool token_required) {
+  return header_only({{"id", id},
+                      {"ok", true},
+                      {"auth", token_required ? "ok" : "not_required"},
+                      {"blobs", ojson::array()}});
 }
 
 namespace {

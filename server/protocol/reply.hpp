@@ -3,7 +3,8 @@
 //
 // Errors come from four places: the framing (a header over the limit, a stream cut short),
 // the header's text (not UTF-8, not JSON), the request layer and the render library
-// (shadepipe::Error), and the supervisor itself (overloaded, timeout, worker_crashed). Each
+// (shadepipe::Error), and the supervisor itself (overloaded, timeout, worker_crashed,
+// unauthorized). Each
 // is turned into a ReplyError here, with the protocol's stable code, so that a code never
 // changes spelling depending on which layer noticed the problem.
 #pragma once
@@ -32,7 +33,8 @@ using ReplyJson = nlohmann::ordered_json;
 enum class ServiceError {
   invalid_json,    ///< the header is not JSON, or not a JSON object
   invalid_utf8,    ///< the header is not well-formed UTF-8
-  overloaded,      ///< the queue is full (--max-queue); try again later
+  overloaded,      ///< the queue is full (--max-queue) or --max-connections are open
+  unauthorized,    ///< a connection's first message was not an auth with the right token
   timeout,         ///< the render passed --timeout-ms; its worker was stopped
   worker_crashed,  ///< the worker died while rendering this request
   internal,        ///< a bug: please report it
@@ -136,6 +138,11 @@ Reply success_reply(const ReplyJson& id, const ReplyJson& result, std::vector<Re
 
 /// The info reply: `fields` (version, backend, GL strings, limits, workers, pid) plus id/ok.
 Reply info_reply(const ReplyJson& id, const ReplyJson& fields);
+
+/// The reply to an accepted auth message: {"id", "ok": true, "auth": "ok", "blobs": []},
+/// or "auth": "not_required" on a stream that needs no token (stdin/stdout, a service
+/// without --auth-token-file), where any token is accepted.
+Reply auth_reply(const ReplyJson& id, bool token_required);
 
 /// The blob lengths a header declares in "blobs": byte counts ([N, ...], as in requests and
 /// the worker channel) or reply descriptors ([{"bytes": N, ...}, ...]). Empty when the field

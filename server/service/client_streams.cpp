@@ -2,12 +2,14 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <utility>
 
 #include <shadepipe/json/json_text.hpp>
 #include "protocol/request.hpp"
+#include "service/access_token.hpp"
 #include "service/worker.hpp"
 
 namespace shadepipe::server {
@@ -33,6 +35,7 @@ ClientStream& ClientStreams::add(std::string name, int in_fd, int out_fd) {
   c.in_fd = in_fd;
   c.out_fd = out_fd;
   c.reader = FrameReader(frame_);
+  c.last_active = Clock::now();
   return c;
 }
 
@@ -40,7 +43,13 @@ std::uint64_t ClientStreams::open_socket(const std::string& listener, UniqueFd s
   ClientStream& c =
       add(listener + " client " + std::to_string(next_id_), socket.get(), socket.get());
   c.socket = std::move(socket);
+  c.authenticated = options_.auth_token.empty();
   return c.id;
+}
+
+std::size_t ClientStreams::sockets() const {
+  return static_cast<std::size_t>(std::count_if(
+      streams_.begin(), streams_.end(), [](const auto& kv) { return !kv.second.is_stdio(); }));
 }
 
 std::uint64_t ClientStreams::open_stdio(int in_fd, int out_fd) {
@@ -63,6 +72,7 @@ void ClientStreams::deliver(std::uint64_t conn, std::uint64_t seq, Reply reply) 
   auto it = streams_.find(conn);
   if (it == streams_.end() || it->second.broken) return;
   ClientStream& c = it->second;
+  c.last_active = Clock::now();
   c.ready.emplace(seq, std::move(reply));
   for (auto next = c.ready.find(c.next_out); next != c.ready.end();
        next = c.ready.find(c.next_out)) {
@@ -97,6 +107,7 @@ void ClientStreams::on_ready(std::uint64_t id, short revents, bool output) {
   auto it = streams_.find(id);
   if (it == streams_.end()) return;
   ClientStream& c = it->second;
+  c.last_active = Clock::now();
   const bool in = !output && (revents & (POLLIN | POLLHUP | POLLERR));
   if (in && c.reading) read(c);
   if (revents & POLLOUT) flush(c);
@@ -143,7 +154,8 @@ void ClientStreams::pump_all() {
 
 /// Takes complete messages from the stream's buffer while its window has room.
 void ClientStreams::pump(ClientStream& c) {
-  while (!c.broken && c.unanswered < kPipelineWindow && c.out.bytes() < kMaxBufferedReplies) {
+  while (!c.broken && !c.closing && c.unanswered < kPipelineWindow &&
+         c.out.bytes() < kMaxBufferedReplies) {
     auto event = c.reader.next();
     if (!event) return;
     if (auto* h = std::get_if<FrameReader::Header>(&*event)) {
@@ -176,6 +188,19 @@ void ClientStreams::on_header(ClientStream& c, std::string text) {
     p.id = request_id(doc.value());
     p.doc = std::move(doc.value());
   }
+  if (!c.authenticated) {
+    // Nothing of an unauthenticated peer is read past its first header: not its blobs,
+    // not another message.
+    if (!p.error && is_auth_message(p.doc)) {
+      on_auth(c, p);
+    } else {
+      refuse(c, p.seq, p.id,
+             "this service needs a token: the first message of a connection must be "
+             "{\"op\": \"auth\", \"token\": \"...\"}");
+    }
+    if (!c.closing) c.reader.expect_blobs({});
+    return;
+  }
   c.reader.expect_blobs(p.error ? std::vector<std::uint64_t>{} : declared_blob_lengths(p.doc));
   p.text = std::move(text);
   p.parse_ms = ms_between(p.received, Clock::now());
@@ -187,6 +212,14 @@ void ClientStreams::on_message(ClientStream& c, std::vector<std::string> blobs) 
   c.pending.reset();
   if (p.error) {
     deliver(c.id, p.seq, error_reply(p.id, *p.error));
+    return;
+  }
+  if (is_auth_message(p.doc)) {
+    if (auto problem = auth_message_problem(p.doc)) {
+      deliver(c.id, p.seq, error_reply(p.id, reply_error(*problem)));
+    } else {
+      on_auth(c, p);
+    }
     return;
   }
   const auto t0 = Clock::now();
@@ -217,6 +250,15 @@ void ClientStreams::on_message(ClientStream& c, std::vector<std::string> blobs) 
 }
 
 void ClientStreams::on_failure(ClientStream& c, const FrameReader::Failure& failure) {
+  if (!c.authenticated) {
+    const std::uint64_t seq = c.next_seq++;
+    ++c.unanswered;
+    refuse(c, seq, nullptr,
+           "this service needs a token, and the connection's first message could not be "
+           "read (" +
+               failure.message + ")");
+    return;
+  }
   ReplyError error = reply_error(failure);
   if (c.cut_by_shutdown && failure.code == FrameErrorCode::truncated)
     error.message =
@@ -230,6 +272,85 @@ void ClientStreams::on_failure(ClientStream& c, const FrameReader::Failure& fail
   const std::uint64_t seq = c.next_seq++;
   ++c.unanswered;
   deliver(c.id, seq, error_reply(nullptr, error));
+}
+
+// ---- access control ----------------------------------------------------------------
+
+/// An auth message that is well formed as far as the stream's state requires: answered ok
+/// when its token is right (or none is needed), else refused.
+void ClientStreams::on_auth(ClientStream& c, PendingHeader& p) {
+  const bool required = !options_.auth_token.empty() && !c.is_stdio();
+  if (!required) {
+    deliver(c.id, p.seq, auth_reply(p.id, false));
+    return;
+  }
+  const bool well_formed = !auth_message_problem(p.doc);
+  if (well_formed &&
+      tokens_equal(options_.auth_token, p.doc["token"].get_ref<const std::string&>())) {
+    c.authenticated = true;
+    deliver(c.id, p.seq, auth_reply(p.id, true));
+    return;
+  }
+  refuse(c, p.seq, p.id,
+         well_formed ? "the token is not the service's (--auth-token-file)"
+                     : "an auth message is {\"op\": \"auth\", \"token\": \"...\"}, with an "
+                       "optional \"id\" and nothing else");
+}
+
+/// Answers request `seq` with `unauthorized` and closes the stream once that is written.
+void ClientStreams::refuse(ClientStream& c, std::uint64_t seq, const nlohmann::json& id,
+                           std::string why) {
+  log_("%s: unauthorized, closing it", c.name.c_str());
+  c.reading = false;
+  c.closing = true;
+  c.pending.reset();
+  deliver(c.id, seq,
+          error_reply(id, reply_error(ServiceError::unauthorized,
+                                      std::move(why) + "; the connection is closed")));
+}
+
+void ClientStreams::discard_unread(int fd) {
+  char buffer[4096];
+  for (int i = 0; i < 256; ++i) {
+    const ssize_t n = ::read(fd, buffer, sizeof(buffer));
+    if (n > 0 || (n < 0 && errno == EINTR)) continue;
+    return;
+  }
+}
+
+// ---- idle connections --------------------------------------------------------------
+
+void ClientStreams::close_idle(Clock::time_point now, int idle_timeout_s) {
+  if (idle_timeout_s <= 0) return;
+  const auto limit = std::chrono::seconds(idle_timeout_s);
+  for (auto& [id, c] : streams_) {
+    if (c.is_stdio() || !c.reading || c.closing || c.broken) continue;
+    if (c.busy()) {
+      c.last_active = now;  // the idle clock starts when the service has nothing of it
+      continue;
+    }
+    if (now - c.last_active < limit) continue;
+    log_("%s sent nothing for %d s (--idle-timeout-s); closing it%s", c.name.c_str(),
+         idle_timeout_s,
+         c.pending || c.reader.buffered() ? ", with a message left unfinished" : "");
+    if (c.pending) {
+      c.pending.reset();
+      --c.unanswered;
+    }
+    c.reading = false;
+    c.closing = true;
+  }
+}
+
+std::optional<Clock::time_point> ClientStreams::idle_deadline(int idle_timeout_s) const {
+  if (idle_timeout_s <= 0) return std::nullopt;
+  std::optional<Clock::time_point> first;
+  for (const auto& [id, c] : streams_) {
+    if (c.is_stdio() || !c.reading || c.closing || c.broken || c.busy()) continue;
+    const auto at = c.last_active + std::chrono::seconds(idle_timeout_s);
+    if (!first || at < *first) first = at;
+  }
+  return first;
 }
 
 }  // namespace shadepipe::server

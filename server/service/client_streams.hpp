@@ -10,6 +10,13 @@
 // are buffered (up to kMaxBufferedReplies, after which its requests are no longer read),
 // never waited for; a peer that is gone has its replies dropped.
 //
+// Access control lives here too. With a token (ServeOptions::auth_token) a socket stream's
+// first message must be {"op": "auth", "token": ...} with that token; anything else is
+// answered `unauthorized` and the stream is closed once that reply is written, without
+// reading further (so an unauthenticated peer never gets a byte of blob data read, nor any
+// worker time). A socket stream that sends nothing for --idle-timeout-s while none of its
+// requests is in the service is closed. stdin/stdout needs no token and never times out.
+//
 // The class does no polling and knows nothing of workers or GL: the supervisor polls the
 // descriptors each_poll_fd names and calls on_ready, and hands back the replies of the Jobs.
 #pragma once
@@ -61,9 +68,12 @@ struct ClientStream {
   UniqueFd socket;  ///< empty for stdio
   int in_fd = -1, out_fd = -1;
   FrameReader reader;
-  bool reading = true;           ///< bytes may still arrive
-  bool broken = false;           ///< the peer is gone: its replies are dropped
-  bool cut_by_shutdown = false;  ///< reading stopped because the service is stopping
+  bool reading = true;            ///< bytes may still arrive
+  bool broken = false;            ///< the peer is gone: its replies are dropped
+  bool cut_by_shutdown = false;   ///< reading stopped because the service is stopping
+  bool authenticated = true;      ///< false on a socket until its auth message, with a token
+  bool closing = false;           ///< the service closes it once its replies are written
+  Clock::time_point last_active;  ///< when bytes last came or went, for --idle-timeout-s
   std::optional<PendingHeader> pending;
   std::uint64_t next_seq = 0;  ///< sequence number of the next request read
   std::uint64_t next_out = 0;  ///< sequence number of the next reply to write
@@ -74,8 +84,14 @@ struct ClientStream {
   bool is_stdio() const { return !socket; }
   /// Whether the stream is over: the peer is gone, or it ended and every reply is written.
   bool finished() const {
-    return broken || (!reading && reader.done() && unanswered == 0 && out.empty());
+    if (broken) return true;
+    if (unanswered != 0 || !out.empty()) return false;
+    return closing || (!reading && reader.done());
   }
+  /// Whether a request of it is in the service or a reply waits to be written: it is not
+  /// idle then, however long it has sent nothing. (A header whose blobs are still awaited
+  /// counts in `unanswered` but is waiting on the client.)
+  bool busy() const { return unanswered > (pending ? 1U : 0U) || !out.empty(); }
 };
 
 /// Every client stream of the service, by id.
@@ -122,7 +138,7 @@ class ClientStreams {
   template <class Add>
   void each_poll_fd(Add add) const {
     for (const auto& [id, c] : streams_) {
-      const bool want_in = c.reading && !c.broken && c.unanswered < kPipelineWindow &&
+      const bool want_in = c.reading && !c.broken && !c.closing && c.unanswered < kPipelineWindow &&
                            c.out.bytes() < kMaxBufferedReplies;
       const bool want_out = !c.broken && !c.out.empty();
       if (c.in_fd == c.out_fd) {
@@ -143,17 +159,26 @@ class ClientStreams {
 
   /// Stops reading every stream (the service is stopping); what was read is still answered.
   void stop_reading();
+  /// Closes every socket stream that is reading, not busy(), and has been silent for
+  /// `idle_timeout_s` (0: never), logging each; a message it had begun is dropped.
+  void close_idle(Clock::time_point now, int idle_timeout_s);
+  /// When close_idle will next have a stream to close; nullopt when none can time out.
+  std::optional<Clock::time_point> idle_deadline(int idle_timeout_s) const;
+
   /// Removes the finished streams, calling closed(stream) for each as it goes.
   template <class Closed>
   void erase_finished(Closed closed) {
     std::erase_if(streams_, [&](const auto& kv) {
       if (!kv.second.finished()) return false;
       closed(kv.second);
+      if (kv.second.closing && kv.second.socket) discard_unread(kv.second.socket.get());
       return true;
     });
   }
 
   bool empty() const { return streams_.empty(); }
+  /// How many socket streams are open (stdio does not count): --max-connections.
+  std::size_t sockets() const;
   /// The stream `id`, or null when it is gone.
   const ClientStream* find(std::uint64_t id) const;
 
@@ -167,6 +192,11 @@ class ClientStreams {
   void on_header(ClientStream& c, std::string text);
   void on_message(ClientStream& c, std::vector<std::string> blobs);
   void on_failure(ClientStream& c, const FrameReader::Failure& failure);
+  void on_auth(ClientStream& c, PendingHeader& p);
+  void refuse(ClientStream& c, std::uint64_t seq, const nlohmann::json& id, std::string why);
+  /// Reads and drops what a peer sent that will never be read, so that closing the socket
+  /// sends a FIN after the last reply rather than a reset that may discard it.
+  static void discard_unread(int fd);
 
   ServeOptions options_;
   FrameLimits frame_;  ///< of a client's messages

@@ -1,7 +1,7 @@
 // The socket transports of `shadepipe serve`: listening Unix and TCP sockets, and the file
 // descriptor ownership every transport shares. Framing and dispatch live elsewhere; a
-// listener only turns "unix:PATH" or "tcp:HOST:PORT" into a bound, non-blocking socket and
-// hands out accepted connections.
+// listener only turns "unix:PATH" or "tcp:HOST:PORT" into a bound, non-blocking socket (or
+// takes one that systemd bound and passed) and hands out accepted connections.
 #pragma once
 
 #include <memory>
@@ -51,9 +51,16 @@ class Listener {
   ///   when the listener is destroyed.
   /// - "tcp:HOST:PORT": TCP on HOST (a name, an IPv4 address, or an IPv6 address in
   ///   brackets) and PORT; port 0 picks a free one (describe() tells which).
+  /// A Unix socket file gets `unix_mode` (permission bits, e.g. 0660) before it listens.
   /// Fails with invalid_request for a malformed spec and io_error when the socket cannot be
   /// bound, naming the address and the system's reason.
-  static Result<std::unique_ptr<Listener>> open(std::string_view spec);
+  static Result<std::unique_ptr<Listener>> open(std::string_view spec, unsigned unix_mode = 0660);
+
+  /// Takes `fd`, a listening stream socket (Unix or TCP) that someone else bound: systemd,
+  /// which passed it under `name`. It is made non-blocking and close-on-exec; a Unix socket
+  /// file is left in place at the end (its owner removes it). Fails with invalid_request
+  /// when `fd` is not a listening stream socket of either kind; `fd` is closed then too.
+  static Result<std::unique_ptr<Listener>> adopt(UniqueFd fd, const std::string& name);
 
   ~Listener();
   Listener(const Listener&) = delete;
@@ -62,16 +69,21 @@ class Listener {
   int fd() const { return fd_.get(); }
   /// The address actually bound: "unix:/run/x.sock", "tcp:127.0.0.1:40123".
   const std::string& describe() const { return description_; }
+  /// Whether it is a TCP socket bound to an address that is not loopback (127.0.0.0/8,
+  /// ::1, or 0.0.0.0 / :: which take every address): reachable from other hosts.
+  bool reachable_from_network() const { return network_; }
 
   /// Accepts one pending connection as a non-blocking socket; an empty UniqueFd when none is
   /// waiting (or the accept failed: the error is in `error`).
   UniqueFd accept(std::string& error);
 
  private:
-  Listener(UniqueFd fd, std::string description, std::string unix_path);
+  Listener(UniqueFd fd, std::string description, std::string unix_path, bool tcp, bool network);
   UniqueFd fd_;
   std::string description_;
-  std::string unix_path_;  ///< removed on destruction; empty for TCP
+  std::string unix_path_;  ///< removed on destruction; empty for TCP and adopted sockets
+  bool tcp_ = false;
+  bool network_ = false;
 };
 
 }  // namespace shadepipe::server

@@ -5,6 +5,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/signalfd.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -24,6 +25,7 @@
 #include "service/client_streams.hpp"
 #include "service/listener.hpp"
 #include "service/serve_log.hpp"
+#include "service/systemd.hpp"
 #include "service/version.hpp"
 #include "service/worker.hpp"
 #include "service/worker_pool.hpp"
@@ -66,6 +68,80 @@ WorkerConfig worker_config(const ServeOptions& options) {
           render_threads(options)};
 }
 
+/// Whether a --listen names systemd's sockets: "systemd" (all) or "systemd:NAME".
+bool names_systemd(std::string_view spec) {
+  return spec == "systemd" || spec.starts_with("systemd:");
+}
+
+/// The sockets systemd passed that the --listen options name, adopted in the order of the
+/// options (then of the descriptors). A passed socket no option names is closed, with a log
+/// line; an option that names none is an error, as is "systemd" without any passed.
+Result<std::vector<std::unique_ptr<Listener>>> systemd_listeners(const ServeOptions& options,
+                                                                 const ServeLog& log) {
+  std::vector<std::unique_ptr<Listener>> adopted;
+  auto passed = take_passed_sockets();
+  if (!passed) return passed.error();
+  std::vector<bool> taken(passed->size(), false);
+  std::string names;
+  for (const PassedSocket& p : *passed) names += (names.empty() ? "\"" : ", \"") + p.name + "\"";
+  for (const std::string& spec : options.listen) {
+    if (!names_systemd(spec)) continue;
+    const std::string_view wanted =
+        spec == "systemd" ? std::string_view{} : std::string_view(spec).substr(8);
+    bool any = false;
+    for (std::size_t i = 0; i < passed->size(); ++i) {
+      if (taken[i] || (!wanted.empty() && (*passed)[i].name != wanted)) continue;
+      taken[i] = true;
+      any = true;
+      auto listener = Listener::adopt(UniqueFd((*passed)[i].fd), (*passed)[i].name);
+      if (!listener) return listener.error();
+      adopted.push_back(std::move(listener.value()));
+    }
+    if (!any) {
+      return make_error(
+          ErrorCode::invalid_request,
+          "--listen " + spec + ": " +
+              (passed->empty() ? std::string("systemd passed no sockets (LISTEN_FDS and "
+                                             "LISTEN_PID are not set for this process)")
+                               : "systemd passed none " +
+                                     std::string(wanted.empty() ? "left" : "of that name") +
+                                     "; it passed " + names));
+    }
+  }
+  for (std::size_t i = 0; i < passed->size(); ++i) {
+    if (taken[i]) continue;
+    log("systemd passed descriptor %d as \"%s\", which no --listen names; closing it",
+        (*passed)[i].fd, (*passed)[i].name.c_str());
+    ::close((*passed)[i].fd);
+  }
+  return adopted;
+}
+
+/// Every listener of the command line: systemd's, then the addresses to bind.
+Result<std::vector<std::unique_ptr<Listener>>> open_listeners(const ServeOptions& options,
+                                                              const ServeLog& log) {
+  std::vector<std::unique_ptr<Listener>> listeners;
+  if (std::any_of(options.listen.begin(), options.listen.end(), names_systemd)) {
+    auto adopted = systemd_listeners(options, log);
+    if (!adopted) return adopted.error();
+    listeners = std::move(adopted.value());
+  } else if (const auto passed =
+                 passed_sockets(std::getenv("LISTEN_PID"), std::getenv("LISTEN_FDS"),
+                                std::getenv("LISTEN_FDNAMES"), ::getpid());
+             passed && !passed->empty()) {
+    log("systemd passed %zu sockets, which this service leaves alone: --listen systemd serves "
+        "them",
+        passed->size());
+  }
+  for (const std::string& spec : options.listen) {
+    if (names_systemd(spec)) continue;
+    auto listener = Listener::open(spec, options.socket_mode);
+    if (!listener) return listener.error();
+    listeners.push_back(std::move(listener.value()));
+  }
+  return listeners;
+}
+
 }  // namespace
 
 /// The glue: the loop polls the streams, the workers, the listeners and the signalfd; the
@@ -82,6 +158,7 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
   ServeLog log;
   pid_t pid = ::getpid();
 
+  SystemdNotifier systemd;
   UniqueFd signals;
   sigset_t old_mask{};
   struct sigaction old_pipe {};
@@ -181,8 +258,13 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
     if (child) pool.reap();
   }
 
+  void notify_systemd(std::string_view state) {
+    if (const auto error = systemd.notify(state)) log("%s", error->c_str());
+  }
+
   void begin_shutdown(const char* why) {
     log("%s: finishing %zu requests in flight, then exiting", why, pool.in_flight());
+    notify_systemd("STOPPING=1");
     draining = true;
     listeners.clear();
     streams.stop_reading();
@@ -196,8 +278,26 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
         if (!error.empty()) log("%s", error.c_str());
         return;
       }
+      if (streams.sockets() >= static_cast<std::size_t>(options.max_connections)) {
+        refuse_connection(listener, std::move(fd));
+        continue;
+      }
       streams.open_socket(listener.describe(), std::move(fd));
     }
+  }
+
+  /// Past --max-connections: one `overloaded` reply, written at once (a fresh socket's
+  /// buffer takes it whole), and the connection is closed; nothing of it is read.
+  void refuse_connection(const Listener& listener, UniqueFd fd) {
+    log("%s: %d connections are open (--max-connections); refusing a new one",
+        listener.describe().c_str(), options.max_connections);
+    const Reply reply = error_reply(
+        nullptr, reply_error(ServiceError::overloaded,
+                             "the service already has " + std::to_string(options.max_connections) +
+                                 " connections open (the server's --max-connections); this "
+                                 "one is closed. Retry later, or pipeline on fewer connections"));
+    (void)!::write(fd.get(), reply.header.data(), reply.header.size());
+    ::shutdown(fd.get(), SHUT_WR);
   }
 
   void open_stdio() {
@@ -218,7 +318,9 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
   }
 
   int poll_timeout(Clock::time_point now) const {
-    const std::optional<Clock::time_point> wake = pool.wake_time(draining);
+    std::optional<Clock::time_point> wake = pool.wake_time(draining);
+    if (const auto idle = streams.idle_deadline(options.idle_timeout_s))
+      wake = wake ? std::min(*wake, *idle) : *idle;
     if (!wake) return -1;
     if (*wake <= now) return 0;
     const double ms = std::ceil(ms_between(now, *wake));
@@ -235,6 +337,9 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
     std::vector<Target> targets;
 
     spawn_workers(Clock::now());
+    // Every listener is bound and every option checked: clients may connect now. (systemd
+    // holds a connection that came before in the listener's backlog.)
+    notify_systemd("READY=1");
     while (!force_stop && !(draining && streams.empty())) {
       fds.clear();
       targets.clear();
@@ -281,6 +386,7 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
 
       const auto now = Clock::now();
       pool.check_deadlines(now);
+      streams.close_idle(now, options.idle_timeout_s);
       streams.pump_all();
       spawn_workers(now);
       pool.dispatch();
@@ -332,13 +438,22 @@ Result<std::unique_ptr<Supervisor>> Supervisor::create(const ServeOptions& optio
   if (!state->signals)
     return make_error(ErrorCode::internal, std::string("signalfd: ") + std::strerror(errno));
 
-  for (const std::string& spec : options.listen) {
-    auto listener = Listener::open(spec);
-    if (!listener) return listener.error();
+  auto listeners = open_listeners(options, state->log);
+  if (!listeners) return listeners.error();
+  for (auto& listener : listeners.value()) {
+    if (listener->reachable_from_network() && options.auth_token.empty() &&
+        !options.allow_unauthenticated) {
+      return make_error(ErrorCode::invalid_request,
+                        listener->describe() +
+                            " is reachable from other hosts, and anyone who reaches it could "
+                            "render: give --auth-token-file FILE (each connection then "
+                            "authenticates first), or --allow-unauthenticated to serve it "
+                            "without a token");
+    }
     // Always printed, --quiet or not: with port 0 it is how a client learns the port.
-    const std::string line = "shadepipe serve: listening on " + listener.value()->describe() + "\n";
+    const std::string line = "shadepipe serve: listening on " + listener->describe() + "\n";
     (void)!::write(2, line.data(), line.size());
-    state->listeners.push_back(std::move(listener.value()));
+    state->listeners.push_back(std::move(listener));
   }
   if (options.stdio || options.listen.empty()) state->open_stdio();
   return std::unique_ptr<Supervisor>(new Supervisor(std::move(state)));
