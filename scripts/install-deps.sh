@@ -11,6 +11,7 @@ packages=(
   libdeflate-dev libpng-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-pytest python3-jsonschema
+  systemd
 )
 
 missing=()

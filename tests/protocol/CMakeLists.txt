@@ -24,5 +24,9 @@ shadepipe_pytest(protocol_inline_lighting protocol
 shadepipe_pytest(protocol_cull_hidden protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_cull_hidden.py)
 shadepipe_pytest(protocol_render_threads protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_render_threads.py)
+shadepipe_pytest(protocol_access_control protocol
+  ${CMAKE_CURRENT_SOURCE_DIR}/test_access_control.py)
+# systemd-socket-activate and systemd-analyze (Debian's systemd); its tests skip without.
+shadepipe_pytest(protocol_systemd protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_systemd.py)
 shadepipe_pytest(protocol_python_client protocol ${PROJECT_SOURCE_DIR}/api/python/tests)
 shadepipe_pytest(fault_workers_and_clients fault ${CMAKE_CURRENT_SOURCE_DIR}/test_faults.py)

@@ -23,6 +23,7 @@ from .errors import (
     ShaderCompileError,
     ShadepipeError,
     Timeout,
+    Unauthorized,
     WorkerCrashed,
     error_from_reply,
 )
@@ -37,6 +38,7 @@ __all__ = [
     "Timeout",
     "WorkerCrashed",
     "Overloaded",
+    "Unauthorized",
     "BackendUnavailable",
     "RenderFailed",
     "ShaderCompileError",

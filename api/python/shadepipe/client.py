@@ -133,6 +133,10 @@ class Client:
     the ``SHADEPIPE_BIN`` environment variable, else ``shadepipe`` on ``PATH``; ``args`` are
     extra options for ``serve`` (``["--workers", "2"]``). ``Client(address="unix:/run/sp.sock")``
     or ``Client(address="tcp:127.0.0.1:7000")`` connects to a running service instead.
+    ``token`` is the service's access token (the content of its ``--auth-token-file``,
+    without the trailing newline): it is sent as the connection's first message, and a
+    wrong one raises :class:`Unauthorized`. Where the service needs none (pipes, or no
+    ``--auth-token-file``) a token is accepted and ignored.
 
     One Client carries one request at a time; :meth:`render_many` pipelines many. It is not
     meant to be shared between threads without a lock of your own (calls are serialised by
@@ -141,7 +145,8 @@ class Client:
     """
 
     def __init__(self, executable: str | None = None, *, address: str | None = None,
-                 args: Iterable[str] = (), quiet: bool = True, timeout: float | None = None):
+                 args: Iterable[str] = (), quiet: bool = True, timeout: float | None = None,
+                 token: str | None = None):
         self._lock = threading.Lock()
         self._next_id = 0
         self._proc = None
@@ -161,6 +166,7 @@ class Client:
                 sock.close()
 
             self._stream = _Stream(reader, sock.sendall, close_socket)
+            self._authenticate(token)
             return
         exe = executable or os.environ.get("SHADEPIPE_BIN") or shutil.which("shadepipe")
         if not exe:
@@ -183,6 +189,16 @@ class Client:
             proc.stdout.close()
 
         self._stream = _Stream(proc.stdout, write, close_pipes)
+        self._authenticate(token)
+
+    def _authenticate(self, token: str | None):
+        if token is None:
+            return
+        try:
+            self.request({"op": "auth", "token": token}).raise_for_error()
+        except ShadepipeError:
+            self.close()
+            raise
 
     # ---- lifetime --------------------------------------------------------------------
 

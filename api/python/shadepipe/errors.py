@@ -15,6 +15,7 @@ __all__ = [
     "Timeout",
     "WorkerCrashed",
     "Overloaded",
+    "Unauthorized",
     "BackendUnavailable",
     "RenderFailed",
     "ShaderCompileError",
@@ -72,7 +73,13 @@ class WorkerCrashed(ShadepipeError):
 
 
 class Overloaded(ShadepipeError):
-    """The server's queue is full (--max-queue). Retry later."""
+    """The server's queue is full (--max-queue), or it has --max-connections open (then
+    it closes this connection). Retry later."""
+
+
+class Unauthorized(ShadepipeError):
+    """The service needs a token (its --auth-token-file) and this connection did not send
+    the right one first; the service closed the connection. Pass ``token=`` to Client."""
 
 
 class BackendUnavailable(ShadepipeError):
@@ -123,6 +130,7 @@ _BY_CODE = {
     "timeout": Timeout,
     "worker_crashed": WorkerCrashed,
     "overloaded": Overloaded,
+    "unauthorized": Unauthorized,
     "backend_unavailable": BackendUnavailable,
     "shader_compile": ShaderCompileError,
     "gl_error": RenderFailed,

@@ -104,6 +104,7 @@ def test_compare_and_shader_errors(client):
 
 def test_error_classes_by_code():
     for code, cls in [("overloaded", shadepipe.Overloaded),
+                      ("unauthorized", shadepipe.Unauthorized),
                       ("worker_crashed", shadepipe.WorkerCrashed),
                       ("timeout", shadepipe.Timeout),
                       ("invalid_json", shadepipe.InvalidRequest),
@@ -133,6 +134,30 @@ def test_sockets(listening):
             assert png_size(c.render(SMALL)) == (48, 32)
             assert len(c.render_many([SMALL] * 5)) == 5
             assert c.info()["workers"]
+
+
+def test_token(shadepipe_bin, tmp_path):
+    """A service with --auth-token-file: the right token renders, a wrong one or none is
+    Unauthorized; on pipes a token is accepted and not needed."""
+    (tmp_path / "token").write_text("py-s3cret\n")
+    proc = subprocess.Popen([shadepipe_bin, "serve", "--listen", f"unix:{tmp_path}/tok.sock",
+                             "--auth-token-file", str(tmp_path / "token"), "--quiet"],
+                            stdin=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    address = proc.stderr.readline().split("listening on ")[1].strip()
+    try:
+        with shadepipe.Client(address=address, token="py-s3cret") as c:
+            assert png_size(c.render(SMALL)) == (48, 32)
+        with pytest.raises(shadepipe.Unauthorized) as e:
+            shadepipe.Client(address=address, token="guess")
+        assert e.value.code == "unauthorized"
+        with shadepipe.Client(address=address) as c:
+            with pytest.raises(shadepipe.Unauthorized):
+                c.render(SMALL)
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=60) == 0
+    with shadepipe.Client(shadepipe_bin, token="anything") as c:
+        assert png_size(c.render(SMALL)) == (48, 32)
 
 
 def test_close_returns_exit_status(shadepipe_bin):
