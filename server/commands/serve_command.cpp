@@ -39,12 +39,12 @@ replaced, with a growing delay (up to 5 s) while crashes repeat.
 
 Transports:
   --listen ADDR       also serve ADDR: unix:PATH (a stale socket file is replaced and the
-                      file removed at exit) or tcp:HOST:PORT (port 0 picks a free port);
-                      each address is printed on stderr as "listening on ADDR"
-                      or systemd (every socket systemd passed: LISTEN_FDS, socket
+                      file removed at exit), tcp:HOST:PORT (port 0 picks a free port),
+                      systemd (every socket systemd passed: LISTEN_FDS, socket
                       activation) or systemd:NAME (those of FileDescriptorName=NAME).
-                      With NOTIFY_SOCKET set it tells systemd READY=1 once it serves and
-                      STOPPING=1 when it begins to stop (Type=notify)
+                      Each address is printed on stderr as "listening on ADDR". With
+                      NOTIFY_SOCKET set, systemd is told READY=1 once the service
+                      serves and STOPPING=1 when it begins to stop (Type=notify)
   --stdio             serve stdin/stdout too when --listen is given
 Access control (sockets only; stdin/stdout needs none):
   --auth-token-file FILE  a connection's first message must be {"op": "auth", "token":
