@@ -36,12 +36,11 @@ foreach(package shadepipe libshadepipe-dev)
           DESTINATION ${shadepipe_doc_dir}/${package} COMPONENT ${component})
 endforeach()
 
-# The units, where Debian 12 keeps a package's units.
+# The units, under the prefix: /usr/lib/systemd/system in the package (systemd reads it;
+# on Debian 12 /lib is /usr/lib).
 file(GLOB shadepipe_units CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/packaging/systemd/*.service
                                             ${PROJECT_SOURCE_DIR}/packaging/systemd/*.socket)
-if(shadepipe_units)
-  install(FILES ${shadepipe_units} DESTINATION lib/systemd/system COMPONENT shadepipe)
-endif()
+install(FILES ${shadepipe_units} DESTINATION lib/systemd/system COMPONENT shadepipe)
 
 # An install into /usr (the packages' prefix) needs no RPATH: the loader finds the library
 # there, and Debian forbids a custom search path. Other prefixes keep $ORIGIN/../lib.

@@ -31,8 +31,8 @@ dpkg-deb -x "${runtime[0]}" root
 dpkg-deb -x "${dev[0]}" root
 for f in usr/bin/shadepipe usr/share/man/man1/shadepipe.1.gz usr/share/doc/shadepipe/copyright \
          usr/include/shadepipe/renderer.hpp usr/lib/cmake/shadepipe/shadepipeConfig.cmake \
-         usr/lib/libshadepipe_render.so lib/systemd/system/shadepipe.service \
-         lib/systemd/system/shadepipe.socket; do
+         usr/lib/libshadepipe_render.so usr/lib/systemd/system/shadepipe.service \
+         usr/lib/systemd/system/shadepipe.socket; do
   [ -e "root/$f" ] || { echo "the packages lack /$f"; exit 1; }
 done
 if readelf -d root/usr/bin/shadepipe | grep -Eq 'RPATH|RUNPATH'; then
