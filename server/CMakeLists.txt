@@ -10,12 +10,15 @@ file(GLOB_RECURSE server_sources CONFIGURE_DEPENDS protocol/*.cpp service/*.cpp 
                                                    grading/*.cpp)
 list(FILTER server_sources EXCLUDE REGEX "/main\\.cpp$")
 
+# zlib deflates the palette PNGs that results files carry inline (grading/small_png.cpp).
+find_package(ZLIB REQUIRED)
+
 # Shared by the executable and the tests.
 add_library(shadepipe_server_core STATIC ${server_sources})
 target_include_directories(shadepipe_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(shadepipe_server_core
   PUBLIC shadepipe::render shadepipe_json nlohmann_json::nlohmann_json
-  PRIVATE shadepipe_warnings shadepipe_sanitizers)
+  PRIVATE shadepipe_warnings shadepipe_sanitizers ZLIB::ZLIB)
 
 add_executable(shadepipe commands/main.cpp)
 target_link_libraries(shadepipe PRIVATE shadepipe_server_core shadepipe_warnings shadepipe_sanitizers)
