@@ -83,17 +83,19 @@ std::vector<std::string> metric_lines(const GradeResults& results, const Student
   std::vector<std::string> out;
   if (!m.is_object()) return out;
   const nlohmann::json& tol = results.assignment->scenes[k].tolerance;
-  std::string largest =
-      "largest difference " + std::to_string(static_cast<int>(number_at(m, "max_levels"))) + "/255";
-  if (const auto at = m.find("max_error_at"); at != m.end() && at->is_object())
+  const int max_levels = static_cast<int>(number_at(m, "max_levels"));
+  std::string largest = "largest difference " + std::to_string(max_levels) + "/255";
+  if (const auto at = m.find("max_error_at"); max_levels > 0 && at != m.end() && at->is_object())
     largest += " (at x " + std::to_string(at->value("x", 0)) + ", y " +
                std::to_string(at->value("y", 0)) + ", channel " + at->value("channel", "?") + ")";
   out.push_back(largest);
   const auto share = [&](const char* what, const char* pixels, const char* percent) {
     if (!m.contains(percent)) return;
-    std::string line = number(number_at(m, percent)) + "% of the pixels (" +
-                       std::to_string(static_cast<long long>(number_at(m, pixels))) +
-                       ") differ by more than the " + what + " tolerance";
+    const auto count = static_cast<long long>(number_at(m, pixels));
+    std::string line = count == 0 ? std::string("no pixel differs")
+                                  : number(number_at(m, percent)) + "% of the pixels (" +
+                                        std::to_string(count) + ") differ";
+    line += std::string(" by more than the ") + what + " tolerance";
     if (tol.is_object() && tol.contains(what) && tol[what].is_number())
       line += " " + number(tol[what].get<double>());
     const std::string allowed = std::string(what) + "_percent";
@@ -143,7 +145,9 @@ std::string scene_feedback_text(const GradeResults& results, const StudentResult
     }
   }
   for (const std::string& w : o.warnings) indented("warning: " + w);
-  if (o.verdict != "pass" && o.gradable() && !scene.hint.empty()) indented("hint: " + scene.hint);
+  // The hint is about what the image shows: for a scene that rendered but does not pass.
+  if ((o.verdict == "fail" || o.verdict == "warn") && !scene.hint.empty())
+    indented("hint: " + scene.hint);
   return out;
 }
 

@@ -47,7 +47,7 @@ std::string diagnostic_text(const SourceDiagnostic& d);
 
 /// Everything about scene `k` as plain text: the verdict line, then indented by two
 /// spaces the metrics, the error (diagnostics on the student's lines where it is a compile
-/// error), the warnings and, unless it passed, the hint.
+/// error), the warnings and, for a scene that rendered but failed or warned, the hint.
 std::string scene_feedback_text(const GradeResults& results, const StudentResult& student,
                                 std::size_t k);
 

@@ -2,10 +2,11 @@
 # `shadepipe serve`, and the bounds on student shaders at the protocol level (an endless
 # loop, a shader that takes minutes to link, oversized sources), each answered in time with
 # the next request served; and one compare reply for both paths (serve and --in-process
-# write the same results, whose reply parts follow api/schema/reply.schema.json). pytest,
-# like tests/protocol (whose wire.py they share).
+# write the same results, whose reply parts follow api/schema/reply.schema.json); and the
+# Gradescope and PrairieLearn bundles of examples/grading in their platforms' folder layouts
+# (platforms). pytest, like tests/protocol (whose wire.py they share).
 set(shadepipe_grading_pytest /usr/bin/python3 -m pytest -q -p no:cacheprovider)
-foreach(name grading bounds compare_reply)
+foreach(name grading bounds compare_reply platforms)
   add_test(NAME grading_${name}
     COMMAND ${shadepipe_grading_pytest} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py)
   set_tests_properties(grading_${name} PROPERTIES
