@@ -50,8 +50,9 @@ Formats (--format F or F=PATH, repeatable; default json):
   gradescope    Gradescope's results.json, one per submission (default
                 OUT/STUDENT/gradescope.json; with one submission OUT/gradescope.json or
                 PATH, e.g. gradescope=/autograder/results/results.json)
-  prairielearn  PrairieLearn's results.json, one per submission, images inline (default
-                as for gradescope, e.g. prairielearn=/grade/results/results.json)
+  prairielearn  PrairieLearn's results.json, one per submission, images inline, shrunk
+                to keep it under 1 MB (default as for gradescope, e.g.
+                prairielearn=/grade/results/results.json)
   junit         JUnit XML for the class (default OUT/junit.xml), images as attachments
   html          a self-contained HTML report for the class (default OUT/report.html)
 A table on stdout sums up; progress goes to stderr. A compile error, a timeout or a crash
