@@ -121,6 +121,27 @@ def test_every_example_submission_is_a_student(expected):
 # ---- Gradescope ------------------------------------------------------------------------
 
 
+def bash_array(script, name):
+    text = script.read_text()
+    body = text.split(f"{name}=(", 1)[1].split(")", 1)[0]
+    return body.split()
+
+
+def test_gradescope_setup_installs_packages_install_deps_knows_and_parses():
+    """setup.sh itself needs root, apt and a full build (the image Gradescope builds), so
+    here: its packages are the build and runtime ones scripts/install-deps.sh lists, and
+    bash reads it."""
+    setup = EXAMPLE / "gradescope" / "setup.sh"
+    wanted = bash_array(setup, "packages")
+    known = bash_array(ROOT / "scripts" / "install-deps.sh", "packages")
+    assert wanted and set(wanted) <= set(known)
+    for needed in ("cmake", "libegl-mesa0", "libgl1-mesa-dri", "libpng-dev", "zlib1g-dev"):
+        assert needed in wanted
+    assert subprocess.run(["bash", "-n", str(setup)]).returncode == 0
+    for script in (setup, GRADESCOPE, PRAIRIELEARN):
+        assert os.access(script, os.X_OK), script
+
+
 @pytest.mark.parametrize("student", STUDENTS)
 def test_gradescope_results_validate_and_score_as_expected(gradescope_runs, expected, student):
     run, doc = gradescope_runs[student]
