@@ -1,8 +1,9 @@
 // Small PNGs for reports that carry their images inline (PrairieLearn's results.json must
 // stay under 1 MB with every scene's three images in it; Gradescope's HTML output): an
 // image is box-filtered down to a largest side, reduced to a palette of at most 256
-// colours and written as an 8-bit indexed PNG (colour type 3). Renders and diff heatmaps
-// have few colours, so the palette is usually exact; beyond 256 a median cut picks them.
+// colours and written as an 8-bit indexed PNG (colour type 3): exact for an image of at
+// most 256 colours; beyond that a median cut picks 256, enough for the smooth ramps of a
+// few hues that renders and diff heatmaps are.
 // Every step is integer arithmetic on the pixels alone: the same image gives the same
 // bytes on every run.
 #pragma once
