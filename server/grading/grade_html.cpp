@@ -151,6 +151,16 @@ std::string upper_verdict(const std::string& v) {
   return u;
 }
 
+/// `name` as text with a line break opportunity after each "_" (scene names are long).
+std::string breakable(const std::string& name) {
+  std::string out;
+  for (const char c : markup_text(name)) {
+    out += c;
+    if (c == '_') out += "<wbr>";
+  }
+  return out;
+}
+
 std::string student_id(std::size_t i) {
   return "st-" + std::to_string(i);
 }
@@ -172,7 +182,7 @@ void overview(Html& h, const GradeResults& results) {
     h.raw("<th scope=\"col\"")
         .attr("title", s.program + ", " + score_text(s.points) + " points")
         .raw(">")
-        .text(s.name)
+        .raw(breakable(s.name))
         .raw("</th>");
   h.raw("</tr></thead>\n<tbody>\n");
   for (std::size_t i = 0; i < results.students.size(); ++i) {
