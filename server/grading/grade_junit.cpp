@@ -1,5 +1,5 @@
 // The junit format: one JUnit XML file for the class, as GitLab, Jenkins and most CI
-// graders read it (examples/grading/README.md#junit--gitlab-and-jenkins).
+// graders read it (examples/grading/README.md#junit-gitlab-and-jenkins).
 //
 //   testsuites(name = the assignment's title, tests, failures, errors, skipped, time)
 //     testsuite(name = student, tests, failures, errors, skipped, time)   one per student
@@ -75,7 +75,12 @@ TestCase test_case(const GradeResults& results, const StudentResult& st, std::si
   const std::string error_message = string_field(o.error, "message");
   if (o.verdict == "fail") {
     t = {"failure", "fail", metrics_summary(o.metrics), {}, {}};
-    t.text = scene.name + " differs from the reference: " + t.message + "\n";
+    t.text = scene.name + " differs from the reference: " + t.message;
+    if (const auto at = o.metrics.find("max_error_at"); at != o.metrics.end() && at->is_object())
+      t.text += "; the largest difference at x " + number_text(metric(*at, "x").value_or(0)) +
+                ", y " + number_text(metric(*at, "y").value_or(0)) + ", channel " +
+                string_field(*at, "channel", "?");
+    t.text += "\n";
   } else if (o.verdict == "timeout" || o.verdict == "error") {
     t = {"failure",
          o.verdict == "timeout" ? "timeout" : string_field(o.error, "code", "error"),
