@@ -1,9 +1,10 @@
 // What the two markup formats (junit: grade_junit.cpp, html: grade_html.cpp) share.
 //
 // Everything they print that comes from a student (a folder name, a shader source line, a
-// driver's message that quotes the source) is arbitrary bytes: markup_text() makes it text
-// that XML 1.0 and HTML accept (valid UTF-8, no control characters but tab and newline) and
-// escapes it (attributes are always written in double quotes), so that no name or message can end an attribute, open an element or a CDATA
+// driver's message that quotes the source) is arbitrary bytes: markup_text() and
+// markup_attribute() make it text that XML 1.0 and HTML accept (valid UTF-8, no control
+// characters but tab and newline) and escape it (attributes are always written in double
+// quotes), so that no name or message can end an attribute, open an element or a CDATA
 // section, or make the file unreadable. And both show a compile error on the student's own
 // lines: compile_diagnostics() reads the failing file of the submission back.
 #pragma once
