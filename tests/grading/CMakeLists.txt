@@ -5,9 +5,11 @@
 # write the same results, whose reply parts follow api/schema/reply.schema.json); and the
 # Gradescope and PrairieLearn bundles of examples/grading in their platforms' folder layouts
 # (platforms); how grade is run: one submission or a folder, the formats' usage errors
-# (grade_modes). pytest, like tests/protocol (whose wire.py they share).
+# (grade_modes); the junit and html formats, the report in headless Chromium (report;
+# skipped without it; scripts/install-deps.sh installs it). pytest, like tests/protocol
+# (whose wire.py they share).
 set(shadepipe_grading_pytest /usr/bin/python3 -m pytest -q -p no:cacheprovider)
-foreach(name grading bounds compare_reply grade_modes platforms)
+foreach(name grading bounds compare_reply grade_modes platforms report)
   add_test(NAME grading_${name}
     COMMAND ${shadepipe_grading_pytest} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py)
   set_tests_properties(grading_${name} PROPERTIES
