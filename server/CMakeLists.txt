@@ -13,9 +13,11 @@ list(FILTER server_sources EXCLUDE REGEX "/main\\.cpp$")
 # Shared by the executable and the tests.
 add_library(shadepipe_server_core STATIC ${server_sources})
 target_include_directories(shadepipe_server_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# libseccomp: the render workers' system-call filter (service/sandbox.cpp).
+pkg_check_modules(SECCOMP REQUIRED IMPORTED_TARGET libseccomp)
 target_link_libraries(shadepipe_server_core
   PUBLIC shadepipe::render shadepipe_json nlohmann_json::nlohmann_json
-  PRIVATE shadepipe_warnings shadepipe_sanitizers)
+  PRIVATE shadepipe_warnings shadepipe_sanitizers PkgConfig::SECCOMP)
 
 add_executable(shadepipe commands/main.cpp)
 target_link_libraries(shadepipe PRIVATE shadepipe_server_core shadepipe_warnings shadepipe_sanitizers)

@@ -62,6 +62,12 @@ Service:
                       contexts exist; never below the idle worker's own size plus 64 MiB):
                       a shader whose compilation eats memory then fails or kills its
                       worker (worker_crashed) instead of the host. 0: no cap (default)
+  --sandbox MODE      auto (default): each worker, before its first request, gives up
+                      what rendering does not need: no exec, no new sockets or
+                      processes, no ptrace, mount or namespace changes (seccomp), and,
+                      where the kernel has Landlock, files only to read in the system's
+                      folders and the asset root, and to write in the shader caches
+                      (SECURITY.md). off: none of it. `op: info` reports the state
   -q, --quiet         log nothing on stderr but the listening addresses
   -h, --help          this text
 )";
@@ -101,6 +107,13 @@ int run_serve(std::span<char*> arguments) {
       int n = 0;
       at_least(args, n, 1);
       if (!args.failed()) options.max_header_bytes = static_cast<std::size_t>(n);
+    } else if (a == "--sandbox") {
+      args.read(options.sandbox, "auto or off",
+                [](std::string_view v) -> std::optional<SandboxMode> {
+                  if (v == "auto") return SandboxMode::automatic;
+                  if (v == "off") return SandboxMode::off;
+                  return std::nullopt;
+                });
     } else if (a == "-q" || a == "--quiet") {
       options.quiet = true;
     } else if (!parse_common_option(args, options.common)) {

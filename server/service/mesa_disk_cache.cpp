@@ -56,6 +56,11 @@ std::string mesa_cache_dir() {
 
 }  // namespace
 
+std::string mesa_disk_cache_dir() {
+  if (env_true("MESA_SHADER_CACHE_DISABLE") || env_true("MESA_GLSL_CACHE_DISABLE")) return {};
+  return mesa_cache_dir();
+}
+
 void make_mesa_disk_cache_safe() {
   if (env_true("MESA_SHADER_CACHE_DISABLE") || env_true("MESA_GLSL_CACHE_DISABLE")) return;
   const std::string dir = mesa_cache_dir();

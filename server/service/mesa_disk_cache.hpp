@@ -10,6 +10,8 @@
 // time only. Entry files are written with write(), whose ENOSPC Mesa handles.
 #pragma once
 
+#include <string>
+
 namespace shadepipe::server {
 
 /// Resolves Mesa's cache directory as Mesa does (MESA_SHADER_CACHE_DIR, the deprecated
@@ -19,5 +21,9 @@ namespace shadepipe::server {
 /// cache. Call after the environment is final and before the first GL context of the
 /// process (workers forked later inherit the result).
 void make_mesa_disk_cache_safe();
+
+/// The folder Mesa's disk cache writes to (resolved as make_mesa_disk_cache_safe does), or
+/// "" when the environment disables the cache or there is no folder to resolve.
+std::string mesa_disk_cache_dir();
 
 }  // namespace shadepipe::server

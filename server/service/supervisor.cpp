@@ -63,7 +63,8 @@ WorkerConfig worker_config(const ServeOptions& options) {
           std::uint64_t(options.worker_memory_mb) << 20,
           options.common.renderer,
           options.workers < static_cast<int>(std::thread::hardware_concurrency()),
-          render_threads(options)};
+          render_threads(options),
+          options.sandbox};
 }
 
 }  // namespace
@@ -126,7 +127,7 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
   ojson info_fields() const {
     ojson fields = {{"version", version()}, {"pid", pid}};
     for (const char* key : {"backend", "gl_vendor", "gl_renderer", "gl_version", "glsl_version",
-                            "max_samples", "max_image_size"}) {
+                            "max_samples", "max_image_size", "sandbox"}) {
       if (pool.gl_info().contains(key)) fields[key] = pool.gl_info()[key];
     }
     ojson limits = limits_json(options.common, {{"max_header_bytes", options.max_header_bytes}});

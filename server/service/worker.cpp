@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "protocol/compare_report.hpp"
 #include "protocol/reply.hpp"
 #include "service/exit_codes.hpp"
+#include "service/mesa_disk_cache.hpp"
 #include "service/render_service.hpp"
 
 namespace shadepipe::server {
@@ -112,20 +114,38 @@ void cap_address_space(std::uint64_t bytes) {
 }  // namespace
 
 int run_worker(int fd, const WorkerConfig& config) {
-  auto service = RenderService::create(config.context, true, config.renderer);
-  if (!service) {
+  auto refuse = [fd](const Error& e) {
     (void)send(fd, {{"kind", "hello"},
                     {"ok", false},
                     {"pid", ::getpid()},
-                    {"error", to_json(reply_error(service.error()))}});
+                    {"error", to_json(reply_error(e))}});
     return kExitBackend;
+  };
+  // The sandbox's first step binds the threads made after it: before the context starts
+  // llvmpipe's.
+  SandboxState sandbox;
+  if (config.sandbox == SandboxMode::automatic) {
+    // The caches' folders must exist to be granted (the renderer makes its own lazily).
+    std::error_code ec;
+    if (!config.renderer.shader_cache_dir.empty())
+      std::filesystem::create_directories(config.renderer.shader_cache_dir, ec);
+    auto confined = confine_file_system(worker_sandbox_paths(
+        config.asset_root, {config.renderer.shader_cache_dir, mesa_disk_cache_dir()}));
+    if (!confined) return refuse(confined.error());
+    sandbox = confined.value();
   }
+  auto service = RenderService::create(config.context, true, config.renderer);
+  if (!service) return refuse(service.error());
   service.value()->set_parallel_encode(config.parallel_encode);
   if (config.memory_limit > 0) {
     // Under the cap a compatibility context might not fit any more: make it first.
     (void)service.value()->prepare(GlProfile::compatibility);
     cap_address_space(config.memory_limit);
   }
+  if (config.sandbox == SandboxMode::automatic) {
+    if (auto s = install_syscall_filter(sandbox); !s) return refuse(s.error());
+  }
+  if (config.sandbox_probe != nullptr) config.sandbox_probe(sandbox);
   Context& c = *service.value()->context();
   if (!send(fd, {{"kind", "hello"},
                  {"ok", true},
@@ -136,7 +156,8 @@ int run_worker(int fd, const WorkerConfig& config) {
                  {"gl_version", c.gl_version()},
                  {"glsl_version", c.glsl_version()},
                  {"max_samples", c.max_samples()},
-                 {"max_image_size", c.max_image_size()}})) {
+                 {"max_image_size", c.max_image_size()},
+                 {"sandbox", to_json(config.sandbox, sandbox)}})) {
     return kExitIo;
   }
 

@@ -31,6 +31,7 @@
 
 #include "protocol/framing.hpp"
 #include "protocol/request.hpp"
+#include "service/sandbox.hpp"
 
 namespace shadepipe::server {
 
@@ -52,6 +53,10 @@ struct WorkerConfig {
   /// Rasteriser threads (ServeOptions::render_threads, resolved); 0: leave LP_NUM_THREADS
   /// alone (it was set in the environment).
   int render_threads = 0;
+  SandboxMode sandbox = SandboxMode::automatic;  ///< entered before the first request
+  /// Tests only (nullptr in the service): called inside the sandbox, once the contexts
+  /// exist and before the hello, to show from within what the worker can still do.
+  void (*sandbox_probe)(const SandboxState& state) = nullptr;
 };
 
 /// The body of a forked worker process: creates the context, says hello on `fd`, and serves
