@@ -28,7 +28,7 @@ struct ServeOptions {
   int max_requests = 10000;  ///< recycle a worker after this many (0: never)
   int max_queue = 256;       ///< requests waiting for a worker before `overloaded`
   int worker_memory_mb = 0;  ///< address-space cap (RLIMIT_AS) of each worker; 0: none
-  SandboxMode sandbox = SandboxMode::automatic;  ///< the workers' sandbox (sandbox.hpp)
+  SandboxMode sandbox = SandboxMode::automatic;         ///< the workers' sandbox (sandbox.hpp)
   std::size_t max_header_bytes = std::size_t{1} << 20;  ///< one header line
   bool quiet = false;                                   ///< no log lines on stderr except errors
 
