@@ -1,11 +1,19 @@
 // The floor: the least a C++ program can do to render the canonical scenes S1 and S2 with
-// EGL and OpenGL and write a PNG: one context, one hard-wired shader, one mesh, no request
-// parsing, no caches, no service. Every speed figure of shadepipe is a ratio against this
-// program, measured in the same run (bench/run_bench.sh). It deliberately does not use the
-// shadepipe library, so it calls GL directly; it is a measuring stick, not project code.
+// EGL and OpenGL and write a PNG: one context, one shader with the light set compiled in as
+// constants, one mesh, back-face culling (what any minimal program of a closed mesh does),
+// no request parsing, no caches, no service. Every speed figure of shadepipe is a ratio
+// against this program, measured in the same run (bench/run_bench.sh). It deliberately does
+// not use the shadepipe library, so it calls GL directly; it is a measuring stick, not
+// project code.
 //
 //   shadepipe_floor --scene s1|s2 [--frames N] [--out FILE.png] [--zlib LEVEL]
-// prints one JSON line: cold phases (init, compile, first frame) and warm medians.
+//                   [--cull both|on|off]
+// prints one JSON line: cold phases (init, compile, first frame) and warm medians. With
+// --cull both (the default) the warm frames alternate culling on and off and both medians
+// are printed; warm_render_readback_ms is the faster of the two, the floor every ratio uses.
+// The cold process always culls. cull_pixels_differing counts the pixels where a frame
+// without culling differs from the culled one (S1: none; S2, msaa 4: a few on the
+// silhouette, where a back face's samples can win the depth test beside a front face's).
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/glcorearb.h>
@@ -54,6 +62,7 @@ double ms(Clock::time_point a, Clock::time_point b) {
   X(PFNGLVERTEXATTRIBPOINTERPROC, VertexAttribPointer)                       \
   X(PFNGLVIEWPORTPROC, Viewport)                                             \
   X(PFNGLENABLEPROC, Enable)                                                 \
+  X(PFNGLDISABLEPROC, Disable)                                               \
   X(PFNGLCLEARCOLORPROC, ClearColor)                                         \
   X(PFNGLCLEARPROC, Clear)                                                   \
   X(PFNGLDRAWELEMENTSPROC, DrawElements)                                     \
@@ -70,6 +79,8 @@ struct Options {
   bool s2 = false;
   int frames = 20;
   int zlib = 6;
+  bool cull_on = true;   // warm frames with GL_CULL_FACE
+  bool cull_off = true;  // warm frames without it
   std::string out;
 };
 
@@ -181,9 +192,14 @@ int main(int argc, char** argv) {
       o.zlib = std::atoi(argv[++i]);
     else if (a == "--out" && i + 1 < argc)
       o.out = argv[++i];
-    else {
+    else if (a == "--cull" && i + 1 < argc) {
+      const std::string v = argv[++i];
+      o.cull_on = v != "off";
+      o.cull_off = v != "on";
+    } else {
       std::fprintf(stderr,
-                   "usage: shadepipe_floor --scene s1|s2 [--frames N] [--out F] [--zlib L]\n");
+                   "usage: shadepipe_floor --scene s1|s2 [--frames N] [--out F] [--zlib L] "
+                   "[--cull both|on|off]\n");
       return 2;
     }
   }
@@ -284,6 +300,7 @@ int main(int argc, char** argv) {
   gl.UniformMatrix4fv(gl.GetUniformLocation(prog, "uMV"), 1, GL_FALSE, mv);
   gl.UniformMatrix4fv(gl.GetUniformLocation(prog, "uP"), 1, GL_FALSE, p);
   gl.Enable(GL_DEPTH_TEST);
+  gl.Enable(GL_CULL_FACE);  // back faces, counter-clockwise front: GL's defaults
   gl.Viewport(0, 0, w, h);
 
   std::vector<unsigned char> pixels(static_cast<std::size_t>(w) * h * 4);
@@ -309,25 +326,46 @@ int main(int argc, char** argv) {
   if (!write_png(o.out, pixels, w, h, o.zlib, &png_bytes)) return 5;
   const auto t_cold = Clock::now();
 
-  std::vector<double> render_ms, encode_ms, draw_ms;
+  // Warm frames, alternating culling on and off when both are asked for, so that whatever
+  // else loads the machine falls on both alike.
+  const std::vector<unsigned char> culled = pixels;
+  std::size_t differing = 0;  // the most pixels any frame differs from the culled one in
+  std::vector<double> render_ms[2], encode_ms[2], draw_ms[2];  // [0] culling on, [1] off
   for (int i = 0; i < o.frames; ++i) {
-    const auto a = Clock::now();
-    frame();
-    const auto b = Clock::now();
-    write_png("", pixels, w, h, o.zlib, &png_bytes);
-    const auto c = Clock::now();
-    render_ms.push_back(ms(a, b));
-    draw_ms.push_back(ms(a, t_drawn));
-    encode_ms.push_back(ms(b, c));
+    for (int mode = 0; mode < 2; ++mode) {
+      if (!(mode == 0 ? o.cull_on : o.cull_off)) continue;
+      if (mode == 0)
+        gl.Enable(GL_CULL_FACE);
+      else
+        gl.Disable(GL_CULL_FACE);
+      const auto a = Clock::now();
+      frame();
+      const auto b = Clock::now();
+      write_png("", pixels, w, h, o.zlib, &png_bytes);
+      const auto c = Clock::now();
+      render_ms[mode].push_back(ms(a, b));
+      draw_ms[mode].push_back(ms(a, t_drawn));
+      encode_ms[mode].push_back(ms(b, c));
+      std::size_t d = 0;
+      for (std::size_t at = 0; at < pixels.size(); at += 4)
+        d += std::memcmp(&pixels[at], &culled[at], 4) != 0;
+      differing = std::max(differing, d);
+    }
   }
+  const double render_on = median(render_ms[0]), render_off = median(render_ms[1]);
+  // The floor: the faster of the two (a mode not run has no median and does not count).
+  const int best = render_ms[0].empty() || (!render_ms[1].empty() && render_off < render_on);
   std::printf(
       "{\"scene\": \"%s\", \"init_ms\": %.2f, \"compile_ms\": %.2f, \"first_frame_ms\": %.2f, "
       "\"cold_to_png_ms\": %.2f, \"warm_render_readback_ms\": %.3f, \"warm_draw_ms\": %.3f, "
-      "\"warm_encode_ms\": %.3f, "
+      "\"warm_encode_ms\": %.3f, \"floor_culling\": \"%s\", "
+      "\"warm_render_readback_cull_ms\": %.3f, \"warm_render_readback_nocull_ms\": %.3f, "
+      "\"warm_draw_cull_ms\": %.3f, \"warm_draw_nocull_ms\": %.3f, \"cull_pixels_differing\": %zu, "
       "\"png_bytes\": %zu, \"triangles\": %zu}\n",
       o.s2 ? "s2" : "s1", ms(t_start, t_init), ms(t_init, t_compile), ms(t_compile, t_first),
-      ms(t_start, t_cold), median(render_ms), median(draw_ms), median(encode_ms), png_bytes,
-      idx.size() / 3);
+      ms(t_start, t_cold), median(render_ms[best]), median(draw_ms[best]), median(encode_ms[best]),
+      best == 0 ? "on" : "off", render_on, render_off, median(draw_ms[0]), median(draw_ms[1]),
+      differing, png_bytes, idx.size() / 3);
   eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(dpy, ctx);
   eglTerminate(dpy);

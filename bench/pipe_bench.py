@@ -417,11 +417,19 @@ def measure_scene(a, scene, tmp, peers):
     def fmed(key):
         return median([f[key] for f in floor_runs])
 
+    # The floor is the faster of its two warm modes, culling on and off (bench/floor_egl.cpp
+    # runs both, interleaved): every ratio is against the fastest minimal program.
+    cull_ms = fmed("warm_render_readback_cull_ms")
+    nocull_ms = fmed("warm_render_readback_nocull_ms")
     out = {
         "floor": {
             "cold_process_ms": cold["floor"],
             "cold_process_empty_mesa_cache_ms": cold["floor_empty"],
-            "warm_render_readback_ms": fmed("warm_render_readback_ms"),
+            "warm_render_readback_ms": min(cull_ms, nocull_ms),
+            "warm_render_readback_cull_ms": cull_ms,
+            "warm_render_readback_nocull_ms": nocull_ms,
+            "culling": "on" if cull_ms <= nocull_ms else "off",
+            "cull_pixels_differing": max(f["cull_pixels_differing"] for f in floor_runs),
             "warm_encode_ms": fmed("warm_encode_ms"),
             "png_bytes": floor_runs[-1]["png_bytes"],
             "peak_rss_mib": max(f["peak_rss_mib"] for f in floor_runs),
@@ -574,7 +582,7 @@ def targets(r):
 
     f1 = s1["floor"]["warm_render_readback_ms"]
     add("S1 warm end to end through the pipe / floor render+readback",
-        s1["warm_median_ms"] / f1, 2.0, "<=",
+        s1["warm_median_ms"] / f1, 1.5, "<=",
         f"{fmt(s1['warm_median_ms'])} / {fmt(f1)} ms")
     for s, name in ((s1, "S1"), (s2, "S2")):
         add(f"{name} PNG bytes, default settings / floor zlib-6", s["png_bytes"] /
@@ -586,11 +594,11 @@ def targets(r):
             f"{fmt(mg)} / {fmt(s1['warm_median_ms'])} ms")
     f2 = s2["floor"]["warm_render_readback_ms"]
     add("S2 warm end to end through the pipe / floor render+readback",
-        s2["warm_median_ms"] / f2, 1.1, "<=", f"{fmt(s2['warm_median_ms'])} / {fmt(f2)} ms")
+        s2["warm_median_ms"] / f2, 1.0, "<=", f"{fmt(s2['warm_median_ms'])} / {fmt(f2)} ms")
     for s, name in ((s1, "S1"), (s2, "S2")):
         c = s["cold"]
         add(f"{name} cold `shadepipe render` (warm --shader-cache) / floor cold process",
-            c["render_warm"] / c["floor"], 1.1, "<=",
+            c["render_warm"] / c["floor"], 1.0, "<=",
             f"{fmt(c['render_warm'], 0)} / {fmt(c['floor'], 0)} ms")
     for s, name in ((s1, "S1"), (s2, "S2")):
         add(f"{name} two clients / one client (each waiting for its replies; 2 workers), req/s",
@@ -610,6 +618,9 @@ def report(r):
          f"- GL: {m['gl_renderer']}, {m['gl_version']}, backend {m['backend']}",
          f"- Load average (1 min) at start / end: {r['load_start']} / {r['load_end']}",
          f"- Command: `{r['command']}` ({r['elapsed_s']:.0f} s)", ""]
+    L += ["The floor (bench/floor_egl.cpp: the light set compiled in as constants) is measured"
+          " with back-face culling on and off in the same run; every ratio below is against"
+          " the faster of the two, shown in the first rows of the second table.", ""]
     L += ["| target | measured | limit | met |", "| --- | ---: | --- | --- |"]
     for name, value, limit, ok, detail, unit in targets(r):
         mark = "n/a" if ok is None else ("yes" if ok else "**no**")
@@ -621,7 +632,13 @@ def report(r):
     def row(label, f):
         L.append(f"| {label} | {f(r['s1'])} | {f(r['s2'])} |")
 
-    row("floor: warm render + readback (ms)", lambda s: fmt(s["floor"]["warm_render_readback_ms"], 2))
+    row("floor: warm render + readback, the faster of culling on and off (ms)",
+        lambda s: f"{fmt(s['floor']['warm_render_readback_ms'], 2)} "
+                  f"(culling {s['floor'].get('culling', '?')})")
+    row("floor: warm render + readback, culling on / off (ms)",
+        lambda s: f"{fmt(s['floor'].get('warm_render_readback_cull_ms'), 2)} / "
+                  f"{fmt(s['floor'].get('warm_render_readback_nocull_ms'), 2)} "
+                  f"({s['floor'].get('cull_pixels_differing', '?')} pixels differ)")
     row("floor: PNG zlib-6 (ms)", lambda s: fmt(s["floor"]["warm_encode_ms"], 1))
     row("shadepipe serve: warm end to end, median (ms)", lambda s: fmt(s["warm_median_ms"], 2))
     row("shadepipe serve: warm end to end, p95 (ms)", lambda s: fmt(s["warm_p95_ms"], 2))
