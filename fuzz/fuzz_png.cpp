@@ -1,17 +1,18 @@
-// libFuzzer target: the PNG encoder (render/src/image/png.cpp, our writer over libdeflate) and, for
-// a round trip, the libpng decoder behind decode_png.
+// libFuzzer target: the PNG encoder (render/src/image/png.cpp, our writer over our fast deflate
+// and libdeflate) and, for a round trip, the libpng decoder behind decode_png.
 //
 // Input: byte 0 picks the mode; the rest is read with FuzzedDataProvider.
 //   even  encode: width and height in 1..256 (at most 4096 pixels but for one input in
-//         32), the alpha (all 255, as read, or all 255 but one pixel), compression 0..12,
+//         32), the alpha (all 255, as read, or all 255 but one pixel), compression
+//         kPngFast (-1, the default: image/fast_deflate.cpp) or 0..12,
 //         filter, allow_rgb, parallel, and the pixels (the remaining bytes, repeated to
 //         fill the image). The PNG must decode to exactly the same pixels, be RGB exactly
 //         when allowed and opaque, and be byte for byte what a reused PngEncoder writes.
 //         One input in 16 instead breaks the Image (a size of 0, a pixel buffer a byte
 //         short or long), which must fail with image_encode.
 //   odd   decode: the rest as a PNG file for decode_png (what `shadepipe compare` reads).
-//         When it decodes, the image is well formed, and encoding and decoding it again
-//         gives the same pixels.
+//         When it decodes, the image is well formed, and encoding (at the default, fast
+//         level) and decoding it again gives the same pixels.
 #include <fuzzer/FuzzedDataProvider.h>
 
 #include <algorithm>
@@ -53,7 +54,7 @@ void fuzz_encode(FuzzedDataProvider& p) {
   image.height = p.ConsumeIntegralInRange(1, 256);
   const int alpha = p.ConsumeIntegralInRange(0, 2);
   PngOptions options;
-  options.compression = p.ConsumeIntegralInRange(0, 12);
+  options.compression = p.ConsumeIntegralInRange(kPngFast, 12);
   // Per-byte work is costly under the fuzzer's comparison tracing (and libdeflate's levels
   // 10 to 12 are slow by design): most images are kept to 4096 pixels, so that a run does
   // hundreds of executions a second; one in 32 may be the full 256 x 256.

@@ -477,14 +477,15 @@ void png_seeds() {
     add(0, rest);
   }
   // Encode mode at 256 x 256 with alpha, levels 1 to 3, parallel: the helper-thread path of
-  // PngOptions::parallel. FuzzedDataProvider takes the settings from the end, last byte
-  // first: width, height, alpha, level, big, filter, allow_rgb, parallel, broken.
-  for (int level = 1; level <= 3; ++level) {
+  // PngOptions::parallel; and the fast level (kPngFast) with the Up filter. FuzzedDataProvider
+  // takes the settings from the end, last byte first: width, height, alpha, level (its byte
+  // is the level - kPngFast), big, filter, allow_rgb, parallel, broken.
+  for (int level : {1, 2, 3, shadepipe::kPngFast}) {
     Bytes rest;
     for (int i = 0; i < 997; ++i) rest.push_back(static_cast<std::uint8_t>(i * 7 + (i >> 5)));
+    const auto filter = static_cast<std::uint8_t>(level == shadepipe::kPngFast ? 1 : level);
     const std::uint8_t settings[] = {
-        255, 255, 1, static_cast<std::uint8_t>(level), 0, static_cast<std::uint8_t>(level),
-        1,   1,   5};
+        255, 255, 1, static_cast<std::uint8_t>(level - shadepipe::kPngFast), 0, filter, 1, 1, 5};
     for (int i = static_cast<int>(std::size(settings)) - 1; i >= 0; --i)
       rest.push_back(settings[i]);
     add(0, rest);
@@ -497,7 +498,7 @@ void png_seeds() {
       image.rgba[i] = (k % 2 == 0 && i % 4 == 3) ? 255 : static_cast<std::uint8_t>(i * 13 + k);
     shadepipe::PngOptions o;
     o.filter = static_cast<shadepipe::PngFilter>(k % 4);
-    o.compression = k;
+    o.compression = k == 7 ? shadepipe::kPngFast : k;
     auto png = shadepipe::encode_png(image, o);
     if (png) add(1, png.value());
   }

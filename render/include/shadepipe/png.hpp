@@ -1,6 +1,7 @@
-// PNG encode and decode. Encoding is our own writer over libdeflate (the hot path of every
-// render: see BENCHMARKS.md); alpha is stored unassociated, exactly as in the Image, and an
-// image whose alpha is all 255 is written as RGB. Decoding uses libpng.
+// PNG encode and decode. Encoding is our own writer, over our own fast deflate by default
+// (kPngFast) or libdeflate at a level (the hot path of every render: see BENCHMARKS.md);
+// alpha is stored unassociated, exactly as in the Image, and an image whose alpha is all 255
+// is written as RGB. Decoding uses libpng.
 #pragma once
 
 #include <cstdint>
@@ -20,11 +21,21 @@ enum class PngFilter {
   adaptive,  ///< per row, the filter with the smallest sum of absolute values (libpng's way)
 };
 
+/// PngOptions::compression of the fast level, the default: the filtered rows compressed by
+/// shadepipe's own deflate (image/fast_deflate.cpp), which searches matches at three
+/// distances only (the byte, the pixel and the row before) and writes one Huffman code made
+/// from the image's own counts. On the canonical S1 render about 3x faster than libdeflate's
+/// level 1 on one core, files about 1.3x level 1's (1.6x zlib level 6's); BENCHMARKS.md has
+/// the table. Never uses a second thread. Images of 4 GiB of scanlines or more are
+/// compressed at level 1 instead.
+inline constexpr int kPngFast = -1;
+
 struct PngOptions {
-  int compression = 1;  ///< libdeflate level 0 (stored) .. 12 (smallest)
+  /// kPngFast, or a libdeflate level 0 (stored) .. 12 (smallest).
+  int compression = kPngFast;
   PngFilter filter = PngFilter::up;
   bool allow_rgb = true;  ///< write colour type RGB when every alpha is 255
-  /// At the fast levels (1 to 3), for images of 256 KiB of scanlines or more, and with a
+  /// At libdeflate's fast levels (1 to 3), for images of 256 KiB of scanlines or more, and with a
   /// second core: filter and compress the top 2/5 of the rows on a helper thread (zlib at
   /// level 1, ended by a sync flush) while this thread does the rest (libdeflate),
   /// both halves forming one valid zlib stream. About 1.6x faster on an idle second core,

@@ -3,17 +3,20 @@
 // Why our own writer: every render ends in a PNG encode, and libpng's writer (zlib, one
 // filter choice per row through callbacks) costs several times what the render itself does
 // on small scenes. The format needed here is tiny: signature, IHDR, one IDAT holding the
-// filtered scanlines compressed as one zlib stream by libdeflate, IEND. The scanlines are
-// filtered into one buffer (no per-row allocations), the filters work on eight bytes at a
-// time without data-dependent branches, and the output vector is allocated once at its
-// exact size. Fresh multi-megabyte buffers cost about as much in page faults as the
-// compression itself, so PngEncoder keeps its buffers and compressor between calls;
-// encode_png is a one-shot PngEncoder.
+// filtered scanlines compressed as one zlib stream, IEND. The stream comes from our own
+// deflate at the default level (image/fast_deflate.cpp: runs and one Huffman code, several
+// times faster than any general compressor on renders) or from libdeflate at a level. The scanlines
+// are filtered into one buffer (no per-row allocations), the filters work on eight bytes at a time
+// without data-dependent branches, and the output vector is allocated once at its exact size. Fresh
+// multi-megabyte buffers cost about as much in page faults as the compression itself, so PngEncoder
+// keeps its buffers and compressor between calls; encode_png is a one-shot PngEncoder.
 //
 // Reading is rare (tests, compare baselines, glTF textures) and has to accept every PNG
 // variant, so it goes through libpng's simplified API, which also turns its longjmp-based
 // errors into return codes.
 #include <shadepipe/png.hpp>
+
+#include "image/fast_deflate.hpp"
 
 #include <libdeflate.h>
 #include <png.h>
@@ -254,9 +257,9 @@ Status check(const Image& image, const PngOptions& options) {
     return encode_error("image data has " + std::to_string(image.rgba.size()) + " bytes, but a " +
                         std::to_string(w) + " x " + std::to_string(h) + " RGBA image needs " +
                         std::to_string(w * h * 4));
-  if (options.compression < 0 || options.compression > 12)
+  if (options.compression != kPngFast && (options.compression < 0 || options.compression > 12))
     return encode_error("PNG compression level " + std::to_string(options.compression) +
-                        " is out of range: use 0 (stored) to 12 (smallest)");
+                        " is out of range: use kPngFast or 0 (stored) to 12 (smallest)");
   return Ok{};
 }
 
@@ -383,6 +386,7 @@ struct PngEncoder::State {
   Scratch filtered;  // filtered scanlines, each led by its filter-type byte: the zlib input
   Scratch zlib;      // the compressed stream
   Scratch tail;      // parallel: the libdeflate part, before it joins the helper's
+  fast_deflate::Workspace fast;                       // the fast level's run list
   std::vector<std::uint8_t> rows;                     // zero row, RGB rows, adaptive candidates
   std::vector<std::uint8_t> helper_rows;              // the same, for the helper's rows
   std::unique_ptr<z_stream, ZStreamDeleter> zstream;  // the helper's compressor
@@ -414,19 +418,26 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
     return v.data();
   };
 
-  if (!s.compressor || s.level != options.compression) {
-    s.compressor.reset(libdeflate_alloc_compressor(options.compression));
-    s.level = s.compressor ? options.compression : -1;
+  std::uint8_t* filtered = s.filtered.get(filtered_size);
+  // The fast level's run list holds 32-bit offsets: a larger image goes to libdeflate.
+  const bool fast = options.compression == kPngFast && filtered_size < (std::size_t{1} << 32);
+  const int level = options.compression == kPngFast ? 1 : options.compression;
+  if (!fast && (!s.compressor || s.level != level)) {
+    s.compressor.reset(libdeflate_alloc_compressor(level));
+    s.level = s.compressor ? level : -1;
     if (!s.compressor) return encode_error("out of memory allocating the PNG compressor");
   }
-  std::uint8_t* filtered = s.filtered.get(filtered_size);
-  const bool parallel = options.parallel && options.compression >= 1 && options.compression <= 3 &&
+  const bool parallel = !fast && options.parallel && level >= 1 && level <= 3 &&
                         filtered_size >= kParallelMinBytes && rows >= 2 &&
                         filtered_size < (std::size_t{1} << 31) &&
                         std::thread::hardware_concurrency() > 1;
   std::uint8_t* zlib = nullptr;
   std::size_t zlen = 0;
-  if (!parallel) {
+  if (fast) {
+    filter.run(0, rows, filtered, scratch_rows(s.rows));
+    zlib = s.zlib.get(fast_deflate::bound(filtered_size));
+    zlen = fast_deflate::compress(filtered, filtered_size, bpp, stride, zlib, s.fast);
+  } else if (!parallel) {
     filter.run(0, rows, filtered, scratch_rows(s.rows));
     const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);
     zlib = s.zlib.get(bound);
@@ -474,7 +485,7 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
         s.compressor.get(), filtered + head_size, filtered_size - head_size, tail, tail_bound);
     s.helper->wait();
     if (!head_ok || tail_len == 0) return encode_error("the PNG compressor failed");
-    put_zlib_header(zlib, options.compression);
+    put_zlib_header(zlib, level);
     std::memcpy(zlib + 2 + head_len, tail, tail_len);
     const std::uint32_t adler =
         libdeflate_adler32(head_adler, filtered + head_size, filtered_size - head_size);

@@ -67,6 +67,8 @@ constexpr std::array<Choice<Primitive>, 4> kPrimitives{{{"sphere", Primitive::sp
                                                         {"plane", Primitive::plane},
                                                         {"torus", Primitive::torus}}};
 constexpr std::array<Choice<int>, 1> kFormats{{{"png", 0}}};
+/// The compression levels named rather than numbered (the numbers are libdeflate's).
+constexpr std::array<Choice<int>, 1> kCompressions{{{"fast", kPngFast}}};
 constexpr std::array<Choice<PngFilter>, 4> kFilters{{{"none", PngFilter::none},
                                                      {"up", PngFilter::up},
                                                      {"paeth", PngFilter::paeth},
@@ -575,7 +577,9 @@ OutputOptions parse_output(const Field& f) {
     (void)choice(v, "format", kFormats);
     out.format = "png";
   }
-  if (auto v = in["compression"]) out.compression = integer_in(v, 0, 12);
+  if (auto v = in["compression"])
+    out.compression =
+        v->is_string() ? choice(v, "compression", kCompressions) : integer_in(v, 0, 12);
   if (auto v = in["filter"]) out.filter = choice(v, "filter", kFilters);
   if (auto v = in["encoding"]) out.encoding = choice(v, "encoding", kEncodings);
   return out;

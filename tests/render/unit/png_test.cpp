@@ -97,10 +97,11 @@ INSTANTIATE_TEST_SUITE_P(FiltersAndLevels, PngRoundTrip,
                          ::testing::Combine(::testing::Values(PngFilter::none, PngFilter::up,
                                                               PngFilter::paeth,
                                                               PngFilter::adaptive),
-                                            ::testing::Values(0, 1, 6, 12)),
+                                            ::testing::Values(kPngFast, 0, 1, 6, 12)),
                          [](const auto& param_info) {
+                           const int level = std::get<1>(param_info.param);
                            return std::string(filter_name(std::get<0>(param_info.param))) +
-                                  "_level" + std::to_string(std::get<1>(param_info.param));
+                                  "_level" + (level == kPngFast ? "fast" : std::to_string(level));
                          });
 
 TEST(Png, ReusedEncoderGivesTheSameBytesAsEncodePng) {
@@ -116,7 +117,7 @@ TEST(Png, ReusedEncoderGivesTheSameBytesAsEncodePng) {
         const Image image = opaque ? gradient_image(size[0], size[1], true)
                                    : random_image(size[0], size[1], seed++);
         const PngOptions options{level, filter, true};
-        level = (level + 5) % 13;
+        level = (level + 1 + 5) % 14 - 1;  // kPngFast (-1) and 0 .. 12, in turn
         auto reused = encoder.encode(image, options);
         auto fresh = encode_png(image, options);
         ASSERT_TRUE(reused.ok() && fresh.ok());
@@ -278,8 +279,9 @@ TEST(Png, MalformedImagesFailToEncode) {
 }
 
 TEST(Png, CompressionLevelOutOfRangeFails) {
+  // -1 is kPngFast since issue 17, so -2 is the first level below the range.
   const Image image = random_image(2, 2, 9);
-  for (int level : {-1, 13}) {
+  for (int level : {-2, 13}) {
     auto png = encode_png(image, PngOptions{level, PngFilter::up, true});
     ASSERT_FALSE(png.ok()) << "level " << level;
     EXPECT_EQ(png.error().code, ErrorCode::image_encode);

@@ -73,7 +73,7 @@ TEST(Request, EmptyObjectIsTheDefaultScene) {
   EXPECT_EQ(r.op, Op::render);
   EXPECT_EQ(r.backend, "");
   EXPECT_EQ(r.output.format, "png");
-  EXPECT_EQ(r.output.compression, 1);
+  EXPECT_EQ(r.output.compression, kPngFast);  // "fast" since issue 17 (was level 1)
   EXPECT_EQ(r.output.filter, PngFilter::up);
   EXPECT_EQ(r.output.encoding, OutputOptions::Encoding::binary);
 
@@ -769,6 +769,12 @@ TEST(Request, OutputRanges) {
   EXPECT_INVALID(R"({"output": {"compression": 13}})", "/output/compression");
   EXPECT_INVALID(R"({"output": {"compression": -1}})", "/output/compression");
   EXPECT_INVALID(R"({"output": []})", "/output");
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": 1}})").output.compression, 1);
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast"}})").output.compression, kPngFast);
+  const Error e = parse_fail(R"({"output": {"compression": "fastest"}})");
+  EXPECT_EQ(e.code, ErrorCode::invalid_request);
+  EXPECT_EQ(e.path, "/output/compression");
+  EXPECT_NE(e.message.find("\"fast\""), std::string::npos) << e.message;
 }
 
 TEST(Request, EmptyMaterialName) {

@@ -1,0 +1,257 @@
+// The fast PNG level (kPngFast, image/fast_deflate.cpp) and every other level, checked by
+// two independent decoders: libpng (decode_png) must give back the pixels, and zlib's
+// inflate of the IDAT stream must give back exactly the filtered scanlines (computed here
+// by a plain reference filter), so a stream that libpng would read but that carries wrong
+// bytes, or a zlib stream with a bad Adler-32, fails. Images: noise, flat, gradients, runs
+// around the 258-byte match limit, odd sizes (1 x 1, 1 x N, N x 1), with and without alpha,
+// and real renders of the reference renderer.
+#include <shadepipe/png.hpp>
+#include <shadepipe/reference.hpp>
+#include <shadepipe/scene.hpp>
+
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "image/fast_deflate.hpp"
+
+namespace shadepipe {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+/// zlib's inflate of a whole zlib stream whose output is `expected_size` bytes; empty with a
+/// test failure when zlib rejects it or it holds more or fewer bytes.
+Bytes inflate_all(const std::uint8_t* data, std::size_t size, std::size_t expected_size) {
+  Bytes out(expected_size + 1);
+  uLongf out_size = static_cast<uLongf>(out.size());
+  const int rc = uncompress(out.data(), &out_size, data, static_cast<uLong>(size));
+  EXPECT_EQ(rc, Z_OK) << "zlib's uncompress returned " << rc;
+  if (rc != Z_OK) return {};
+  out.resize(out_size);
+  return out;
+}
+
+std::uint32_t get_u32(const std::uint8_t* p) {
+  return std::uint32_t{p[0]} << 24 | std::uint32_t{p[1]} << 16 | std::uint32_t{p[2]} << 8 | p[3];
+}
+
+/// The IDAT chunks' data of a PNG, concatenated: the zlib stream.
+Bytes idat_stream(const Bytes& png) {
+  Bytes z;
+  for (std::size_t at = 8; at + 12 <= png.size();) {
+    const std::size_t length = get_u32(&png[at]);
+    if (std::memcmp(&png[at + 4], "IDAT", 4) == 0)
+      z.insert(z.end(), png.begin() + static_cast<std::ptrdiff_t>(at + 8),
+               png.begin() + static_cast<std::ptrdiff_t>(at + 8 + length));
+    at += 12 + length;
+  }
+  return z;
+}
+
+/// The filtered scanlines the writer must have compressed, by the definition of the PNG
+/// filters (none or up), one pixel of `channels` bytes at a time.
+Bytes reference_filtered(const Image& image, PngFilter filter, bool rgb) {
+  const std::size_t channels = rgb ? 3 : 4;
+  const auto w = static_cast<std::size_t>(image.width);
+  Bytes out;
+  for (int y = 0; y < image.height; ++y) {
+    out.push_back(filter == PngFilter::up ? 2 : 0);
+    for (std::size_t x = 0; x < w; ++x)
+      for (std::size_t c = 0; c < channels; ++c) {
+        const std::size_t i = (static_cast<std::size_t>(y) * w + x) * 4 + c;
+        const int above = (filter == PngFilter::up && y > 0) ? image.rgba[i - w * 4] : 0;
+        out.push_back(static_cast<std::uint8_t>(image.rgba[i] - above));
+      }
+  }
+  return out;
+}
+
+Image noise(int w, int h, std::uint32_t seed, bool opaque) {
+  std::mt19937 rng(seed);
+  Image image{w, h, Bytes(std::size_t(w) * h * 4)};
+  for (auto& b : image.rgba) b = static_cast<std::uint8_t>(rng());
+  if (opaque)
+    for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;
+  return image;
+}
+
+Image flat(int w, int h, std::uint8_t v, std::uint8_t alpha) {
+  Image image{w, h, Bytes(std::size_t(w) * h * 4, v)};
+  for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = alpha;
+  return image;
+}
+
+Image gradient(int w, int h, bool opaque) {
+  Image image{w, h, Bytes(std::size_t(w) * h * 4)};
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      std::uint8_t* p = image.pixel(x, y);
+      p[0] = static_cast<std::uint8_t>(x);
+      p[1] = static_cast<std::uint8_t>(y / 3);
+      p[2] = static_cast<std::uint8_t>(x < w / 2 ? 0 : 200);  // a run, then a step
+      p[3] = opaque ? 255 : static_cast<std::uint8_t>(255 - x % 7);
+    }
+  return image;
+}
+
+/// A sphere of the reference renderer, on an opaque or a translucent background.
+Image render(int size, bool translucent) {
+  Scene s = default_scene();
+  s.width = s.height = size;
+  if (translucent) s.background = {0.1, 0.2, 0.3, 0.5};
+  ReferenceOptions options;
+  options.supersample = 1;
+  options.threads = 1;
+  auto image = render_reference(s, options);
+  EXPECT_TRUE(image.ok()) << (image.ok() ? "" : image.error().message);
+  return image.ok() ? quantize(*image) : Image{};
+}
+
+struct Named {
+  std::string name;
+  Image image;
+};
+
+std::vector<Named> images() {
+  std::vector<Named> v;
+  std::uint32_t seed = 7;
+  for (const auto& [w, h] : {std::pair{1, 1}, {1, 97}, {97, 1}, {13, 5}, {300, 2}}) {
+    const std::string size = std::to_string(w) + "x" + std::to_string(h);
+    v.push_back({"noise " + size, noise(w, h, seed++, false)});
+    v.push_back({"opaque noise " + size, noise(w, h, seed++, true)});
+    v.push_back({"flat " + size, flat(w, h, 0, 255)});
+    v.push_back({"translucent flat " + size, flat(w, h, 77, 3)});
+    v.push_back({"gradient " + size, gradient(w, h, true)});
+    v.push_back({"translucent gradient " + size, gradient(w, h, false)});
+  }
+  v.push_back({"gradient 333x77", gradient(333, 77, true)});
+  v.push_back({"flat 600x40", flat(600, 40, 9, 255)});
+  v.push_back({"render 96", render(96, false)});
+  v.push_back({"translucent render 64", render(64, true)});
+  return v;
+}
+
+std::string level_name(int level) {
+  return level == kPngFast ? "fast" : std::to_string(level);
+}
+
+TEST(PngLevels, EveryLevelDecodesWithLibpngAndInflatesToTheFilteredRows) {
+  std::vector<int> levels = {kPngFast};
+  for (int level = 0; level <= 12; ++level) levels.push_back(level);
+  for (const auto& [name, image] : images()) {
+    ASSERT_FALSE(image.rgba.empty()) << name;
+    for (const int level : levels)
+      for (const PngFilter filter : {PngFilter::up, PngFilter::none})
+        for (const bool allow_rgb : {true, false}) {
+          const std::string what = name + ", level " + level_name(level) + ", filter " +
+                                   (filter == PngFilter::up ? "up" : "none") +
+                                   (allow_rgb ? "" : ", no RGB");
+          PngOptions options;
+          options.compression = level;
+          options.filter = filter;
+          options.allow_rgb = allow_rgb;
+          auto png = encode_png(image, options);
+          ASSERT_TRUE(png.ok()) << what << ": " << png.error().message;
+          auto decoded = decode_png(*png);
+          ASSERT_TRUE(decoded.ok()) << what << ": " << decoded.error().message;
+          EXPECT_EQ(decoded->rgba, image.rgba) << what;
+          const bool rgb = allow_rgb && image.opaque();
+          const Bytes expected = reference_filtered(image, filter, rgb);
+          const Bytes z = idat_stream(*png);
+          EXPECT_EQ(inflate_all(z.data(), z.size(), expected.size()), expected) << what;
+        }
+  }
+}
+
+TEST(PngLevels, FastIsTheDefault) {
+  EXPECT_EQ(PngOptions{}.compression, kPngFast);
+  const Image image = gradient(40, 30, true);
+  PngOptions fast;
+  fast.compression = kPngFast;
+  EXPECT_EQ(*encode_png(image), *encode_png(image, fast));
+}
+
+TEST(PngLevels, FastLevelIsSmallerThanStoredOnRenders) {
+  const Image image = render(96, false);
+  PngOptions stored, fast;
+  stored.compression = 0;
+  fast.compression = kPngFast;
+  const auto a = encode_png(image, stored), b = encode_png(image, fast);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_LT(b->size() * 4, a->size());  // a black background and a smooth sphere
+}
+
+/// fast_deflate::compress on its own, with pixels of 3 bytes and rows of 50: the stream
+/// inflates to exactly the input.
+void expect_round_trip(const Bytes& in, const std::string& what) {
+  fast_deflate::Workspace work;
+  Bytes out(fast_deflate::bound(in.size()));
+  const std::size_t n = fast_deflate::compress(in.data(), in.size(), 3, 50, out.data(), work);
+  ASSERT_LE(n, out.size()) << what;
+  EXPECT_EQ(inflate_all(out.data(), n, in.size()), in) << what;
+}
+
+TEST(FastDeflate, RunsOfEveryLengthAroundTheMatchLimits) {
+  // Runs of 1..600 bytes (258 is one match, 259 and 260 must not leave a match below 3),
+  // starting at every offset within a word, between literals and at the very end.
+  for (std::size_t offset = 0; offset < 9; ++offset) {
+    for (std::size_t run = 1; run <= 600; run += (run < 20 || (run > 250 && run < 270)) ? 1 : 37) {
+      Bytes in;
+      for (std::size_t i = 0; i < offset; ++i) in.push_back(static_cast<std::uint8_t>(i * 37 + 1));
+      in.insert(in.end(), run, 0xab);
+      const std::string what = "offset " + std::to_string(offset) + ", run " + std::to_string(run);
+      expect_round_trip(in, what + ", at the end");
+      in.push_back(0x11);
+      in.push_back(0x12);
+      expect_round_trip(in, what + ", then literals");
+    }
+  }
+}
+
+TEST(FastDeflate, MatchesAtEveryCandidateDistance) {
+  // A pattern repeating every 3 bytes, every 50 (a row) and every 51, mixed with runs, and
+  // matches longer than 258 at each distance.
+  std::mt19937 rng(11);
+  for (const std::size_t period : {std::size_t{3}, std::size_t{50}, std::size_t{51}}) {
+    Bytes in;
+    for (std::size_t i = 0; i < period; ++i) in.push_back(static_cast<std::uint8_t>(rng()));
+    for (int part = 0; part < 40; ++part) {
+      const std::size_t copy = 1 + rng() % 700;
+      for (std::size_t i = 0; i < copy; ++i) in.push_back(in[in.size() - period]);
+      if (part % 3 == 0) in.insert(in.end(), rng() % 20, static_cast<std::uint8_t>(rng()));
+      for (std::size_t i = 0, k = rng() % 9; i < k; ++i)
+        in.push_back(static_cast<std::uint8_t>(rng()));
+    }
+    expect_round_trip(in, "period " + std::to_string(period));
+  }
+}
+
+TEST(FastDeflate, TinyAndSkewedInputs) {
+  expect_round_trip({}, "empty");
+  for (std::size_t n = 1; n <= 20; ++n) {
+    expect_round_trip(Bytes(n, 0), std::to_string(n) + " zeros");
+    Bytes counting(n);
+    for (std::size_t i = 0; i < n; ++i) counting[i] = static_cast<std::uint8_t>(i);
+    expect_round_trip(counting, std::to_string(n) + " distinct bytes");
+  }
+  // Every byte value, with counts from 1 to millions: the 12-bit limit on the code must hold
+  // on a very skewed histogram.
+  Bytes skewed;
+  std::mt19937 rng(3);
+  for (int v = 0; v < 256; ++v) skewed.push_back(static_cast<std::uint8_t>(v));
+  for (int i = 0; i < 200000; ++i) {
+    const unsigned r = rng();
+    skewed.push_back(static_cast<std::uint8_t>((r & 0xff) < 250 ? 0 : (r & 1 ? 1 : r >> 24)));
+  }
+  expect_round_trip(skewed, "skewed");
+}
+
+}  // namespace
+}  // namespace shadepipe
