@@ -11,3 +11,8 @@ target_link_libraries(shadepipe_tradeoff PRIVATE shadepipe::render shadepipe_ser
 # stick of bench/run_bench.sh. It calls GL directly on purpose, outside the library.
 add_executable(shadepipe_floor floor_egl.cpp)
 target_link_libraries(shadepipe_floor PRIVATE PkgConfig::EGL PNG::PNG shadepipe_warnings)
+
+# The PNG encoder table (BENCHMARKS.md): shadepipe's encode levels against libpng + zlib on
+# real renders (png_encode_bench.cpp).
+add_executable(shadepipe_png_bench png_encode_bench.cpp)
+target_link_libraries(shadepipe_png_bench PRIVATE shadepipe::render PNG::PNG shadepipe_warnings)
