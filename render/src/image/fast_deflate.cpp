@@ -16,8 +16,8 @@
 //     block: literals four at a time through a table, each match as precomputed bits.
 //
 // The output is an ordinary zlib stream (every inflater reads it); on renders its size is
-// about that of zlib's run-length strategy (Z_RLE) and of zlib's level 1, at a fraction of
-// their time.
+// about that of zlib's run-length strategy (Z_RLE) and of zlib's level 1, in about two
+// thirds of the time of libdeflate's level 1 (BENCHMARKS.md).
 #include "image/fast_deflate.hpp"
 
 #include <libdeflate.h>
