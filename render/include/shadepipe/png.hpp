@@ -26,8 +26,8 @@ enum class PngFilter {
 /// distances only (the byte, the pixel and the row before) and writes one Huffman code made
 /// from the image's own counts. On the canonical S1 render about 1.5x faster than
 /// libdeflate's level 1 on one core, files about 1.3x level 1's (1.6x zlib level 6's);
-/// BENCHMARKS.md has the table. Never uses a second thread. Images of 4 GiB of scanlines or more are
-/// compressed at level 1 instead.
+/// BENCHMARKS.md has the table. Never uses a second thread. Images of 4 GiB of scanlines or more
+/// are compressed at level 1 instead.
 inline constexpr int kPngFast = -1;
 
 struct PngOptions {
