@@ -4,15 +4,15 @@
 // Input: byte 0 picks the mode; the rest is read with FuzzedDataProvider.
 //   even  encode: width and height in 1..256 (at most 4096 pixels but for one input in
 //         32), the alpha (all 255, as read, or all 255 but one pixel), compression
-//         kPngFast (-1, the default: image/fast_deflate.cpp) or 0..12,
+//         kPngFast (-1: image/fast_deflate.cpp) or 0..12,
 //         filter, allow_rgb, parallel, and the pixels (the remaining bytes, repeated to
 //         fill the image). The PNG must decode to exactly the same pixels, be RGB exactly
 //         when allowed and opaque, and be byte for byte what a reused PngEncoder writes.
 //         One input in 16 instead breaks the Image (a size of 0, a pixel buffer a byte
 //         short or long), which must fail with image_encode.
 //   odd   decode: the rest as a PNG file for decode_png (what `shadepipe compare` reads).
-//         When it decodes, the image is well formed, and encoding (at the default, fast
-//         level) and decoding it again gives the same pixels.
+//         When it decodes, the image is well formed, and encoding (at the default level)
+//         and decoding it again gives the same pixels.
 #include <fuzzer/FuzzedDataProvider.h>
 
 #include <algorithm>

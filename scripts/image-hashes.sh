@@ -10,9 +10,7 @@
 # once with the defaults and once with each renderer path forced (inlined lighting always;
 # uniforms and every triangle drawn). The hashes hold for one Mesa build:
 # bench/results/image-hashes.txt was made on Debian 12's Mesa 22.3.6 (llvmpipe), before the
-# reorganisation of issue 14, and every refactoring since is checked against it; issue 17
-# regenerated it when the default PNG level became "fast" (new bytes, the same decoded
-# pixels: every image checked against the old level-1 file, whose bytes did not change).
+# reorganisation of issue 14, and every refactoring since is checked against it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build/server/shadepipe}"

@@ -23,7 +23,7 @@ namespace shadepipe::server {
 /// How the reply carries the rendered image.
 struct OutputOptions {
   std::string format = "png";  ///< the only format so far
-  int compression = kPngFast;  ///< "fast" (kPngFast), or a libdeflate level 0..12
+  int compression = 1;         ///< a libdeflate level 0..12, or "fast" (kPngFast)
   PngFilter filter = PngFilter::up;
   enum class Encoding {
     binary,  ///< a blob after the reply header

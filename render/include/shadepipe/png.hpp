@@ -1,5 +1,5 @@
-// PNG encode and decode. Encoding is our own writer, over our own fast deflate by default
-// (kPngFast) or libdeflate at a level (the hot path of every render: see BENCHMARKS.md);
+// PNG encode and decode. Encoding is our own writer, over libdeflate at a level (level 1 by
+// default) or our own fast deflate (kPngFast) (the hot path of every render: see BENCHMARKS.md);
 // alpha is stored unassociated, exactly as in the Image, and an image whose alpha is all 255
 // is written as RGB. Decoding uses libpng.
 #pragma once
@@ -21,7 +21,8 @@ enum class PngFilter {
   adaptive,  ///< per row, the filter with the smallest sum of absolute values (libpng's way)
 };
 
-/// PngOptions::compression of the fast level, the default: the filtered rows compressed by
+/// PngOptions::compression of the fast level (not the default: its files are larger than
+/// issue 17 allows a default, 1.6x zlib level 6's on S1): the filtered rows compressed by
 /// shadepipe's own deflate (image/fast_deflate.cpp), which searches matches at three
 /// distances only (the byte, the pixel and the row before) and writes one Huffman code made
 /// from the image's own counts. On the canonical S1 render about 1.5x faster than
@@ -31,8 +32,8 @@ enum class PngFilter {
 inline constexpr int kPngFast = -1;
 
 struct PngOptions {
-  /// kPngFast, or a libdeflate level 0 (stored) .. 12 (smallest).
-  int compression = kPngFast;
+  /// A libdeflate level 0 (stored) .. 12 (smallest), or kPngFast.
+  int compression = 1;
   PngFilter filter = PngFilter::up;
   bool allow_rgb = true;  ///< write colour type RGB when every alpha is 255
   /// At libdeflate's fast levels (1 to 3), for images of 256 KiB of scanlines or more, and with a

@@ -3,9 +3,9 @@
 // Why our own writer: every render ends in a PNG encode, and libpng's writer (zlib, one
 // filter choice per row through callbacks) costs several times what the render itself does
 // on small scenes. The format needed here is tiny: signature, IHDR, one IDAT holding the
-// filtered scanlines compressed as one zlib stream, IEND. The stream comes from our own
-// deflate at the default level (image/fast_deflate.cpp: runs and one Huffman code, several
-// times faster than any general compressor on renders) or from libdeflate at a level. The scanlines
+// filtered scanlines compressed as one zlib stream, IEND. The stream comes from libdeflate
+// at a level (1 by default) or from our own deflate at the fast level
+// (image/fast_deflate.cpp: three match distances and one Huffman code). The scanlines
 // are filtered into one buffer (no per-row allocations), the filters work on eight bytes at a time
 // without data-dependent branches, and the output vector is allocated once at its exact size. Fresh
 // multi-megabyte buffers cost about as much in page faults as the compression itself, so PngEncoder

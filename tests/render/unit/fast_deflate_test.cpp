@@ -170,12 +170,13 @@ TEST(PngLevels, EveryLevelDecodesWithLibpngAndInflatesToTheFilteredRows) {
   }
 }
 
-TEST(PngLevels, FastIsTheDefault) {
-  EXPECT_EQ(PngOptions{}.compression, kPngFast);
+TEST(PngLevels, LevelOneStaysTheDefault) {
+  // The fast level misses the byte bound a default is held to (BENCHMARKS.md, issue 17).
+  EXPECT_EQ(PngOptions{}.compression, 1);
   const Image image = gradient(40, 30, true);
-  PngOptions fast;
-  fast.compression = kPngFast;
-  EXPECT_EQ(*encode_png(image), *encode_png(image, fast));
+  PngOptions one;
+  one.compression = 1;
+  EXPECT_EQ(*encode_png(image), *encode_png(image, one));
 }
 
 TEST(PngLevels, FastLevelIsSmallerThanStoredOnRenders) {
