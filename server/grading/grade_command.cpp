@@ -19,6 +19,7 @@
 #include "grading/grading.hpp"
 #include "grading/grading_client.hpp"
 #include "grading/submissions.hpp"
+#include "service/access_token.hpp"
 #include "service/argument_cursor.hpp"
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
@@ -76,6 +77,11 @@ Options:
   --worker-memory-mb N  address-space cap of each worker (passed to serve)
   --in-process          render in this process instead of a child service (no timeout:
                         for trusted submissions only)
+  --connect ADDR        use a running `shadepipe serve` at unix:PATH or tcp:HOST:PORT
+                        instead of a child; its own deadline, workers and options apply
+                        (--jobs still sets how many requests are sent ahead)
+  --auth-token-file FILE  the token of a service started with --auth-token-file (sent
+                        first on the connection)
   --no-images           write and show no images
   -q, --quiet           no progress lines
   -h, --help            this text
@@ -98,7 +104,7 @@ struct GradeArguments {
   std::vector<std::string> positional, only;
   std::vector<FormatChoice> formats;
   fs::path out_dir = "grading-results";
-  std::string student;
+  std::string student, connect, token_file;
   int jobs = 2, timeout_ms = 10000, memory_mb = 0;
   bool in_process_mode = false, images = true, quiet = false, single = false;
 };
@@ -160,6 +166,10 @@ std::optional<int> parse_grade_arguments(std::span<char*> arguments, GradeArgume
       count(g.memory_mb);
     } else if (a == "--in-process") {
       g.in_process_mode = true;
+    } else if (a == "--connect") {
+      if (const auto v = args.value("unix:PATH or tcp:HOST:PORT")) g.connect = *v;
+    } else if (a == "--auth-token-file") {
+      if (const auto v = args.value("a file")) g.token_file = *v;
     } else if (a == "--no-images") {
       g.images = false;
     } else if (a == "-q" || a == "--quiet") {
@@ -176,6 +186,10 @@ std::optional<int> parse_grade_arguments(std::span<char*> arguments, GradeArgume
   if (g.common.reference) return usage("--backend reference cannot run custom shaders");
   if (g.formats.empty()) g.formats.push_back({GradeFormat::json, {}});
   if (g.single && !g.only.empty()) return usage("--only needs a folder of submissions");
+  if (!g.connect.empty() && g.in_process_mode)
+    return usage("--connect and --in-process exclude each other");
+  if (!g.token_file.empty() && g.connect.empty())
+    return usage("--auth-token-file needs --connect (a child service needs no token)");
   for (const FormatChoice& c : g.formats)
     if (c.format == GradeFormat::json && !c.path.empty())
       return usage("--format json writes into the -o folder; it takes no =PATH");
@@ -295,20 +309,30 @@ int run_grade(std::span<char*> args) {
   GradeReport report(a, submissions, single, g.images, g.quiet);
   std::vector<GradingJob> jobs = grading_jobs(a, submissions, g.images);
 
-  auto client =
-      GradingClient::start({g.in_process_mode, g.jobs, g.timeout_ms, g.memory_mb, g.common});
+  std::string token;
+  if (!g.token_file.empty()) {
+    auto read = read_token_file(g.token_file);
+    if (!read) {
+      std::fprintf(stderr, "shadepipe grade: %s\n", read.error().message.c_str());
+      return exit_code_for(read.error().code);
+    }
+    token = std::move(read.value());
+  }
+  auto client = GradingClient::start(
+      {g.in_process_mode, g.jobs, g.timeout_ms, g.memory_mb, g.common, g.connect, token});
   if (!client) {
     std::fprintf(stderr, "shadepipe grade: %s\n", client.error().message.c_str());
     return g.in_process_mode ? kExitBackend : kExitIo;
   }
   if (!g.quiet)
-    std::fprintf(stderr, "shadepipe grade: %s: %zu submission%s x %zu scenes, %s\n",
-                 a.title.c_str(), submissions.size(), submissions.size() == 1 ? "" : "s",
-                 a.scenes.size(),
-                 g.in_process_mode ? "in this process (no timeout)"
-                                   : ("through shadepipe serve (" + std::to_string(g.jobs) +
-                                      " workers, " + std::to_string(g.timeout_ms) + " ms deadline)")
-                                         .c_str());
+    std::fprintf(
+        stderr, "shadepipe grade: %s: %zu submission%s x %zu scenes, %s\n", a.title.c_str(),
+        submissions.size(), submissions.size() == 1 ? "" : "s", a.scenes.size(),
+        g.in_process_mode    ? "in this process (no timeout)"
+        : !g.connect.empty() ? ("through the service at " + g.connect).c_str()
+                             : ("through shadepipe serve (" + std::to_string(g.jobs) +
+                                " workers, " + std::to_string(g.timeout_ms) + " ms deadline)")
+                                   .c_str());
   client.value()->run(std::move(jobs), [&](const GradingJob& job, const ReplyMessage& reply,
                                            double seconds) { report.add(job, reply, seconds); });
   const bool service_lost = client.value()->service_lost();

@@ -197,10 +197,14 @@ SceneOutcome score_reply(const Assignment& a, const GradedScene& scene,
   if (!reply.value("ok", false)) {
     const nlohmann::ordered_json error = reply.value("error", nlohmann::ordered_json::object());
     out.error = error;
-    // io_error is the grader's: a shader file the assignment names is not in the submission,
-    // or the service ended. Every failure of the student's shaders has another code.
+    // These are the grader's, not the shaders': a shader file the assignment names is not
+    // in the submission or the service ended (io_error), a service that refuses the grader
+    // (unauthorized, overloaded) or has no context (backend_unavailable), a bug (internal).
+    // Every failure of the student's shaders has another code.
     const std::string code = error.value("code", "");
-    out.verdict = code == "timeout" ? "timeout" : code == "io_error" ? "ungraded" : "error";
+    const bool graders = code == "io_error" || code == "unauthorized" || code == "overloaded" ||
+                         code == "backend_unavailable" || code == "internal";
+    out.verdict = code == "timeout" ? "timeout" : graders ? "ungraded" : "error";
     return out;
   }
   out.verdict = reply.value("verdict", "fail");

@@ -73,7 +73,8 @@ struct SceneImages {
 struct SceneOutcome {
   /// "pass", "warn", "fail", "error" (no image: a compile error, a crash...), "timeout", or
   /// "ungraded": the scene could not be graded through no fault of the shaders (a file the
-  /// assignment names is missing from the submission, or the grading service was lost).
+  /// assignment names is missing from the submission, the grading service was lost,
+  /// refused the grader or had no context).
   std::string verdict;
   double earned = 0.0;
   nlohmann::ordered_json metrics;  ///< the reply's, when there was an image

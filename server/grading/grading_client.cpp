@@ -1,12 +1,16 @@
 #include "grading/grading_client.hpp"
 
 #include <fcntl.h>
+#include <netdb.h>
+#include <sys/socket.h>
 #include <sys/types.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -62,9 +66,76 @@ ReplyMessage in_process(RenderService& service, const json& request_json,
 
 }  // namespace
 
-/// A `shadepipe serve` child on two pipes.
+/// A `shadepipe serve`: a child on two pipes, or a running service reached on a socket.
 class ServeChild {
  public:
+  /// Connects to "unix:PATH" or "tcp:HOST:PORT" (serve --listen's spelling) and, with a
+  /// token, authenticates (api/PROTOCOL.md, "Access control"). Fails with io_error naming
+  /// the address, or the service's refusal.
+  static Result<std::unique_ptr<ServeChild>> connect(const std::string& address,
+                                                     const std::string& token) {
+    int fd = -1;
+    if (address.starts_with("unix:")) {
+      const std::string path = address.substr(5);
+      sockaddr_un sa{};
+      sa.sun_family = AF_UNIX;
+      if (path.empty() || path.size() >= sizeof sa.sun_path)
+        return make_error(ErrorCode::io_error, "--connect " + address + ": not a socket path");
+      std::memcpy(sa.sun_path, path.data(), path.size());
+      fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+      if (fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) != 0) {
+        const int e = errno;
+        ::close(fd);
+        return make_error(ErrorCode::io_error,
+                          "cannot connect to " + address + ": " + std::strerror(e));
+      }
+    } else if (address.starts_with("tcp:") && address.rfind(':') > 4) {
+      std::string host = address.substr(4, address.rfind(':') - 4);
+      const std::string port = address.substr(address.rfind(':') + 1);
+      if (host.size() > 2 && host.front() == '[' && host.back() == ']')
+        host = host.substr(1, host.size() - 2);
+      addrinfo hints{};
+      hints.ai_socktype = SOCK_STREAM;
+      addrinfo* found = nullptr;
+      if (const int rc = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &found); rc != 0)
+        return make_error(ErrorCode::io_error,
+                          "cannot resolve " + address + ": " + ::gai_strerror(rc));
+      int e = 0;
+      for (addrinfo* a = found; a != nullptr && fd < 0; a = a->ai_next) {
+        fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
+        if (fd >= 0 && ::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
+          e = errno;
+          ::close(fd);
+          fd = -1;
+        }
+      }
+      ::freeaddrinfo(found);
+      if (fd < 0)
+        return make_error(ErrorCode::io_error,
+                          "cannot connect to " + address + ": " + std::strerror(e));
+    } else {
+      return make_error(ErrorCode::io_error,
+                        "--connect needs unix:PATH or tcp:HOST:PORT, got \"" + address + "\"");
+    }
+    if (fd < 0)
+      return make_error(ErrorCode::io_error,
+                        "cannot connect to " + address + ": " + std::strerror(errno));
+    auto service = std::make_unique<ServeChild>();
+    service->to_ = service->from_ = fd;
+    if (!token.empty()) {
+      if (auto s = service->send({{"op", "auth"}, {"id", "auth"}, {"token", token}}); !s)
+        return s.error();
+      auto reply = service->receive();
+      if (!reply) return reply.error();
+      if (!reply->header.value("ok", false))
+        return make_error(ErrorCode::io_error,
+                          address + " refused the token: " +
+                              reply->header.value("error", ReplyJson::object())
+                                  .value("message", std::string("no reason given")));
+    }
+    return service;
+  }
+
   static Result<std::unique_ptr<ServeChild>> start(const std::vector<std::string>& args) {
     int in[2], out[2];
     if (::pipe2(in, O_CLOEXEC) != 0 || ::pipe2(out, O_CLOEXEC) != 0)
@@ -92,6 +163,10 @@ class ServeChild {
   }
 
   ~ServeChild() {
+    if (to_ >= 0 && to_ == from_) {
+      ::close(to_);  // a connection: every reply has been read
+      to_ = from_ = -1;
+    }
     if (to_ >= 0) ::close(to_);  // end of input: the service answers what it has and exits
     if (from_ >= 0) ::close(from_);
     if (pid_ > 0) {
@@ -159,7 +234,16 @@ class ServeChild {
 Result<std::unique_ptr<GradingClient>> GradingClient::start(const TransportOptions& options) {
   std::unique_ptr<GradingClient> client(new GradingClient());
   client->options_ = options;
+  // A service that ends or drops the connection is an EPIPE on the next write, handled as
+  // a lost service, not a signal that ends the grader.
+  std::signal(SIGPIPE, SIG_IGN);
   const CommonOptions& common = options.common;
+  if (!options.connect.empty()) {
+    auto connected = ServeChild::connect(options.connect, options.token);
+    if (!connected) return connected.error();
+    client->child_ = std::move(connected.value());
+    return client;
+  }
   if (options.in_process) {
     apply_shader_cache_environment(common);
     auto created = RenderService::create(common.context, true, common.renderer);

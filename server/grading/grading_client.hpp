@@ -10,6 +10,7 @@
 
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <shadepipe/error.hpp>
@@ -30,6 +31,10 @@ struct TransportOptions {
   int timeout_ms = 10000;   ///< the child's deadline of one request
   int memory_mb = 0;        ///< the child's --worker-memory-mb; 0: none
   CommonOptions common;     ///< passed on to the child, or used to create the service here
+  /// A running service to use instead of a child: "unix:PATH" or "tcp:HOST:PORT"; empty:
+  /// start a child. Its own deadline, workers and options apply.
+  std::string connect;
+  std::string token;  ///< sent first on the connection when not empty (--auth-token-file)
 };
 
 /// Called once per job, in job order, with its reply and the seconds from sending the

@@ -134,3 +134,57 @@ def test_an_unreadable_assignment_without_a_platform_file_is_an_error(shadepipe_
     assert run.returncode == 5
     assert "missing.json" in run.stderr
     assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture
+def token_service(serve, tmp_path):
+    """A serve on a Unix socket that wants a token: (address, token file)."""
+    token = tmp_path / "token"
+    token.write_text("s3cret-for-grading\n")
+    s = serve("--quiet", "--listen", f"unix:{tmp_path / 'sp.sock'}", "--auth-token-file",
+              str(token), "--workers", "2")  # returns once it says where it listens
+    return s.addresses[0], token
+
+
+def test_grade_sends_the_token_to_a_running_service(shadepipe_bin, tmp_path, token_service):
+    address, token = token_service
+    run = grade(shadepipe_bin, ASSIGNMENT, SUBMISSIONS, "-o", tmp_path / "out", "--only",
+                "no_nl_gate", "--connect", address, "--auth-token-file", token)
+    assert run.returncode == 0, run.stderr
+    assert f"through the service at {address}" in run.stderr
+    result = json.loads((tmp_path / "out" / "no_nl_gate" / "result.json").read_text())
+    assert result["score"] == 7 and result["gradable"] is True
+
+
+def test_a_wrong_token_is_a_clear_error(shadepipe_bin, tmp_path, token_service):
+    address, _ = token_service
+    bad = tmp_path / "bad"
+    bad.write_text("guess\n")
+    run = grade(shadepipe_bin, ASSIGNMENT, SUBMISSIONS, "-o", tmp_path / "out", "--only",
+                "correct", "--connect", address, "--auth-token-file", bad)
+    assert run.returncode == 5
+    assert f"{address} refused the token: " in run.stderr
+    assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_without_the_token_nothing_is_graded(shadepipe_bin, tmp_path, token_service):
+    """The service refuses the first request and closes: every scene is the grader's
+    failure ("ungraded"), none the student's."""
+    address, _ = token_service
+    run = grade(shadepipe_bin, ASSIGNMENT, SUBMISSIONS, "-o", tmp_path, "-q", "--only",
+                "correct", "--connect", address)
+    result = json.loads((tmp_path / "correct" / "result.json").read_text())
+    assert {s["verdict"] for s in result["scenes"]} == {"ungraded"}
+    assert result["scenes"][0]["error"]["code"] == "unauthorized"
+    assert result["gradable"] is False
+    assert run.returncode == 5  # the service was lost
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--connect", "unix:/x", "--in-process"], "--connect and --in-process exclude each other"),
+    (["--auth-token-file", "t"], "--auth-token-file needs --connect (a child service needs no token)"),
+])
+def test_connect_usage_errors(shadepipe_bin, tmp_path, args, message):
+    run = grade(shadepipe_bin, ASSIGNMENT, SUBMISSIONS, "-o", tmp_path, *args)
+    assert run.returncode == 2
+    assert run.stderr == f"shadepipe grade: {message}; see shadepipe grade --help\n"
