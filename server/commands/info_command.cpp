@@ -1,4 +1,5 @@
-// `shadepipe info`: which backend serves, the GL renderer and version, EGL devices, limits.
+// `shadepipe info`: which backend serves, the GL renderer and version, EGL devices, limits,
+// the workers' sandbox on this kernel.
 #include <shadepipe/context.hpp>
 
 #include <cstdio>
@@ -9,6 +10,7 @@
 #include "service/cli_options.hpp"
 #include "service/exit_codes.hpp"
 #include "service/mesa_disk_cache.hpp"
+#include "service/sandbox.hpp"
 #include "service/version.hpp"
 
 namespace shadepipe::server {
@@ -17,8 +19,10 @@ namespace {
 constexpr const char* kInfoHelp = R"(Usage: shadepipe info [options]
 
 Creates a context as `render` would and prints, as JSON: the shadepipe version, the
-backend that served, the GL vendor, renderer and version, the EGL devices found, and the
-limits in force. Exits 3 when no backend can create a context.
+backend that served, the GL vendor, renderer and version, the EGL devices found, the
+limits in force, and the sandbox `serve`'s workers get on this kernel ("sandbox": the
+seccomp filter, and the Landlock ABI whose file rights apply, 0 without Landlock; SECURITY.md).
+Exits 3 when no backend can create a context.
 
 Options:
   -h, --help          this text
@@ -67,6 +71,7 @@ int run_info(std::span<char*> arguments) {
   out["max_image_size"] = c.max_image_size();
   out["limits"] = limits_json(common);
   out["renderer"] = renderer_json(common);
+  out["sandbox"] = sandbox_support_json();
   std::printf("%s\n", out.dump(2).c_str());
   return kExitOk;
 }

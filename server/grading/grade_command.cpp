@@ -299,31 +299,29 @@ int run_grade(std::span<char*> args) {
     }
     submissions = std::move(found.value());
   }
+  // With one submission, a grading that cannot start still leaves the platform its file.
+  auto cannot_grade = [&](const std::string& message, int code) -> int {
+    std::fprintf(stderr, "shadepipe grade: %s\n", message.c_str());
+    if (single && write_failure_files(g, "The submission could not be graded: " + message))
+      return kExitOk;
+    return code;
+  };
   std::error_code ec;
   fs::create_directories(g.out_dir, ec);
-  if (ec) {
-    std::fprintf(stderr, "shadepipe grade: cannot create %s: %s\n", g.out_dir.c_str(),
-                 ec.message().c_str());
-    return kExitIo;
-  }
+  if (ec) return cannot_grade("cannot create " + g.out_dir.string() + ": " + ec.message(), kExitIo);
   GradeReport report(a, submissions, single, g.images, g.quiet);
   std::vector<GradingJob> jobs = grading_jobs(a, submissions, g.images);
 
   std::string token;
   if (!g.token_file.empty()) {
     auto read = read_token_file(g.token_file);
-    if (!read) {
-      std::fprintf(stderr, "shadepipe grade: %s\n", read.error().message.c_str());
-      return exit_code_for(read.error().code);
-    }
+    if (!read) return cannot_grade(read.error().message, exit_code_for(read.error().code));
     token = std::move(read.value());
   }
   auto client = GradingClient::start(
       {g.in_process_mode, g.jobs, g.timeout_ms, g.memory_mb, g.common, g.connect, token});
-  if (!client) {
-    std::fprintf(stderr, "shadepipe grade: %s\n", client.error().message.c_str());
-    return g.in_process_mode ? kExitBackend : kExitIo;
-  }
+  if (!client)
+    return cannot_grade(client.error().message, g.in_process_mode ? kExitBackend : kExitIo);
   if (!g.quiet)
     std::fprintf(
         stderr, "shadepipe grade: %s: %zu submission%s x %zu scenes, %s\n", a.title.c_str(),

@@ -13,6 +13,7 @@
 #include <cmath>
 
 #include "grading/grade_formats.hpp"
+#include "grading/grade_markup.hpp"
 #include "grading/scene_feedback.hpp"
 #include "grading/small_png.hpp"
 
@@ -27,30 +28,6 @@ using ojson = nlohmann::ordered_json;
 /// 256: kept at full size, palette-reduced).
 constexpr int kImageSide = 256;
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
-
 /// An <img> of `png` (shrunk and palette-reduced; as given when it does not decode).
 std::string image_tag(const std::string& png, const char* label) {
   auto small = small_png(png, kImageSide);
@@ -60,7 +37,7 @@ std::string image_tag(const std::string& png, const char* label) {
 
 /// The HTML output of the test of scene `k`.
 std::string test_output(const GradeResults& results, const StudentResult& st, std::size_t k) {
-  std::string html = "<pre>" + html_escape(scene_feedback_text(results, st, k)) + "</pre>";
+  std::string html = "<pre>" + markup_text(scene_feedback_text(results, st, k)) + "</pre>";
   const SceneImages& images = st.scenes[k].images;
   std::string tags;
   for (const auto& [png, label] :
@@ -92,7 +69,7 @@ Status write_gradescope(const GradeResults& results, const StudentResult& st,
   if (!st.gradable()) {
     const ojson doc =
         results_file(0.0, execution_time, ungraded_message(results, st), ojson::array());
-    return write_bytes(file, doc.dump(2) + "\n");
+    return write_bytes(file, results_text(doc));
   }
   std::string output =
       a.title + ": " + score_text(st.score()) + "/" + score_text(a.max_score()) + " points\n";
@@ -117,11 +94,11 @@ Status write_gradescope(const GradeResults& results, const StudentResult& st,
   ojson doc = results_file(st.score(), execution_time, output, std::move(tests));
   doc["extra_data"] = {
       {"assignment", a.title}, {"student", st.submission.name}, {"verdicts", verdicts}};
-  return write_bytes(file, doc.dump(2) + "\n");
+  return write_bytes(file, results_text(doc));
 }
 
 Status write_gradescope_failure(const std::string& message, const fs::path& file) {
-  return write_bytes(file, results_file(0.0, 0, message, ojson::array()).dump(2) + "\n");
+  return write_bytes(file, results_text(results_file(0.0, 0, message, ojson::array())));
 }
 
 }  // namespace shadepipe::server

@@ -46,7 +46,7 @@ Status write_json_results(const GradeResults& results, const fs::path& out_dir, 
         {"gradable", st.gradable()},
         {"scenes", std::move(scenes)},
         {"errors", st.errors}};
-    if (auto s = write_bytes(out_dir / name / "result.json", result.dump(2) + "\n"); !s) return s;
+    if (auto s = write_bytes(out_dir / name / "result.json", results_text(result)); !s) return s;
     summary_students.push_back({{"student", name},
                                 {"score", score},
                                 {"max_score", a.max_score()},
@@ -56,7 +56,7 @@ Status write_json_results(const GradeResults& results, const fs::path& out_dir, 
   }
   const ojson summary = {
       {"assignment", a.title}, {"mode", results.mode}, {"students", summary_students}};
-  return write_bytes(out_dir / "summary.json", summary.dump(2) + "\n");
+  return write_bytes(out_dir / "summary.json", results_text(summary));
 }
 
 }  // namespace shadepipe::server

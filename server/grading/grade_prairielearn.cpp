@@ -30,7 +30,7 @@ constexpr int kImageSide = 160;
 constexpr std::size_t kMaxFileBytes = 1'000'000;
 
 std::string serialise(const ojson& doc) {
-  return doc.dump(2) + "\n";
+  return results_text(doc);
 }
 
 /// The images of scene `k` as {"label", "url"} entries.

@@ -61,6 +61,10 @@ Status write_bytes(const fs::path& path, const std::string& bytes) {
   return Ok{};
 }
 
+std::string results_text(const nlohmann::ordered_json& doc) {
+  return doc.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
 std::string score_text(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", std::round(v * 100.0) / 100.0);

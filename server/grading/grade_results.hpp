@@ -61,6 +61,10 @@ Status write_scene_images(const std::filesystem::path& out_dir, const GradeResul
 /// file.
 Status write_bytes(const std::filesystem::path& path, const std::string& bytes);
 
+/// A results file's text: `doc` indented by 2, then a newline. Bytes that are not UTF-8
+/// (a student's Latin-1 comment, a folder's name) become U+FFFD instead of failing.
+std::string results_text(const nlohmann::ordered_json& doc);
+
 /// A score as text: at most two decimals, no trailing zeros ("7", "7.5", "6.67").
 std::string score_text(double v);
 

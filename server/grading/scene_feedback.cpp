@@ -37,10 +37,10 @@ std::vector<std::string> read_lines(const std::filesystem::path& file) {
 
 }  // namespace
 
-std::vector<SourceDiagnostic> scene_diagnostics(const GradeResults& results,
-                                                const StudentResult& student, std::size_t k) {
+std::vector<FeedbackDiagnostic> scene_diagnostics(const GradeResults& results,
+                                                  const StudentResult& student, std::size_t k) {
   const SceneOutcome& o = student.scenes[k];
-  std::vector<SourceDiagnostic> out;
+  std::vector<FeedbackDiagnostic> out;
   if (!o.error.is_object() || o.error.value("code", "") != "shader_compile") return out;
   const std::string stage = o.error.value("stage", "");
   const GradedProgram& p = results.assignment->programs.at(results.assignment->scenes[k].program);
@@ -52,7 +52,7 @@ std::vector<SourceDiagnostic> scene_diagnostics(const GradeResults& results,
   const std::vector<std::string> lines = read_lines(student.submission.dir / file);
   for (const ojson& e : *errors) {
     if (!e.is_object()) continue;
-    SourceDiagnostic d;
+    FeedbackDiagnostic d;
     d.file = file;
     d.line = e.value("line", 0);
     d.column = e.value("column", 0);
@@ -112,7 +112,7 @@ std::vector<std::string> metric_lines(const GradeResults& results, const Student
   return out;
 }
 
-std::string diagnostic_text(const SourceDiagnostic& d) {
+std::string diagnostic_text(const FeedbackDiagnostic& d) {
   std::string out = d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.column) + ": " +
                     d.severity + ": " + d.message + "\n";
   for (const SourceLine& s : d.source) {
@@ -134,13 +134,13 @@ std::string scene_feedback_text(const GradeResults& results, const StudentResult
   };
   for (const std::string& line : metric_lines(results, student, k)) indented(line);
   if (o.error.is_object()) {
-    const std::vector<SourceDiagnostic> diagnostics = scene_diagnostics(results, student, k);
+    const std::vector<FeedbackDiagnostic> diagnostics = scene_diagnostics(results, student, k);
     if (diagnostics.empty()) {
       indented(o.error.value("message", "no image"));
     } else {
       const std::string stage = o.error.value("stage", "");
       indented("the " + stage + " shader does not compile:");
-      for (const SourceDiagnostic& d : diagnostics) indented(diagnostic_text(d));
+      for (const FeedbackDiagnostic& d : diagnostics) indented(diagnostic_text(d));
     }
   }
   for (const std::string& w : o.warnings) indented("warning: " + w);

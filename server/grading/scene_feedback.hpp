@@ -21,7 +21,7 @@ struct SourceLine {
 };
 
 /// One compile diagnostic on a student's own file.
-struct SourceDiagnostic {
+struct FeedbackDiagnostic {
   std::string file;  ///< the file name the assignment gives the stage, e.g. "phong.frag"
   int line = 0, column = 0;
   std::string severity, message;
@@ -30,8 +30,8 @@ struct SourceDiagnostic {
 
 /// The diagnostics of scene `k` of `student` when it failed to compile (error code
 /// shader_compile with a vertex or fragment stage); empty otherwise.
-std::vector<SourceDiagnostic> scene_diagnostics(const GradeResults& results,
-                                                const StudentResult& student, std::size_t k);
+std::vector<FeedbackDiagnostic> scene_diagnostics(const GradeResults& results,
+                                                  const StudentResult& student, std::size_t k);
 
 /// "PASS, 2/2 points", "FAIL, 0/2 points", "NOT GRADED", ...
 std::string verdict_line(const GradeResults& results, const StudentResult& student, std::size_t k);
@@ -43,7 +43,7 @@ std::vector<std::string> metric_lines(const GradeResults& results, const Student
 
 /// `d` as text: "phong.frag:35:2: error: MESSAGE" and the source lines under it, the
 /// marked one prefixed with ">".
-std::string diagnostic_text(const SourceDiagnostic& d);
+std::string diagnostic_text(const FeedbackDiagnostic& d);
 
 /// Everything about scene `k` as plain text: the verdict line, then indented by two
 /// spaces the metrics, the error (diagnostics on the student's lines where it is a compile

@@ -208,6 +208,8 @@ void ClientStreams::on_header(ClientStream& c, std::string text) {
 }
 
 void ClientStreams::on_message(ClientStream& c, std::vector<std::string> blobs) {
+  // The end of an auth message, which on_header has answered already: nothing pends.
+  if (!c.pending) return;
   PendingHeader p = std::move(*c.pending);
   c.pending.reset();
   if (p.error) {

@@ -125,14 +125,13 @@ Result<std::unique_ptr<Listener>> Listener::open(std::string_view spec, unsigned
       }
       ::unlink(path.c_str());
     }
-    if (::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0)
-      return bind_error(spec, errno_text());
-    // Before listen(): nobody can connect until the file has its mode.
-    if (::chmod(path.c_str(), static_cast<mode_t>(unix_mode)) != 0) {
-      const std::string why = errno_text();
-      ::unlink(path.c_str());
-      return bind_error(spec, "cannot set the socket file's mode: " + why);
-    }
+    // The file is made with its mode (the umask around bind: the supervisor has one thread),
+    // not given it after by path, which another user could swap for a link meanwhile.
+    const mode_t before = ::umask(static_cast<mode_t>(~unix_mode & 0777));
+    const int bound = ::bind(fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr));
+    const std::string bind_failure = bound != 0 ? errno_text() : std::string();
+    ::umask(before);
+    if (bound != 0) return bind_error(spec, bind_failure);
     if (::listen(fd.get(), SOMAXCONN) != 0) {
       const std::string why = errno_text();
       ::unlink(path.c_str());

@@ -4,11 +4,13 @@
 #include <linux/landlock.h>
 #include <sched.h>
 #include <seccomp.h>
+#include <sys/ioctl.h>
 #include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstdint>
@@ -148,6 +150,22 @@ constexpr std::array<std::uint64_t, 7> kCloneNamespaces{CLONE_NEWNS,    CLONE_NE
                                                         CLONE_NEWUSER,  CLONE_NEWPID, CLONE_NEWNET,
                                                         CLONE_NEWCGROUP};
 
+/// One comparison of a rule: argument `arg` `op` `a` (MASKED_EQ: (arg & a) == b). libseccomp's
+/// SCMP_A0.. macros are C compound literals, which C++ does not have.
+scmp_arg_cmp arg_is(unsigned arg, scmp_compare op, scmp_datum_t a, scmp_datum_t b = 0) {
+  scmp_arg_cmp c{};
+  c.arg = arg;
+  c.op = op;
+  c.datum_a = a;
+  c.datum_b = b;
+  return c;
+}
+
+/// Adds `action` for call `nr` when `cmp` holds.
+int rule_when(scmp_filter_ctx ctx, std::uint32_t action, int nr, const scmp_arg_cmp& cmp) {
+  return seccomp_rule_add_array(ctx, action, nr, 1, &cmp);
+}
+
 Error seccomp_error(const char* what, int rc) {
   return make_error(ErrorCode::internal,
                     std::string("the worker sandbox cannot ") + what + ": " + std::strerror(-rc));
@@ -194,7 +212,8 @@ Result<SandboxState> confine_file_system(const SandboxPaths& paths) {
     return make_error(ErrorCode::internal,
                       std::string("the worker sandbox cannot enter its Landlock domain: ") +
                           std::strerror(errno));
-  state.landlock_abi = abi;
+  // The highest ABI whose rights are applied (file rights up to ABI 3), not the kernel's.
+  state.landlock_abi = std::min(abi, 3);
   return state;
 }
 
@@ -210,20 +229,24 @@ Status install_syscall_filter(SandboxState& state) {
   }
   // clone: a thread (CLONE_THREAD) yes, a process or a namespace no. clone3 hides its
   // flags in memory a filter cannot read: ENOSYS sends glibc back to clone.
-  int rc = seccomp_rule_add(ctx.get(), deny, SCMP_SYS(clone), 1,
-                            SCMP_A0(SCMP_CMP_MASKED_EQ, CLONE_THREAD, 0));
+  int rc =
+      rule_when(ctx.get(), deny, SCMP_SYS(clone), arg_is(0, SCMP_CMP_MASKED_EQ, CLONE_THREAD, 0));
   for (std::uint64_t flag : kCloneNamespaces)
     if (rc == 0)
-      rc = seccomp_rule_add(ctx.get(), deny, SCMP_SYS(clone), 1,
-                            SCMP_A0(SCMP_CMP_MASKED_EQ, flag, flag));
+      rc = rule_when(ctx.get(), deny, SCMP_SYS(clone), arg_is(0, SCMP_CMP_MASKED_EQ, flag, flag));
   if (rc == 0) rc = seccomp_rule_add(ctx.get(), SCMP_ACT_ERRNO(ENOSYS), SCMP_SYS(clone3), 0);
   // Signals to this process only (abort() and raise() send them to itself).
   const auto self = static_cast<scmp_datum_t>(::getpid());
-  if (rc == 0)
-    rc = seccomp_rule_add(ctx.get(), deny, SCMP_SYS(kill), 1, SCMP_A0(SCMP_CMP_NE, self));
-  if (rc == 0)
-    rc = seccomp_rule_add(ctx.get(), deny, SCMP_SYS(tgkill), 1, SCMP_A0(SCMP_CMP_NE, self));
-  if (rc != 0) return seccomp_error("restrict clone and signals", rc);
+  for (const int nr :
+       {SCMP_SYS(kill), SCMP_SYS(tgkill), SCMP_SYS(rt_sigqueueinfo), SCMP_SYS(rt_tgsigqueueinfo)})
+    if (rc == 0) rc = rule_when(ctx.get(), deny, nr, arg_is(0, SCMP_CMP_NE, self));
+  // No keystrokes pushed into a terminal the worker still shares with whoever started the
+  // service (its stderr), and no console control.
+  for (const scmp_datum_t request : {scmp_datum_t{TIOCSTI}, scmp_datum_t{TIOCLINUX}})
+    if (rc == 0)
+      rc = rule_when(ctx.get(), deny, SCMP_SYS(ioctl),
+                     arg_is(1, SCMP_CMP_MASKED_EQ, 0xffffffffu, request));
+  if (rc != 0) return seccomp_error("restrict clone, signals and terminals", rc);
   // Every thread at once: llvmpipe's rasteriser threads already exist.
   if (rc = seccomp_attr_set(ctx.get(), SCMP_FLTATR_CTL_TSYNC, 1); rc != 0)
     return seccomp_error("filter every thread", rc);
@@ -245,6 +268,14 @@ SandboxPaths worker_sandbox_paths(const std::string& asset_root,
   for (const std::string& dir : cache_dirs)
     if (!dir.empty()) paths.read_write.push_back(dir);
   return paths;
+}
+
+nlohmann::ordered_json sandbox_support_json() {
+  const int abi = landlock_abi_version();
+  nlohmann::ordered_json j = {
+      {"serve_default", "auto"}, {"seccomp", true}, {"landlock_abi", std::min(abi, 3)}};
+  if (abi == 0) j["landlock"] = "this kernel has no Landlock, or it is disabled";
+  return j;
 }
 
 nlohmann::ordered_json to_json(SandboxMode mode, const SandboxState& state) {

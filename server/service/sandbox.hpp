@@ -13,7 +13,7 @@
 //     ptrace or reading other processes' memory, no mount, namespace or root changes, no
 //     kernel modules, BPF, perf, keyrings or io_uring; each denied call fails with EPERM
 //     (so a driver that probes something sees an error, not a killed worker); signals
-//     only to the worker itself.
+//     only to the worker itself; no keystrokes pushed into a terminal (TIOCSTI).
 // Nothing undoes either: the sandbox lasts as long as the worker.
 #pragma once
 
@@ -44,7 +44,7 @@ struct SandboxPaths {
 struct SandboxState {
   bool no_new_privs = false;
   bool seccomp = false;
-  int landlock_abi = 0;              ///< the Landlock ABI used; 0: none
+  int landlock_abi = 0;  ///< the Landlock ABI whose rights are applied (at most 3); 0: none
   std::string landlock_unavailable;  ///< why not, when landlock_abi is 0
 };
 
@@ -65,6 +65,10 @@ Status install_syscall_filter(SandboxState& state);
 /// to read, and the shader caches (`cache_dirs`, those that are set) to read and write.
 SandboxPaths worker_sandbox_paths(const std::string& asset_root,
                                   const std::vector<std::string>& cache_dirs);
+
+/// {"serve_default": "auto", "seccomp": true, "landlock_abi": N[, "landlock": why not]}:
+/// what `shadepipe info` reports of the sandbox `serve`'s workers get on this kernel.
+nlohmann::ordered_json sandbox_support_json();
 
 /// {"mode": "auto"|"off", "seccomp": bool, "landlock_abi": N, ...}: a state as `info` and
 /// a worker's hello report it.

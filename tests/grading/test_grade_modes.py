@@ -188,3 +188,23 @@ def test_connect_usage_errors(shadepipe_bin, tmp_path, args, message):
     run = grade(shadepipe_bin, ASSIGNMENT, SUBMISSIONS, "-o", tmp_path, *args)
     assert run.returncode == 2
     assert run.stderr == f"shadepipe grade: {message}; see shadepipe grade --help\n"
+
+
+def test_bytes_that_are_not_utf8_in_a_students_source_do_not_stop_the_grader(shadepipe_bin,
+                                                                             tmp_path):
+    """A Latin-1 comment on the line of a compile error is quoted in every results file as
+    U+FFFD; the files are written and the run exits 0."""
+    sub = tmp_path / "s"
+    shutil.copytree(SUBMISSIONS / "compile_error", sub)
+    frag = (sub / "phong.frag").read_bytes().split(b"\n")
+    frag[34] += b" // caf\xe9 na\xefve"  # line 35, where the error is reported
+    (sub / "phong.frag").write_bytes(b"\n".join(frag))
+    run = grade(shadepipe_bin, ASSIGNMENT, sub, "--single", "-o", tmp_path / "out", "-q",
+                "--format", "json", "--format", "gradescope", "--format", "prairielearn",
+                "--format", "junit", "--format", "html")
+    assert run.returncode == 0, run.stderr
+    gradescope = json.loads((tmp_path / "out" / "gradescope.json").read_text())
+    assert "caf\ufffd na\ufffdve" in gradescope["tests"][0]["output"]
+    prairielearn = json.loads((tmp_path / "out" / "prairielearn.json").read_text())
+    assert prairielearn["gradable"] is True and prairielearn["score"] == 0.3
+    assert json.loads((tmp_path / "out" / "s" / "result.json").read_text())["score"] == 3

@@ -4,6 +4,7 @@ other protocol, grading and reliability test runs with it on (the default); what
 can no longer do is probed from inside one in tests/server/gl/sandbox_test.cpp."""
 
 import ctypes
+import json
 import subprocess
 
 import wire
@@ -27,7 +28,7 @@ def test_workers_are_sandboxed_by_default(serve):
     assert sandbox["mode"] == "auto"
     assert sandbox["no_new_privs"] is True
     assert sandbox["seccomp"] is True
-    abi = kernel_landlock_abi()
+    abi = min(kernel_landlock_abi(), 3)  # the file rights applied reach up to ABI 3
     assert sandbox["landlock_abi"] == abi
     if abi == 0:
         assert "Landlock" in sandbox["landlock"]
@@ -58,3 +59,12 @@ def test_a_bad_sandbox_mode_is_a_usage_error(shadepipe_bin):
                          text=True, timeout=30, stdin=subprocess.DEVNULL)
     assert run.returncode == 2
     assert run.stderr == 'shadepipe serve: --sandbox needs auto or off, got "strict"\n'
+
+
+def test_info_says_what_sandbox_this_kernel_gives(shadepipe_bin):
+    run = subprocess.run([shadepipe_bin, "info"], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    sandbox = json.loads(run.stdout)["sandbox"]
+    assert sandbox["serve_default"] == "auto"
+    assert sandbox["seccomp"] is True
+    assert sandbox["landlock_abi"] == min(kernel_landlock_abi(), 3)

@@ -8,7 +8,7 @@
 
 namespace shadepipe::fast_deflate {
 
-/// Reusable buffers of compress(): the run list and the histogram, kept by PngEncoder so
+/// Reusable buffers of compress(): the run list, kept by PngEncoder so
 /// that an encode per render allocates nothing once warm.
 struct Workspace {
   std::vector<std::uint32_t> runs;  ///< (start, length, distance index) of the matches found

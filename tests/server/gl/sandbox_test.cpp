@@ -10,12 +10,15 @@
 #include <fcntl.h>
 #include <sched.h>
 #include <signal.h>
+#include <sys/ioctl.h>
 #include <sys/mount.h>
 #include <sys/ptrace.h>
 #include <sys/socket.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
@@ -78,6 +81,9 @@ void probe(const SandboxState& state) {
   line("ptrace", outcome(::ptrace(PTRACE_TRACEME, 0, nullptr, nullptr)));
   line("unshare", outcome(::unshare(CLONE_NEWUSER)));
   line("mount", outcome(::mount("none", "/tmp", "tmpfs", 0, nullptr)));
+  char key = 'x';
+  line("tiocsti", outcome(::ioctl(2, TIOCSTI, &key)));
+  line("sigqueue", outcome(::syscall(SYS_rt_sigqueueinfo, ::getppid(), 0, nullptr)));
   bool ran = false;
   std::thread([&ran] { ran = true; }).join();
   line("thread", ran ? "ok" : "failed");
@@ -175,13 +181,16 @@ TEST_F(SandboxedWorker, DeniesWhatRenderingDoesNotNeedAndStillRenders) {
   EXPECT_EQ(found["ptrace"], eperm);
   EXPECT_EQ(found["unshare"], eperm);
   EXPECT_EQ(found["mount"], eperm);
+  EXPECT_EQ(found["tiocsti"], eperm);
+  EXPECT_EQ(found["sigqueue"], eperm);
   EXPECT_EQ(found["thread"], "ok");
   EXPECT_EQ(found["read_system"], "ok");
   EXPECT_EQ(found["read_asset"], "ok");
   EXPECT_EQ(found["write_cache"], "ok");
   if (landlock_abi_version() > 0) {
-    EXPECT_EQ(found["landlock"], std::to_string(landlock_abi_version()));
-    EXPECT_EQ(hello["sandbox"]["landlock_abi"], landlock_abi_version());
+    const int applied = std::min(landlock_abi_version(), 3);  // file rights up to ABI 3
+    EXPECT_EQ(found["landlock"], std::to_string(applied));
+    EXPECT_EQ(hello["sandbox"]["landlock_abi"], applied);
     EXPECT_EQ(found["write_outside"], eacces);
     EXPECT_EQ(found["read_outside"], eacces);
     EXPECT_EQ(found["write_asset"], eacces);
