@@ -137,6 +137,10 @@ def test_gradescope_setup_installs_packages_install_deps_knows_and_parses():
     assert wanted and set(wanted) <= set(known)
     for needed in ("cmake", "libegl-mesa0", "libgl1-mesa-dri", "libpng-dev", "zlib1g-dev"):
         assert needed in wanted
+    # Every library the build needs: install-deps' -dev packages but the tests' own.
+    tests_only = {"libgtest-dev", "libgmock-dev", "libbenchmark-dev", "libclang-rt-dev"}
+    build_libraries = {p for p in known if p.endswith("-dev")} - tests_only
+    assert build_libraries <= set(wanted), build_libraries - set(wanted)
     assert subprocess.run(["bash", "-n", str(setup)]).returncode == 0
     for script in (setup, GRADESCOPE, PRAIRIELEARN):
         assert os.access(script, os.X_OK), script

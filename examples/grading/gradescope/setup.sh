@@ -19,7 +19,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev
   libglm-dev nlohmann-json3-dev libtinygltf-dev
-  libdeflate-dev libpng-dev zlib1g-dev
+  libdeflate-dev libpng-dev zlib1g-dev libseccomp-dev
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -37,7 +37,8 @@ fi
 cmake -S "$source_dir" -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DSHADEPIPE_BUILD_TESTS=OFF -DSHADEPIPE_BUILD_BENCH=OFF -DCMAKE_INSTALL_PREFIX="$prefix" \
   >/dev/null
-cmake --build "$build_dir" --target shadepipe
+# The executable, and the compressed man page and changelog that the install rules copy.
+cmake --build "$build_dir" --target shadepipe shadepipe_package_files
 cmake --install "$build_dir" >/dev/null
 test -x "$prefix/bin/shadepipe"
 echo "setup.sh: $prefix/bin/shadepipe installed" >&2
