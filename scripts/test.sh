@@ -4,11 +4,12 @@
 #     fault, grading, package, python) in build/ (gcc) on Mesa llvmpipe with every backend
 #     required;
 #  2. build-asan/ (clang, ASan + UBSan with -fno-sanitize-recover, asserts on): the unit,
-#     protocol (grading included) and stability tiers, the replay of the fuzzers' seeds and
-#     regression inputs (label fuzz), then every libFuzzer target for
-#     $SHADEPIPE_FUZZ_SECONDS seconds each (default 60), all five at once, so the fuzzing costs
-#     about 65 s of wall time and the whole script about 15 minutes on 2 cores
-#     (scripts/fuzz.sh, fuzz/README.md).
+#     protocol (grading included, but for its platform bundles and browser report: label
+#     grading only) and stability tiers, the replay of the fuzzers' seeds and regression
+#     inputs (label fuzz), then every libFuzzer target for $SHADEPIPE_FUZZ_SECONDS seconds
+#     each (default 30), all five at once, so the fuzzing costs about 35 s of wall time and
+#     the whole script about 22 minutes on 2 cores from a clean clone, nothing cached
+#     (scripts/fuzz.sh, fuzz/README.md; CI's bound is 25).
 #     Leak checking is on for the unit tier and the fuzzers, and off where a GL driver is
 #     loaded (protocol, stability): Mesa's drivers leak a few allocations per context, from
 #     a module that is unloaded before LeakSanitizer can name it, so no suppression can
@@ -39,4 +40,4 @@ export UBSAN_OPTIONS=print_stacktrace=1
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -L 'unit|fuzz'
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 \
   -L 'protocol|stability'
-SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-5}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-60}"
+SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-5}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-30}"
