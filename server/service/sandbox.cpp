@@ -17,6 +17,8 @@
 #include <cstring>
 #include <memory>
 
+#include "service/listener.hpp"  // UniqueFd
+
 namespace shadepipe::server {
 
 namespace {
@@ -49,25 +51,10 @@ struct PathBeneathAttr {
   std::int32_t parent_fd;
 } __attribute__((packed));
 
-/// A file descriptor closed on scope exit.
-class Fd {
- public:
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-
- private:
-  int fd_;
-};
-
 /// Adds a rule granting `rights` beneath `path`; a path that does not exist is skipped
 /// (a system without /lib64, say). Files get only the rights that apply to files.
 Status add_path_rule(int ruleset, const std::string& path, std::uint64_t rights) {
-  Fd fd(::open(path.c_str(), O_PATH | O_CLOEXEC));
+  UniqueFd fd(::open(path.c_str(), O_PATH | O_CLOEXEC));
   if (fd.get() < 0) return Ok{};
   struct stat st {};
   if (::fstat(fd.get(), &st) != 0) return Ok{};
@@ -198,7 +185,7 @@ Result<SandboxState> confine_file_system(const SandboxPaths& paths) {
   }
   const std::uint64_t handled = handled_rights(abi);
   RulesetAttr attr{handled};
-  Fd ruleset(static_cast<int>(
+  UniqueFd ruleset(static_cast<int>(
       ::syscall(SYS_landlock_create_ruleset, &attr, sizeof attr, std::uint32_t{0})));
   if (ruleset.get() < 0)
     return make_error(ErrorCode::internal,
