@@ -50,18 +50,6 @@ bool printable(std::uint32_t cp) {
   return cp != 0xFFFE && cp != 0xFFFF;
 }
 
-/// The lines of `file`; none when it cannot be read.
-std::vector<std::string> read_lines(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::vector<std::string> lines;
-  std::string line;
-  while (in && std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    lines.push_back(std::move(line));
-  }
-  return lines;
-}
-
 /// markup_text() and markup_attribute().
 std::string escape(std::string_view text, bool attribute) {
   std::string out;
@@ -108,6 +96,17 @@ std::string escape(std::string_view text, bool attribute) {
 }
 
 }  // namespace
+
+std::vector<std::string> read_lines(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::vector<std::string> lines;
+  std::string line;
+  while (in && std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(std::move(line));
+  }
+  return lines;
+}
 
 std::string markup_text(std::string_view text) {
   return escape(text, false);

@@ -9,6 +9,7 @@
 // lines: compile_diagnostics() reads the failing file of the submission back.
 #pragma once
 
+#include <filesystem>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -25,6 +26,10 @@ namespace shadepipe::server {
 /// which XML would fold into a newline) as character references. The same for XML and
 /// HTML.
 std::string markup_text(std::string_view text);
+
+/// The lines of a student's `file` (a trailing carriage return dropped from each), or none
+/// when it cannot be read.
+std::vector<std::string> read_lines(const std::filesystem::path& file);
 
 /// `text` as the value of an attribute in double quotes: as markup_text(), and " as well as
 /// tab and newline (which an XML parser would turn into spaces) as character references.

@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
+
+#include "grading/grade_markup.hpp"
 
 namespace shadepipe::server {
 
@@ -22,17 +23,6 @@ std::string number(double v, int digits = 3) {
 double number_at(const ojson& j, const char* key, double fallback = 0.0) {
   const auto it = j.find(key);
   return it != j.end() && it->is_number() ? it->get<double>() : fallback;
-}
-
-/// The lines of `file`, or none when it cannot be read.
-std::vector<std::string> read_lines(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    lines.push_back(std::move(line));
-  }
-  return lines;
 }
 
 }  // namespace
