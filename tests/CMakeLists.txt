@@ -5,6 +5,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Test code itself is compiled at -O1 in the optimised configurations: the code under test
+# (the libraries) keeps the build type's flags, and half of a clean build's compile time is
+# the tests' own translation units (gtest and nlohmann::json expansions), which gain nothing
+# from -O2. Every test binary links this.
+add_library(shadepipe_test_code INTERFACE)
+target_compile_options(shadepipe_test_code INTERFACE
+  $<$<CONFIG:RelWithDebInfo,Release,MinSizeRel>:-O1>)
+
 # Test binaries follow the code they test, and each links the render code once:
 #  - render tests link the library's object files (shadepipe_render_obj), so its internal
 #    headers under render/src are reachable, and nothing of the server;
@@ -34,7 +42,8 @@ function(shadepipe_add_render_gtest name labels)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/render/src)
   target_link_libraries(${name} PRIVATE shadepipe_render_obj
-    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers
+    shadepipe_test_code)
   shadepipe_test_target(${name} "${labels}")
 endfunction()
 
@@ -42,7 +51,8 @@ endfunction()
 function(shadepipe_add_server_gtest name labels)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE shadepipe_server_core
-    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+    GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers
+    shadepipe_test_code)
   shadepipe_test_target(${name} "${labels}")
 endfunction()
 
@@ -50,7 +60,8 @@ endfunction()
 file(GLOB json_unit_sources CONFIGURE_DEPENDS json/*_test.cpp)
 add_executable(shadepipe_json_unit_tests ${json_unit_sources})
 target_link_libraries(shadepipe_json_unit_tests PRIVATE shadepipe_json
-  GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+  GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers
+    shadepipe_test_code)
 gtest_discover_tests(shadepipe_json_unit_tests DISCOVERY_MODE PRE_TEST PROPERTIES LABELS unit)
 
 file(GLOB render_unit_sources CONFIGURE_DEPENDS render/unit/*_test.cpp)

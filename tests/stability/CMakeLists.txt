@@ -6,7 +6,8 @@ add_executable(shadepipe_stability_tests ${stability_sources})
 target_include_directories(shadepipe_stability_tests PRIVATE ${PROJECT_SOURCE_DIR}/render/src
                                                              ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(shadepipe_stability_tests PRIVATE shadepipe_render_obj
-  GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers)
+  GTest::gtest GTest::gtest_main shadepipe_warnings shadepipe_sanitizers
+  shadepipe_test_code)
 target_compile_definitions(shadepipe_stability_tests PRIVATE
   SHADEPIPE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SHADEPIPE_BINARY_DIR="${CMAKE_CURRENT_BINARY_DIR}")
