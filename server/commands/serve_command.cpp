@@ -46,6 +46,11 @@ Transports:
                       NOTIFY_SOCKET set, systemd is told READY=1 once the service
                       serves and STOPPING=1 when it begins to stop (Type=notify)
   --stdio             serve stdin/stdout too when --listen is given
+  --agent-listen ADDR an agent-check port for a load balancer (tcp:HOST:PORT, or
+                      unix:PATH): each connection is written one line and closed,
+                      "up P%" (P: the share of idle workers, at least 1) or "drain"
+                      once the service is stopping (HAProxy's agent-check;
+                      deploy/haproxy/). Printed as "agent check on ADDR"
 Access control (sockets only; stdin/stdout needs none):
   --auth-token-file FILE  a connection's first message must be {"op": "auth", "token":
                       T}, T the file's content without its trailing newline; anything
@@ -111,6 +116,8 @@ int run_serve(std::span<char*> arguments) {
       if (const auto v = args.value()) options.listen.emplace_back(*v);
     } else if (a == "--stdio") {
       options.stdio = true;
+    } else if (a == "--agent-listen") {
+      if (const auto v = args.value("tcp:HOST:PORT or unix:PATH")) options.agent_listen = *v;
     } else if (a == "--workers") {
       at_least(args, options.workers, 1);
     } else if (a == "--render-threads") {

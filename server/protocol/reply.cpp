@@ -231,6 +231,16 @@ Reply auth_reply(const ojson& id, bool token_required) {
                       {"blobs", ojson::array()}});
 }
 
+Reply ping_reply(const ojson& id, const ServiceLoad& load) {
+  return header_only({{"id", id},
+                      {"ok", true},
+                      {"pong", true},
+                      {"workers", load.workers},
+                      {"free_workers", load.free_workers},
+                      {"queued", load.queued},
+                      {"blobs", ojson::array()}});
+}
+
 namespace {
 
 template <class Json>

@@ -9,6 +9,7 @@
 // changes spelling depending on which layer noticed the problem.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <initializer_list>
 #include <string>
@@ -143,6 +144,17 @@ Reply info_reply(const ReplyJson& id, const ReplyJson& fields);
 /// or "auth": "not_required" on a stream that needs no token (stdin/stdout, a service
 /// without --auth-token-file), where any token is accepted.
 Reply auth_reply(const ReplyJson& id, bool token_required);
+
+/// What a ping reports of the service's render workers (api/PROTOCOL.md, "ping").
+struct ServiceLoad {
+  int workers = 0;         ///< live render workers (starting, idle or busy)
+  int free_workers = 0;    ///< of them, idle: a request sent now starts at once
+  std::size_t queued = 0;  ///< requests waiting for a worker
+};
+
+/// The reply to a ping: {"id", "ok": true, "pong": true, "workers", "free_workers",
+/// "queued", "blobs": []}.
+Reply ping_reply(const ReplyJson& id, const ServiceLoad& load);
 
 /// The blob lengths a header declares in "blobs": byte counts ([N, ...], as in requests and
 /// the worker channel) or reply descriptors ([{"bytes": N, ...}, ...]). Empty when the field

@@ -70,8 +70,8 @@ constexpr std::array kRequestFields{
     "objects"sv,    "output"sv,    "backend"sv,        "blobs"sv,           "shaders"sv,
     "reference"sv,  "tolerance"sv, "heatmap"sv,        "reference_image"sv, "textures"sv,
     "exposure"sv};
-constexpr std::array<Choice<Op>, 3> kOps{
-    {{"render", Op::render}, {"info", Op::info}, {"compare", Op::compare}}};
+constexpr std::array<Choice<Op>, 4> kOps{
+    {{"render", Op::render}, {"info", Op::info}, {"compare", Op::compare}, {"ping", Op::ping}}};
 constexpr std::array<Choice<Reflection>, 2> kReflections{
     {{"blinn-phong", Reflection::blinn_phong}, {"phong", Reflection::phong}}};
 constexpr std::array<Choice<int>, 1> kBackends{{{"reference", 0}}};

@@ -39,6 +39,7 @@ enum class Op {
   render,   ///< render the scene, reply with an image
   info,     ///< report version, backend, GL renderer and limits
   compare,  ///< render a candidate and a reference configuration, reply with metrics
+  ping,     ///< answered by the supervisor at once, without a worker: is the service up
 };
 
 /// Limits on what one request may ask for; the server sets them from its flags

@@ -18,6 +18,17 @@ namespace {
 
 constexpr std::size_t kReadChunk = std::size_t{1} << 16;
 
+/// A ping as an unauthenticated stream may send it: {"op": "ping"}, an optional "id", no
+/// other field (so no blobs).
+bool is_bare_ping(const nlohmann::json& doc) {
+  if (!doc.is_object()) return false;
+  const auto op = doc.find("op");
+  if (op == doc.end() || *op != "ping") return false;
+  for (const auto& [key, value] : doc.items())
+    if (key != "op" && key != "id") return false;
+  return true;
+}
+
 }  // namespace
 
 ClientStreams::ClientStreams(const ServeOptions& options, Events& events)
@@ -193,6 +204,8 @@ void ClientStreams::on_header(ClientStream& c, std::string text) {
     // not another message.
     if (!p.error && is_auth_message(p.doc)) {
       on_auth(c, p);
+    } else if (!p.error && is_bare_ping(p.doc)) {
+      answer_ping(c, p);
     } else {
       refuse(c, p.seq, p.id,
              "this service needs a token: the first message of a connection must be "
@@ -237,6 +250,10 @@ void ClientStreams::on_message(ClientStream& c, std::vector<std::string> blobs) 
   }
   if (request->op == Op::info) {
     events_.info(c.id, p.seq, p.id);
+    return;
+  }
+  if (request->op == Op::ping) {
+    answer_ping(c, p);
     return;
   }
   Job job;
@@ -297,6 +314,12 @@ void ClientStreams::on_auth(ClientStream& c, PendingHeader& p) {
          well_formed ? "the token is not the service's (--auth-token-file)"
                      : "an auth message is {\"op\": \"auth\", \"token\": \"...\"}, with an "
                        "optional \"id\" and nothing else");
+}
+
+/// A ping is answered at once, from the supervisor: no worker, and no wait for one. Its
+/// reply still takes its place in the stream's order, after the replies of earlier requests.
+void ClientStreams::answer_ping(ClientStream& c, const PendingHeader& p) {
+  deliver(c.id, p.seq, ping_reply(p.id, events_.load()));
 }
 
 /// Answers request `seq` with `unauthorized` and closes the stream once that is written.

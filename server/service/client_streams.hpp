@@ -14,8 +14,11 @@
 // first message must be {"op": "auth", "token": ...} with that token; anything else is
 // answered `unauthorized` and the stream is closed once that reply is written, without
 // reading further (so an unauthenticated peer never gets a byte of blob data read, nor any
-// worker time). A socket stream that sends nothing for --idle-timeout-s while none of its
-// requests is in the service is closed. stdin/stdout needs no token and never times out.
+// worker time). A ping ({"op": "ping"} with an optional id and nothing else) is answered
+// before authentication too, so that a load balancer's health check needs no token; it
+// does not authenticate the stream. A socket stream that sends nothing for --idle-timeout-s while
+// none of its requests is in the service is closed. stdin/stdout needs no token and never times
+// out.
 //
 // The class does no polling and knows nothing of workers or GL: the supervisor polls the
 // descriptors each_poll_fd names and calls on_ready, and hands back the replies of the Jobs.
@@ -105,6 +108,10 @@ class ClientStreams {
     virtual void job(Job job) = 0;
     /// An info request; its reply goes to deliver().
     virtual void info(std::uint64_t conn, std::uint64_t seq, const nlohmann::json& id) = 0;
+    /// The render workers' load, which a ping reports; the streams answer pings themselves,
+    /// in their place in the stream's order. The default, no workers, suits a stream set
+    /// without a pool.
+    virtual ServiceLoad load() const { return {}; }
     /// The peer of `conn` is gone: no reply of it will be written.
     virtual void dropped(std::uint64_t conn) = 0;
     /// `stream` has ended: nothing more will be read from it (its requests are still
@@ -193,6 +200,7 @@ class ClientStreams {
   void on_message(ClientStream& c, std::vector<std::string> blobs);
   void on_failure(ClientStream& c, const FrameReader::Failure& failure);
   void on_auth(ClientStream& c, PendingHeader& p);
+  void answer_ping(ClientStream& c, const PendingHeader& p);
   void refuse(ClientStream& c, std::uint64_t seq, const nlohmann::json& id, std::string why);
   /// Reads and drops what a peer sent that will never be read, so that closing the socket
   /// sends a FIN after the last reply rather than a reset that may discard it.

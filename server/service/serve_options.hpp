@@ -19,7 +19,11 @@ struct ServeOptions {
   /// "systemd:NAME" (those passed under FileDescriptorName=NAME)
   std::vector<std::string> listen;
   bool stdio = false;  ///< also serve stdin/stdout (implied without --listen)
-  int workers = 1;     ///< render worker processes
+  /// --agent-listen: "tcp:HOST:PORT" (or "unix:PATH") where each connection is written one
+  /// line for a load balancer's agent check (HAProxy's agent-check: "up P%" with P the
+  /// share of idle workers, "drain" while stopping) and closed; empty: none.
+  std::string agent_listen;
+  int workers = 1;  ///< render worker processes
   /// Rasteriser threads of each worker (llvmpipe's LP_NUM_THREADS; 1: the worker's own
   /// thread); 0: the cores divided among the workers. LP_NUM_THREADS set in the
   /// environment wins.

@@ -164,6 +164,8 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
   sigset_t old_mask{};
   struct sigaction old_pipe {};
   std::vector<std::unique_ptr<Listener>> listeners;
+  /// --agent-listen: kept open while the service stops, so that it can say "drain".
+  std::unique_ptr<Listener> agent;
   int stdio_flags[2] = {-1, -1};  ///< fd 0/1 flags before we made them non-blocking
 
   ClientStreams streams;
@@ -198,6 +200,43 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
   }
   bool wants_reply(std::uint64_t conn) const override { return streams.wants_reply(conn); }
   void backend_changed() override { answer_info_waiters(); }
+
+  ServiceLoad load() const override {
+    ServiceLoad load;
+    for (const auto& worker : pool.describe_workers()) {
+      ++load.workers;
+      if (worker["state"] == "idle") ++load.free_workers;
+    }
+    load.queued = pool.queued();
+    return load;
+  }
+
+  // ---- the agent check ---------------------------------------------------------------
+
+  /// The line of --agent-listen, in HAProxy's agent-check words: "drain" once the service
+  /// is stopping (no new connections; those open are served to the end), else "up P%",
+  /// P the idle share of --workers (at least 1%: a weight of 0 would be a drain).
+  std::string agent_line() const {
+    if (draining) return "drain\n";
+    const int idle = load().free_workers;
+    const int percent = std::max(1, 100 * idle / std::max(1, options.workers));
+    return "up " + std::to_string(percent) + "%\n";
+  }
+
+  /// Each agent connection gets its line and is closed; what the agent sent is not read.
+  void answer_agents() {
+    for (;;) {
+      std::string error;
+      UniqueFd fd = agent->accept(error);
+      if (!fd) {
+        if (!error.empty()) log("%s", error.c_str());
+        return;
+      }
+      const std::string line = agent_line();
+      (void)!::write(fd.get(), line.data(), line.size());
+      ::shutdown(fd.get(), SHUT_WR);
+    }
+  }
 
   // ---- info --------------------------------------------------------------------------
 
@@ -329,7 +368,7 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
   }
 
   int run() {
-    enum class Kind { signal_fd, listener, conn_in, conn_out, worker };
+    enum class Kind { signal_fd, listener, agent_port, conn_in, conn_out, worker };
     struct Target {
       Kind kind;
       std::uint64_t id;
@@ -351,6 +390,7 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
       add(signals.get(), POLLIN, Kind::signal_fd, 0);
       for (std::size_t i = 0; i < listeners.size(); ++i)
         add(listeners[i]->fd(), POLLIN, Kind::listener, i);
+      if (agent) add(agent->fd(), POLLIN, Kind::agent_port, 0);
       streams.each_poll_fd([&](int fd, short events, std::uint64_t id, bool output) {
         add(fd, events, output ? Kind::conn_out : Kind::conn_in, id);
       });
@@ -375,6 +415,9 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
           case Kind::listener:
             if (t.id < listeners.size()) accept_all(*listeners[t.id]);
             break;
+          case Kind::agent_port:
+            answer_agents();
+            break;
           case Kind::conn_in:
           case Kind::conn_out:
             streams.on_ready(t.id, ev, t.kind == Kind::conn_out);
@@ -398,6 +441,7 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
     }
     pool.teardown();
     listeners.clear();
+    agent.reset();
     return 0;
   }
 
@@ -441,6 +485,15 @@ Result<std::unique_ptr<Supervisor>> Supervisor::create(const ServeOptions& optio
 
   auto listeners = open_listeners(options, state->log);
   if (!listeners) return listeners.error();
+  // The agent port first: its line is printed before the listening lines, so that a client
+  // that has read those knows both.
+  if (!options.agent_listen.empty()) {
+    auto agent = Listener::open(options.agent_listen, options.socket_mode);
+    if (!agent) return agent.error();
+    const std::string line = "shadepipe serve: agent check on " + (*agent)->describe() + "\n";
+    (void)!::write(2, line.data(), line.size());
+    state->agent = std::move(agent.value());
+  }
   for (auto& listener : listeners.value()) {
     if (listener->reachable_from_network() && options.auth_token.empty() &&
         !options.allow_unauthenticated) {
