@@ -11,5 +11,6 @@ int run_info(std::span<char*> args);
 int run_serve(std::span<char*> args);
 int run_compare(std::span<char*> args);
 int run_grade(std::span<char*> args);
+int run_client(std::span<char*> args);
 
 }  // namespace shadepipe::server

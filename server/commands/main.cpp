@@ -23,6 +23,9 @@ Usage:
                                                                the service (api/PROTOCOL.md)
   shadepipe compare A.png B.png | REQUEST.json [options]      compare images, idiff-style
   shadepipe grade ASSIGNMENT.json SUBMISSIONS_DIR [options]    grade shader submissions
+  shadepipe client unix:PATH|tcp:HOST:PORT [options]           stdin requests to a running
+                                                               service, replies to stdout,
+                                                               resent when it dies
   shadepipe --help | --version
   shadepipe COMMAND --help                                     options of one command
 
@@ -61,6 +64,7 @@ int main(int argc, char** argv) {
   if (cmd == "serve") return shadepipe::server::run_serve(rest);
   if (cmd == "compare") return shadepipe::server::run_compare(rest);
   if (cmd == "grade") return shadepipe::server::run_grade(rest);
+  if (cmd == "client") return shadepipe::server::run_client(rest);
   std::fprintf(stderr, "shadepipe: unknown command \"%s\"; see shadepipe --help\n", argv[1]);
   return shadepipe::server::kExitUsage;
 }

@@ -78,8 +78,12 @@ Options:
   --in-process          render in this process instead of a child service (no timeout:
                         for trusted submissions only)
   --connect ADDR        use a running `shadepipe serve` at unix:PATH or tcp:HOST:PORT
+                        (or a load balancer in front of several: deploy/haproxy/)
                         instead of a child; its own deadline, workers and options apply
-                        (--jobs still sets how many requests are sent ahead)
+                        (--jobs still sets how many requests are sent ahead). A lost
+                        connection is made again and the requests without a reply are
+                        sent again; after 5 connections in a row without a reply the
+                        scenes left get an io_error
   --auth-token-file FILE  the token of a service started with --auth-token-file (sent
                         first on the connection)
   --no-images           write and show no images

@@ -1,10 +1,7 @@
 #include "grading/grading_client.hpp"
 
 #include <fcntl.h>
-#include <netdb.h>
-#include <sys/socket.h>
 #include <sys/types.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -24,6 +21,7 @@
 #include "protocol/framing.hpp"
 #include "protocol/request.hpp"
 #include "service/render_service.hpp"
+#include "service/service_connection.hpp"
 
 namespace shadepipe::server {
 
@@ -36,6 +34,13 @@ using Clock = std::chrono::steady_clock;
 /// grade makes itself.
 ReplyJson reply_id(const json& request) {
   return ReplyJson(request_id(request));
+}
+
+/// A request as one header line, with its "\n".
+std::string request_line(const json& request) {
+  std::string line = request.dump(-1, ' ', false, json::error_handler_t::replace);
+  line.push_back('\n');
+  return line;
 }
 
 double seconds_since(Clock::time_point t) {
@@ -66,76 +71,9 @@ ReplyMessage in_process(RenderService& service, const json& request_json,
 
 }  // namespace
 
-/// A `shadepipe serve`: a child on two pipes, or a running service reached on a socket.
+/// A child `shadepipe serve` on two pipes.
 class ServeChild {
  public:
-  /// Connects to "unix:PATH" or "tcp:HOST:PORT" (serve --listen's spelling) and, with a
-  /// token, authenticates (api/PROTOCOL.md, "Access control"). Fails with io_error naming
-  /// the address, or the service's refusal.
-  static Result<std::unique_ptr<ServeChild>> connect(const std::string& address,
-                                                     const std::string& token) {
-    int fd = -1;
-    if (address.starts_with("unix:")) {
-      const std::string path = address.substr(5);
-      sockaddr_un sa{};
-      sa.sun_family = AF_UNIX;
-      if (path.empty() || path.size() >= sizeof sa.sun_path)
-        return make_error(ErrorCode::io_error, "--connect " + address + ": not a socket path");
-      std::memcpy(sa.sun_path, path.data(), path.size());
-      fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-      if (fd >= 0 && ::connect(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa) != 0) {
-        const int e = errno;
-        ::close(fd);
-        return make_error(ErrorCode::io_error,
-                          "cannot connect to " + address + ": " + std::strerror(e));
-      }
-    } else if (address.starts_with("tcp:") && address.rfind(':') > 4) {
-      std::string host = address.substr(4, address.rfind(':') - 4);
-      const std::string port = address.substr(address.rfind(':') + 1);
-      if (host.size() > 2 && host.front() == '[' && host.back() == ']')
-        host = host.substr(1, host.size() - 2);
-      addrinfo hints{};
-      hints.ai_socktype = SOCK_STREAM;
-      addrinfo* found = nullptr;
-      if (const int rc = ::getaddrinfo(host.c_str(), port.c_str(), &hints, &found); rc != 0)
-        return make_error(ErrorCode::io_error,
-                          "cannot resolve " + address + ": " + ::gai_strerror(rc));
-      int e = 0;
-      for (addrinfo* a = found; a != nullptr && fd < 0; a = a->ai_next) {
-        fd = ::socket(a->ai_family, a->ai_socktype | SOCK_CLOEXEC, a->ai_protocol);
-        if (fd >= 0 && ::connect(fd, a->ai_addr, a->ai_addrlen) != 0) {
-          e = errno;
-          ::close(fd);
-          fd = -1;
-        }
-      }
-      ::freeaddrinfo(found);
-      if (fd < 0)
-        return make_error(ErrorCode::io_error,
-                          "cannot connect to " + address + ": " + std::strerror(e));
-    } else {
-      return make_error(ErrorCode::io_error,
-                        "--connect needs unix:PATH or tcp:HOST:PORT, got \"" + address + "\"");
-    }
-    if (fd < 0)
-      return make_error(ErrorCode::io_error,
-                        "cannot connect to " + address + ": " + std::strerror(errno));
-    auto service = std::make_unique<ServeChild>();
-    service->to_ = service->from_ = fd;
-    if (!token.empty()) {
-      if (auto s = service->send({{"op", "auth"}, {"id", "auth"}, {"token", token}}); !s)
-        return s.error();
-      auto reply = service->receive();
-      if (!reply) return reply.error();
-      if (!reply->header.value("ok", false))
-        return make_error(ErrorCode::io_error,
-                          address + " refused the token: " +
-                              reply->header.value("error", ReplyJson::object())
-                                  .value("message", std::string("no reason given")));
-    }
-    return service;
-  }
-
   static Result<std::unique_ptr<ServeChild>> start(const std::vector<std::string>& args) {
     int in[2], out[2];
     if (::pipe2(in, O_CLOEXEC) != 0 || ::pipe2(out, O_CLOEXEC) != 0)
@@ -163,10 +101,6 @@ class ServeChild {
   }
 
   ~ServeChild() {
-    if (to_ >= 0 && to_ == from_) {
-      ::close(to_);  // a connection: every reply has been read
-      to_ = from_ = -1;
-    }
     if (to_ >= 0) ::close(to_);  // end of input: the service answers what it has and exits
     if (from_ >= 0) ::close(from_);
     if (pid_ > 0) {
@@ -176,8 +110,7 @@ class ServeChild {
   }
 
   Status send(const json& header) {
-    std::string line = header.dump(-1, ' ', false, json::error_handler_t::replace);
-    line.push_back('\n');
+    const std::string line = request_line(header);
     std::string_view rest = line;
     while (!rest.empty()) {
       const ssize_t n = ::write(to_, rest.data(), rest.size());
@@ -239,9 +172,9 @@ Result<std::unique_ptr<GradingClient>> GradingClient::start(const TransportOptio
   std::signal(SIGPIPE, SIG_IGN);
   const CommonOptions& common = options.common;
   if (!options.connect.empty()) {
-    auto connected = ServeChild::connect(options.connect, options.token);
-    if (!connected) return connected.error();
-    client->child_ = std::move(connected.value());
+    client->remote_ = std::make_unique<ResendingConnection>(
+        ConnectOptions{options.connect, options.token, options.tries});
+    if (auto opened = client->remote_->open(); !opened) return opened.error();
     return client;
   }
   if (options.in_process) {
@@ -298,6 +231,11 @@ void GradingClient::run(std::vector<GradingJob> jobs, const ReplyHandler& on_rep
         on_reply(job, reply, seconds_since(sent));
         continue;
       }
+      if (remote_) {
+        remote_->submit(request_line(job.request));
+        in_flight.push_back({std::move(job), sent});
+        continue;
+      }
       if (auto s = child_->send(job.request); !s) {
         service_lost_ = true;
         pending.push_front(std::move(job));
@@ -306,7 +244,7 @@ void GradingClient::run(std::vector<GradingJob> jobs, const ReplyHandler& on_rep
       in_flight.push_back({std::move(job), sent});
     }
     if (in_flight.empty()) continue;
-    auto reply = child_->receive();
+    auto reply = remote_ ? remote_->next_reply() : child_->receive();
     Sent done = std::move(in_flight.front());
     in_flight.pop_front();
     if (!reply) {
@@ -317,6 +255,7 @@ void GradingClient::run(std::vector<GradingJob> jobs, const ReplyHandler& on_rep
     on_reply(done.job, reply.value(), seconds_since(done.at));
   }
   child_.reset();
+  remote_.reset();
 }
 
 }  // namespace shadepipe::server

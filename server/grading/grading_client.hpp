@@ -6,6 +6,9 @@
 // so `--jobs N` workers render N scenes at once. In-process, the grader renders each request
 // itself, one at a time, with no deadline, and encodes the reply with the service's own
 // encoders (reply.hpp, compare_report.hpp): the reply is the service's, bar the timings.
+// With --connect, a running service (or a load balancer in front of several) on a socket,
+// through a ResendingConnection: a connection lost mid-run is made again and the requests
+// that got no reply are sent again.
 #pragma once
 
 #include <functional>
@@ -22,6 +25,7 @@
 namespace shadepipe::server {
 
 class RenderService;
+class ResendingConnection;
 class ServeChild;
 
 /// How to reach the service.
@@ -35,6 +39,10 @@ struct TransportOptions {
   /// start a child. Its own deadline, workers and options apply.
   std::string connect;
   std::string token;  ///< sent first on the connection when not empty (--auth-token-file)
+  /// With connect: connections in a row without a reply before grading gives up. A lost
+  /// connection is made again and the unanswered requests resent (service_connection.hpp),
+  /// so a service behind a load balancer may die mid-run.
+  int tries = 5;
 };
 
 /// Called once per job, in job order, with its reply and the seconds from sending the
@@ -58,7 +66,8 @@ class GradingClient {
   /// io_error reply.
   void run(std::vector<GradingJob> jobs, const ReplyHandler& on_reply);
 
-  /// Whether the child service ended or stopped reading before every reply came.
+  /// Whether the service ended or stopped reading before every reply came (for --connect:
+  /// the tries were spent).
   bool service_lost() const { return service_lost_; }
 
  private:
@@ -66,6 +75,7 @@ class GradingClient {
 
   TransportOptions options_;
   std::unique_ptr<ServeChild> child_;
+  std::unique_ptr<ResendingConnection> remote_;
   std::unique_ptr<RenderService> service_;
   bool service_lost_ = false;
 };
