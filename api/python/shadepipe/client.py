@@ -15,6 +15,7 @@ import shutil
 import socket
 import subprocess
 import threading
+import time
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
@@ -126,17 +127,40 @@ def _parse_address(address: str):
     raise ValueError(f"bad address {address!r}; want unix:PATH or tcp:HOST:PORT")
 
 
+_RESEND_CODES = ("overloaded", "truncated")
+
+
+class _Resend(Exception):
+    """The service did not take a request (overloaded, or cut off while it stopped)."""
+
+
+def _scene_and_blobs(item) -> tuple:
+    """A render_many item: a request dict, or a (request, blobs) pair."""
+    if isinstance(item, dict):
+        return item, ()
+    scene, blobs = item
+    return scene, tuple(blobs)
+
+
 class Client:
     """A connection to a shadepipe service.
 
     ``Client()`` spawns ``shadepipe serve`` on pipes: the executable is ``executable``, else
     the ``SHADEPIPE_BIN`` environment variable, else ``shadepipe`` on ``PATH``; ``args`` are
     extra options for ``serve`` (``["--workers", "2"]``). ``Client(address="unix:/run/sp.sock")``
-    or ``Client(address="tcp:127.0.0.1:7000")`` connects to a running service instead.
+    or ``Client(address="tcp:127.0.0.1:7000")`` connects to a running service instead (or
+    to a load balancer in front of several: deploy/haproxy/).
     ``token`` is the service's access token (the content of its ``--auth-token-file``,
     without the trailing newline): it is sent as the connection's first message, and a
     wrong one raises :class:`Unauthorized`. Where the service needs none (pipes, or no
     ``--auth-token-file``) a token is accepted and ignored.
+
+    On an address, a connection that is lost (the service was killed or stopped, a
+    balancer closed it) or a request the service did not take (``overloaded``, or one it
+    cut off while stopping) is not an error: the client connects again and sends every
+    request that got no reply once more, so each is answered exactly once and in order
+    (renders are idempotent). After ``tries`` connections in a row that bring no reply it
+    raises :class:`ConnectionLost`. Between tries it waits 50 ms, doubling up to 2 s.
 
     One Client carries one request at a time; :meth:`render_many` pipelines many. It is not
     meant to be shared between threads without a lock of your own (calls are serialised by
@@ -146,26 +170,19 @@ class Client:
 
     def __init__(self, executable: str | None = None, *, address: str | None = None,
                  args: Iterable[str] = (), quiet: bool = True, timeout: float | None = None,
-                 token: str | None = None):
+                 token: str | None = None, tries: int = 5):
         self._lock = threading.Lock()
         self._next_id = 0
         self._proc = None
+        self._address = address
+        self._timeout = timeout
+        self._token = token
+        self._tries = max(1, tries)
+        self.reconnects = 0
+        """How many times a lost connection was made again."""
         if address is not None:
-            family, where = _parse_address(address)
-            sock = socket.socket(family, socket.SOCK_STREAM)
-            sock.settimeout(timeout)
-            try:
-                sock.connect(where)
-            except OSError:
-                sock.close()
-                raise
-            reader = sock.makefile("rb")
-
-            def close_socket():
-                reader.close()
-                sock.close()
-
-            self._stream = _Stream(reader, sock.sendall, close_socket)
+            _parse_address(address)  # a malformed address fails here, not as a retry
+            self._stream = self._connect()
             self._authenticate(token)
             return
         exe = executable or os.environ.get("SHADEPIPE_BIN") or shutil.which("shadepipe")
@@ -191,11 +208,29 @@ class Client:
         self._stream = _Stream(proc.stdout, write, close_pipes)
         self._authenticate(token)
 
+    def _connect(self) -> _Stream:
+        family, where = _parse_address(self._address)
+        sock = socket.socket(family, socket.SOCK_STREAM)
+        sock.settimeout(self._timeout)
+        try:
+            sock.connect(where)
+        except OSError:
+            sock.close()
+            raise
+        reader = sock.makefile("rb")
+
+        def close_socket():
+            reader.close()
+            sock.close()
+
+        return _Stream(reader, sock.sendall, close_socket)
+
     def _authenticate(self, token: str | None):
         if token is None:
             return
         try:
-            self.request({"op": "auth", "token": token}).raise_for_error()
+            self._send(encode_message({"op": "auth", "id": "auth", "token": token}))
+            self._read_reply().raise_for_error()
         except ShadepipeError:
             self.close()
             raise
@@ -219,7 +254,7 @@ class Client:
         """The process id of a spawned service (the supervisor), else None."""
         return self._proc.pid if self._proc else None
 
-    # ---- requests --------------------------------------------------------------------
+    # ---- the stream ------------------------------------------------------------------
 
     def _with_id(self, header: dict) -> dict:
         if "id" in header:
@@ -230,24 +265,115 @@ class Client:
     def _send(self, data: bytes):
         try:
             self._stream.write(data)
-        except (BrokenPipeError, ConnectionError) as e:
+        except OSError as e:
             raise ConnectionLost("connection_lost", f"cannot write to the service: {e}") from None
+
+    def _read_reply(self) -> Reply:
+        try:
+            return self._stream.read_reply()
+        except OSError as e:
+            raise ConnectionLost("connection_lost", f"cannot read from the service: {e}") from None
 
     def _check_id(self, sent: dict, reply: Reply):
         # A reply to a header the service could not read carries id null.
         got = reply.header.get("id")
-        if got is not None and got != sent["id"]:
+        if got is not None and got != sent.get("id"):
             raise ProtocolError("protocol_error",
-                                f"reply for id {got!r} where {sent['id']!r} was expected")
+                                f"reply for id {got!r} where {sent.get('id')!r} was expected")
+
+    def _pipeline(self, messages: list, replies: list, count: int):
+        """Writes `messages` (a helper thread) while reading replies into `replies` until it
+        holds `count`. Raises ConnectionLost, or _Resend for a request not taken."""
+        write_error: list = []
+
+        def writer():
+            try:
+                self._send(b"".join(messages))
+            except ShadepipeError as e:
+                write_error.append(e)
+
+        thread = threading.Thread(target=writer, daemon=True)
+        thread.start()
+        try:
+            while len(replies) < count:
+                reply = self._read_reply()
+                error = reply.header.get("error")
+                if (self._address is not None and not reply.ok and isinstance(error, dict)
+                        and error.get("code") in _RESEND_CODES):
+                    raise _Resend(f"{error.get('code')}: {error.get('message')}")
+                replies.append(reply)
+        except (ShadepipeError, _Resend):
+            self._stream.close()  # ends the writer too, should it be blocked
+            thread.join()
+            raise
+        thread.join()
+
+    def _exchange(self, messages: list) -> list:
+        """Sends the framed messages pipelined and returns one reply each, in order. On an
+        address a lost connection is made again and the messages without a reply resent."""
+        replies: list = []
+        failures = 0
+        last = ""
+        while True:
+            done = len(replies)
+            try:
+                self._pipeline(messages[done:], replies, len(messages))
+                return replies
+            except ConnectionLost as e:
+                if self._address is None:
+                    raise
+                last = e.message
+            except _Resend as e:
+                last = str(e)
+            failures = 1 if len(replies) > done else failures + 1
+            while True:
+                if failures >= self._tries:
+                    raise ConnectionLost(
+                        "connection_lost",
+                        f"gave up on {self._address} after {self._tries} tries in a row "
+                        f"without a reply: {last}")
+                time.sleep(min(0.05 * 2 ** (failures - 1), 2.0))
+                try:
+                    self._stream = self._connect()
+                    self.reconnects += 1
+                    self._authenticate(self._token)
+                    break
+                except (OSError, ConnectionLost) as e:
+                    last = str(e)
+                    failures += 1
+
+    # ---- requests --------------------------------------------------------------------
 
     def request(self, header: dict, blobs: Sequence[bytes] = ()) -> Reply:
         """Sends one request (any op) and returns its reply, error or not."""
         header = self._with_id(header)
         with self._lock:
-            self._send(encode_message(header, blobs))
-            reply = self._stream.read_reply()
+            reply = self._exchange([encode_message(header, blobs)])[0]
         self._check_id(header, reply)
         return reply
+
+    def request_many(self, requests: Iterable) -> list:
+        """Sends many requests (any op; each a dict or a ``(request, blobs)`` pair)
+        pipelined on one stream and returns their replies in order, errors included, as
+        :meth:`request` does for one."""
+        items = [_scene_and_blobs(item) for item in requests]
+        headers = [self._with_id(header) for header, _ in items]
+        messages = [encode_message(h, blobs) for h, (_, blobs) in zip(headers, items)]
+        with self._lock:
+            replies = self._exchange(messages)
+        for h, reply in zip(headers, replies):
+            self._check_id(h, reply)
+        return replies
+
+    def send_raw(self, data: bytes, replies: int = 1) -> list:
+        """Writes `data` as it is (one or more framed messages, e.g. an op or field this
+        client does not model, or bytes to test the service with) and returns the next
+        `replies` replies. Nothing is checked or resent: a lost connection raises
+        ConnectionLost."""
+        with self._lock:
+            got: list = []
+            self._pipeline([bytes(data)], got, replies)
+            return got
 
     def render(self, scene: dict, blobs: Sequence[bytes] = ()) -> bytes:
         """Renders one request (api/REQUEST.md) and returns the PNG bytes.
@@ -257,38 +383,19 @@ class Client:
         """
         return self.request(scene, blobs).raise_for_error().image
 
-    def render_many(self, scenes: Iterable[dict], *,
-                    return_exceptions: bool = False) -> list:
+    def render_many(self, scenes: Iterable, *, return_exceptions: bool = False) -> list:
         """Renders many requests pipelined on one stream; the PNGs come back in order.
 
-        All requests are written (by a helper thread) while replies are read, so the stream
-        never waits for a round trip. With ``return_exceptions`` a failed request's slot
-        holds its ShadepipeError; otherwise the first error is raised after every reply has
-        been read, so the stream stays usable.
+        Each item is a request dict, or a ``(request, blobs)`` pair whose blobs (bytes: a
+        .glb, textures) the request refers to by index. All requests are written (by a
+        helper thread) while replies are read, so the stream never waits for a round trip.
+        With ``return_exceptions`` a failed request's slot holds its ShadepipeError;
+        otherwise the first error is raised after every reply has been read, so the stream
+        stays usable.
         """
-        headers = [self._with_id(s) for s in scenes]
-        data = b"".join(encode_message(h) for h in headers)
         results: list = []
-        with self._lock:
-            write_error: list = []
-
-            def writer():
-                try:
-                    self._send(data)
-                except ShadepipeError as e:
-                    write_error.append(e)
-
-            thread = threading.Thread(target=writer, daemon=True)
-            thread.start()
-            try:
-                for h in headers:
-                    reply = self._stream.read_reply()
-                    self._check_id(h, reply)
-                    results.append(reply.image if reply.ok else error_from_reply(reply.header))
-            finally:
-                thread.join()
-        if write_error and len(results) < len(headers):
-            raise write_error[0]
+        for reply in self.request_many(scenes):
+            results.append(reply.image if reply.ok else error_from_reply(reply.header))
         if not return_exceptions:
             for r in results:
                 if isinstance(r, ShadepipeError):
@@ -306,3 +413,8 @@ class Client:
     def info(self) -> dict:
         """The service's version, backend, GL renderer and version, limits, and workers."""
         return self.request({"op": "info"}).raise_for_error().header
+
+    def ping(self) -> dict:
+        """A ping, answered by the service without a worker: ``{"pong": True, "workers":
+        N, "free_workers": K, "queued": Q, ...}``."""
+        return self.request({"op": "ping"}).raise_for_error().header

@@ -171,3 +171,40 @@ def test_missing_executable(monkeypatch):
     monkeypatch.setenv("PATH", "/nonexistent")
     with pytest.raises(FileNotFoundError):
         shadepipe.Client()
+
+
+def texture_png(width, height, rgba):
+    """A width x height PNG of one RGBA colour, written here (zlib and struct)."""
+    import zlib
+
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data)))
+
+    rows = b"".join(b"\0" + bytes(rgba) * width for _ in range(height))
+    return (b"\x89PNG\r\n\x1a\n"
+            + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+
+
+def test_render_many_takes_blobs(client):
+    """Items may be (request, blobs) pairs; each blob goes with its own request."""
+    scene = {"width": 16, "height": 16, "materials": {"m": {"texture": "t"}},
+             "textures": {"t": {"blob": 0, "filter": "nearest"}},
+             "objects": [{"material": "m", "mesh": {
+                 "positions": [-1, -1, 0, 1, -1, 0, 0, 1, 0],
+                 "texcoords": [0, 1, 1, 1, 0.5, 0]}}]}
+    red, blue = texture_png(2, 2, (255, 0, 0, 255)), texture_png(2, 2, (0, 0, 255, 255))
+    pngs = client.render_many([(scene, [red]), (scene, [blue]), (scene, [red])])
+    assert pngs[0] == pngs[2] != pngs[1]
+    assert pngs[1] == client.render(scene, [blue])
+
+
+def test_send_raw_and_ping(client):
+    """send_raw writes bytes as they are and returns the replies they get; a ping is
+    answered by the supervisor."""
+    info, bad = client.send_raw(b'{"op":"info","id":7}\nnot json\n', replies=2)
+    assert info.ok and info.header["id"] == 7
+    assert bad.header["error"]["code"] == "invalid_json"
+    pong = client.ping()
+    assert pong["pong"] is True and pong["workers"] == 1
