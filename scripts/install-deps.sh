@@ -10,8 +10,8 @@ packages=(
   libglm-dev nlohmann-json3-dev libtinygltf-dev
   libdeflate-dev libpng-dev zlib1g-dev libseccomp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-pytest python3-jsonschema python3-lxml
-  lintian systemd chromium
+  python3 python3-pytest python3-jsonschema python3-lxml python3-pip
+  lintian systemd chromium haproxy parallel
 )
 
 missing=()
