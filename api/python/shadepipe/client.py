@@ -281,16 +281,15 @@ class Client:
             raise ProtocolError("protocol_error",
                                 f"reply for id {got!r} where {sent.get('id')!r} was expected")
 
-    def _pipeline(self, messages: list, replies: list, count: int):
+    def _pipeline(self, messages: list, replies: list, count: int, resend: bool = True):
         """Writes `messages` (a helper thread) while reading replies into `replies` until it
-        holds `count`. Raises ConnectionLost, or _Resend for a request not taken."""
-        write_error: list = []
-
+        holds `count`. Raises ConnectionLost, or (with `resend`, on an address) _Resend for
+        a request the service did not take."""
         def writer():
             try:
                 self._send(b"".join(messages))
-            except ShadepipeError as e:
-                write_error.append(e)
+            except ShadepipeError:
+                pass  # the reader finds the stream ended, and says so
 
         thread = threading.Thread(target=writer, daemon=True)
         thread.start()
@@ -298,7 +297,8 @@ class Client:
             while len(replies) < count:
                 reply = self._read_reply()
                 error = reply.header.get("error")
-                if (self._address is not None and not reply.ok and isinstance(error, dict)
+                if (resend and self._address is not None and not reply.ok
+                        and isinstance(error, dict)
                         and error.get("code") in _RESEND_CODES):
                     raise _Resend(f"{error.get('code')}: {error.get('message')}")
                 replies.append(reply)
@@ -372,7 +372,7 @@ class Client:
         ConnectionLost."""
         with self._lock:
             got: list = []
-            self._pipeline([bytes(data)], got, replies)
+            self._pipeline([bytes(data)], got, replies, resend=False)
             return got
 
     def render(self, scene: dict, blobs: Sequence[bytes] = ()) -> bytes:
