@@ -88,7 +88,17 @@ ResendingConnection::ResendingConnection(ConnectOptions options)
 }
 
 Status ResendingConnection::open() {
-  return fd_ ? Status(Ok{}) : reconnect();
+  if (!fd_) {
+    if (auto s = reconnect(); !s) return s;
+  }
+  // With a token, the auth exchange is finished here, so that a wrong token fails now.
+  while (awaiting_auth_) {
+    if (auto refused = take_reply(); refused && !*refused) return refused->error();
+    if (!awaiting_auth_) break;
+    if (!fd_) return io_error("lost " + options_.address + " while authenticating: " + last_error_);
+    if (auto s = exchange_bytes(); !s) return s;
+  }
+  return Ok{};
 }
 
 void ResendingConnection::submit(std::string message) {
@@ -177,6 +187,17 @@ std::optional<Result<ReplyMessage>> ResendingConnection::take_reply() {
                            .value("message", std::string("no reason given"))));
         continue;
       }
+      if (header_.value("ok", true) == false &&
+          header_.value("error", ReplyJson::object()).value("code", std::string()) ==
+              "unauthorized") {
+        // The service closes the connection and would refuse a resend: this reply is the
+        // request's, and every later one fails.
+        refused_ = options_.address + " refused the connection: " +
+                   header_["error"].value("message", std::string("no reason given"));
+        lose(refused_);
+        unanswered_.pop_front();
+        return Result<ReplyMessage>(ReplyMessage{std::move(header_), std::move(m->blobs)});
+      }
       if (asks_for_resend(header_)) {
         lose("the service did not take a request: " +
              header_["error"].value("message", std::string("no reason given")));
@@ -204,31 +225,38 @@ std::optional<Result<ReplyMessage>> ResendingConnection::take_reply() {
 Result<ReplyMessage> ResendingConnection::next_reply() {
   if (unanswered_.empty())
     return make_error(ErrorCode::internal, "next_reply with no request unanswered");
-  char chunk[1 << 16];
   for (;;) {
+    if (!refused_.empty()) return io_error(refused_);
     if (!fd_) {
       if (auto s = reconnect(); !s) return s.error();
     }
     if (auto reply = take_reply()) return std::move(*reply);
     if (!fd_) continue;
-    if (auto s = write_some(); !s) return s.error();
-    if (!fd_) continue;
+    if (auto s = exchange_bytes(); !s) return s.error();
+  }
+}
+
+Status ResendingConnection::exchange_bytes() {
+  char chunk[1 << 16];
+  for (;;) {
+    if (auto s = write_some(); !s) return s;
+    if (!fd_) return Ok{};
     const bool want_out = auth_done_ < auth_.size() || written_ < unanswered_.size();
     pollfd p{fd_.get(), static_cast<short>(POLLIN | (want_out ? POLLOUT : 0)), 0};
     if (::poll(&p, 1, -1) < 0) {
       if (errno == EINTR) continue;
       return io_error(std::string("poll: ") + std::strerror(errno));
     }
-    if (p.revents & (POLLIN | POLLHUP | POLLERR)) {
-      const ssize_t n = ::read(fd_.get(), chunk, sizeof chunk);
-      if (n > 0) {
-        reader_.feed({chunk, static_cast<std::size_t>(n)});
-      } else if (n == 0) {
-        reader_.finish();
-      } else if (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) {
-        lose(std::string("the connection broke: ") + std::strerror(errno));
-      }
+    if (!(p.revents & (POLLIN | POLLHUP | POLLERR))) continue;  // only room to write
+    const ssize_t n = ::read(fd_.get(), chunk, sizeof chunk);
+    if (n > 0) {
+      reader_.feed({chunk, static_cast<std::size_t>(n)});
+    } else if (n == 0) {
+      reader_.finish();
+    } else if (errno != EINTR && errno != EAGAIN && errno != EWOULDBLOCK) {
+      lose(std::string("the connection broke: ") + std::strerror(errno));
     }
+    return Ok{};
   }
 }
 

@@ -43,8 +43,8 @@ class ResendingConnection {
  public:
   explicit ResendingConnection(ConnectOptions options);
 
-  /// Connects now, with the same retries as a lost connection, so that a wrong address
-  /// fails at once.
+  /// Connects now, with the same retries as a lost connection, and with a token finishes
+  /// the auth exchange, so that a wrong address or token fails at once.
   Status open();
 
   /// Queues one whole message (the header line with its "\n", then its blobs); it is
@@ -56,7 +56,9 @@ class ResendingConnection {
   /// The reply to the oldest unanswered message (there must be one): writes what waits,
   /// reads, and on a lost connection connects again and resends. Fails with io_error once
   /// the tries are spent, or when the service refuses the token (no retry: it would refuse
-  /// it again); the messages stay unanswered then.
+  /// it again); the messages stay unanswered then. An `unauthorized` reply (no token given
+  /// to a service that wants one) is returned as the reply of its request, and every later
+  /// call fails.
   Result<ReplyMessage> next_reply();
 
   /// How many times a connection was lost and made again.
@@ -69,6 +71,9 @@ class ResendingConnection {
   /// or nothing (more bytes needed, or the connection was lost: fd_ is empty then).
   std::optional<Result<ReplyMessage>> take_reply();
   Status write_some();
+  /// Writes what waits and reads what arrives, once: returns when bytes came, the
+  /// connection was lost, or (with nothing to read) after writing.
+  Status exchange_bytes();
 
   ConnectOptions options_;
   UniqueFd fd_;
@@ -84,6 +89,7 @@ class ResendingConnection {
   int reconnects_ = 0;
   bool connected_once_ = false;
   std::string last_error_;
+  std::string refused_;  ///< why the service refused this client (unauthorized); empty: not
 };
 
 }  // namespace shadepipe::server
