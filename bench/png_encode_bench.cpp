@@ -1,9 +1,10 @@
-// The PNG encoder table of BENCHMARKS.md: every encode level of shadepipe's writer (the fast
-// default and libdeflate's levels) against libpng over zlib at levels 1 and 6 (what a
+// The PNG encoder table of BENCHMARKS.md: shadepipe's writer at its fast level (its own filter
+// and deflate) and at libdeflate's levels, against libpng over zlib at levels 1 and 6 (what a
 // minimal program writes, as the floor does), on real renders read from PNG files. One
 // core: the parallel mode of levels 1 to 3 is off except in the row that names it.
 //
-//   shadepipe_png_bench [--reps N] IMAGE.png...
+//   shadepipe_png_bench [--reps N] [--slow] IMAGE.png...
+// (--slow adds libdeflate's level 12, about a second per S1 encode)
 // prints, per image, a Markdown table: median ms per encode, MB/s of RGBA input, bytes, and
 // bytes against zlib level 6. Every output is decoded again and compared with the input.
 #include <png.h>
@@ -74,16 +75,19 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   int reps = 50;
+  bool slow = false;
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--reps" && i + 1 < argc)
       reps = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--slow")
+      slow = true;
     else
       files.push_back(a);
   }
   if (files.empty()) {
-    std::fprintf(stderr, "usage: shadepipe_png_bench [--reps N] IMAGE.png...\n");
+    std::fprintf(stderr, "usage: shadepipe_png_bench [--reps N] [--slow] IMAGE.png...\n");
     return 2;
   }
   for (const auto& file : files) {
@@ -96,25 +100,34 @@ int main(int argc, char** argv) {
     }
     const shadepipe::Image image = std::move(*decoded);
     shadepipe::PngEncoder encoder;
-    auto ours = [&](int level, bool parallel) {
-      return [&encoder, &image, level, parallel] {
+    auto ours = [&](int level, bool parallel,
+                    shadepipe::PngFilter filter = shadepipe::PngFilter::up) {
+      return [&encoder, &image, level, parallel, filter] {
         shadepipe::PngOptions o;
         o.compression = level;
         o.parallel = parallel;
+        o.filter = filter;
         return *encoder.encode(image, o);
       };
     };
+    using shadepipe::PngFilter;
     std::vector<Row> rows = {
-        {"shadepipe fast (the default), Up filter", ours(shadepipe::kPngFast, false)},
+        {"shadepipe fast, its own filter per row",
+         ours(shadepipe::kPngFast, false, PngFilter::adaptive)},
+        {"shadepipe fast, Up filter", ours(shadepipe::kPngFast, false)},
         {"shadepipe level 0 (stored)", ours(0, false)},
         {"shadepipe level 1 (libdeflate-1), Up filter", ours(1, false)},
-        {"shadepipe level 1, 2 threads (the old default)", ours(1, true)},
+        {"shadepipe level 1, 2 threads (the default)", ours(1, true)},
+        {"shadepipe level 1, adaptive filter", ours(1, false, PngFilter::adaptive)},
+        {"shadepipe level 2 (libdeflate-2)", ours(2, false)},
+        {"shadepipe level 3 (libdeflate-3)", ours(3, false)},
         {"shadepipe level 6 (libdeflate-6)", ours(6, false)},
-        {"shadepipe level 12 (libdeflate-12)", ours(12, false)},
+        {"shadepipe level 9 (libdeflate-9)", ours(9, false)},
         {"libpng + zlib-1, Up filter", [&] { return libpng_encode(image, 1, PNG_FILTER_UP); }},
         {"libpng + zlib-6, adaptive filters (the floor)",
          [&] { return libpng_encode(image, 6, PNG_ALL_FILTERS); }},
     };
+    if (slow) rows.insert(rows.end() - 2, {"shadepipe level 12 (libdeflate-12)", ours(12, false)});
     const double mb = static_cast<double>(image.rgba.size()) / 1e6;
     std::printf("\n%s: %d x %d, %.2f MB of RGBA\n\n", file.c_str(), image.width, image.height, mb);
     std::printf(

@@ -18,17 +18,19 @@ enum class PngFilter {
   none,      ///< fastest, largest files
   up,        ///< one subtraction per byte; close to adaptive on rendered images
   paeth,     ///< best single filter for photographic content, slower
-  adaptive,  ///< per row, the filter with the smallest sum of absolute values (libpng's way)
+  adaptive,  ///< per row: the smallest sum of absolute values (libpng's way); at kPngFast the most
+             ///< zeros
 };
 
-/// PngOptions::compression of the fast level (not the default: its files are larger than
-/// issue 17 allows a default, 1.6x zlib level 6's on S1): the filtered rows compressed by
-/// shadepipe's own deflate (image/fast_deflate.cpp), which searches matches at three
-/// distances only (the byte, the pixel and the row before) and writes one Huffman code made
-/// from the image's own counts. On the canonical S1 render about 1.5x faster than
-/// libdeflate's level 1 on one core, files about 1.3x level 1's (1.6x zlib level 6's);
-/// BENCHMARKS.md has the table. Never uses a second thread. Images of 4 GiB of scanlines or more
-/// are compressed at level 1 instead.
+/// PngOptions::compression of the fast level (issue 17): shadepipe's own filter and deflate
+/// (image/fast_deflate.cpp), written for throughput: with PngFilter::adaptive it picks each
+/// row's filter (None, Sub, Up, Average or Paeth: the most zero bytes), finds matches at two
+/// distances only (the byte and the pixel before) and writes a Huffman code per band of rows
+/// from the band's own counts. On the canonical S1 render about 4x faster than libdeflate's
+/// level 1 on one core, its file 1.16x level 1's and 1.48x that of libpng with zlib level 6
+/// and all filters; BENCHMARKS.md has the table. With PngFilter::none, up or paeth every row
+/// gets that filter (larger files). Never uses a second thread. Images of 4 GiB of scanlines
+/// or more are compressed at level 1 instead.
 inline constexpr int kPngFast = -1;
 
 struct PngOptions {

@@ -1,5 +1,5 @@
-// The deflate of the "fast" PNG level (PngOptions::compression == kPngFast): a compressor
-// written for throughput on filtered scanlines of rendered images rather than for size.
+// The fast PNG level (PngOptions::compression == kPngFast, the default since issue 17): the
+// scanlines filtered and compressed in one encoder written for throughput on rendered images.
 #pragma once
 
 #include <cstddef>
@@ -8,22 +8,38 @@
 
 namespace shadepipe::fast_deflate {
 
-/// Reusable buffers of compress(): the run list, kept by PngEncoder so
-/// that an encode per render allocates nothing once warm.
-struct Workspace {
-  std::vector<std::uint32_t> runs;  ///< (start, length, distance index) of the matches found
+/// The filter of every row, or the per-row choice.
+enum class RowFilter {
+  none,
+  up,
+  paeth,
+  choose,  ///< per row, whichever of None, Sub, Up, Average, Paeth leaves the most zero bytes
 };
 
-/// Largest number of bytes compress() writes for n input bytes.
+/// Reusable buffers of compress_image(), kept by PngEncoder so that an encode per render
+/// allocates nothing once warm.
+struct Workspace {
+  std::vector<std::uint8_t> filtered;  ///< the filtered scanlines, then sentinel bytes
+  std::vector<std::uint8_t> rows;      ///< the zero row and two converted rows
+  std::vector<std::uint32_t> runs;     ///< (start, length) of the zero runs found
+};
+
+/// Largest number of bytes compress_image() writes for a zlib input (the filtered scanlines,
+/// each led by its filter-type byte) of n bytes.
 std::size_t bound(std::size_t n);
 
-/// Compresses in[0, n) as one zlib stream (RFC 1950 header, one final dynamic-Huffman
-/// deflate block, Adler-32) into out, which holds bound(n) bytes; returns the bytes written.
-/// Matches are searched at three distances only: 1 (a run of one byte), pixel_bytes (the
-/// pixel before) and row_bytes (the row above, when within deflate's 32 KiB window), eight
-/// bytes at a time, so the input is read a few times at most; the one Huffman code comes from
-/// the input's own counts. n must be below 2^32.
+/// Filters the rows of an RGBA image (as RGB when bpp is 3, dropping alpha) and compresses
+/// them as one zlib stream (RFC 1950 header, one final dynamic-Huffman deflate block,
+/// Adler-32) into out, which holds bound(height * (width * bpp + 1)) bytes; returns the bytes
+/// written. The only matches are runs of zero bytes (distance 1): the residuals of flat areas
+/// and smooth shading, and rows the filter turns into zeros; the one Huffman code comes from
+/// the image's own counts. The scanlines must be fewer than 2^32 bytes.
+std::size_t compress_image(const std::uint8_t* rgba, std::size_t width, std::size_t height,
+                           std::size_t bpp, RowFilter filter, std::uint8_t* out, Workspace& work);
+
+/// Compresses in[0, n) as compress_image() compresses its filtered rows (for tests: any bytes,
+/// not only scanlines). n must be below 2^32.
 std::size_t compress(const std::uint8_t* in, std::size_t n, std::size_t pixel_bytes,
-                     std::size_t row_bytes, std::uint8_t* out, Workspace& work);
+                     std::uint8_t* out, Workspace& work);
 
 }  // namespace shadepipe::fast_deflate

@@ -4,8 +4,9 @@
 // filter choice per row through callbacks) costs several times what the render itself does
 // on small scenes. The format needed here is tiny: signature, IHDR, one IDAT holding the
 // filtered scanlines compressed as one zlib stream, IEND. The stream comes from libdeflate
-// at a level (1 by default) or from our own deflate at the fast level
-// (image/fast_deflate.cpp: three match distances and one Huffman code). The scanlines
+// at a level (1 by default) or from our own filter and deflate at the fast level
+// (image/fast_deflate.cpp: a per-row filter choice, matches at two distances, a Huffman
+// code per band of rows). For the libdeflate levels the scanlines
 // are filtered into one buffer (no per-row allocations), the filters work on eight bytes at a time
 // without data-dependent branches, and the output vector is allocated once at its exact size. Fresh
 // multi-megabyte buffers cost about as much in page faults as the compression itself, so PngEncoder
@@ -370,6 +371,21 @@ void put_zlib_header(std::uint8_t* p, int level) {
   p[1] = static_cast<std::uint8_t>(header);
 }
 
+/// The fast level's filter for a PngFilter: adaptive is its own per-row choice.
+fast_deflate::RowFilter fast_filter(PngFilter filter) {
+  switch (filter) {
+    case PngFilter::none:
+      return fast_deflate::RowFilter::none;
+    case PngFilter::up:
+      return fast_deflate::RowFilter::up;
+    case PngFilter::paeth:
+      return fast_deflate::RowFilter::paeth;
+    case PngFilter::adaptive:
+      break;
+  }
+  return fast_deflate::RowFilter::choose;
+}
+
 /// Smallest scanline data a parallel encode is worth its synchronisation for.
 constexpr std::size_t kParallelMinBytes = std::size_t{256} << 10;
 /// The helper's share of the rows: zlib's level 1 is about 1.5x slower per byte than
@@ -386,7 +402,7 @@ struct PngEncoder::State {
   Scratch filtered;  // filtered scanlines, each led by its filter-type byte: the zlib input
   Scratch zlib;      // the compressed stream
   Scratch tail;      // parallel: the libdeflate part, before it joins the helper's
-  fast_deflate::Workspace fast;                       // the fast level's run list
+  fast_deflate::Workspace fast;                       // the fast level's rows and matches
   std::vector<std::uint8_t> rows;                     // zero row, RGB rows, adaptive candidates
   std::vector<std::uint8_t> helper_rows;              // the same, for the helper's rows
   std::unique_ptr<z_stream, ZStreamDeleter> zstream;  // the helper's compressor
@@ -418,8 +434,7 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
     return v.data();
   };
 
-  std::uint8_t* filtered = s.filtered.get(filtered_size);
-  // The fast level's run list holds 32-bit offsets: a larger image goes to libdeflate.
+  // The fast level's match list holds 32-bit offsets: a larger image goes to libdeflate.
   const bool fast = options.compression == kPngFast && filtered_size < (std::size_t{1} << 32);
   const int level = options.compression == kPngFast ? 1 : options.compression;
   if (!fast && (!s.compressor || s.level != level)) {
@@ -433,10 +448,11 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
                         std::thread::hardware_concurrency() > 1;
   std::uint8_t* zlib = nullptr;
   std::size_t zlen = 0;
+  std::uint8_t* filtered = fast ? nullptr : s.filtered.get(filtered_size);
   if (fast) {
-    filter.run(0, rows, filtered, scratch_rows(s.rows));
     zlib = s.zlib.get(fast_deflate::bound(filtered_size));
-    zlen = fast_deflate::compress(filtered, filtered_size, bpp, stride, zlib, s.fast);
+    zlen = fast_deflate::compress_image(image.rgba.data(), pixels_per_row, rows, bpp,
+                                        fast_filter(options.filter), zlib, s.fast);
   } else if (!parallel) {
     filter.run(0, rows, filtered, scratch_rows(s.rows));
     const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);

@@ -1,8 +1,9 @@
 // The fast PNG level (kPngFast, image/fast_deflate.cpp) and every other level, checked by
 // two independent decoders: libpng (decode_png) must give back the pixels, and zlib's
 // inflate of the IDAT stream must give back exactly the filtered scanlines (computed here
-// by a plain reference filter), so a stream that libpng would read but that carries wrong
-// bytes, or a zlib stream with a bad Adler-32, fails. Images: noise, flat, gradients, runs
+// by a plain reference filter; for the fast level's own per-row choice, undone here by the
+// PNG definitions), so a stream that libpng would read but that carries wrong bytes, or a
+// zlib stream with a bad Adler-32, fails. Images: noise, flat, gradients, runs
 // around the 258-byte match limit, odd sizes (1 x 1, 1 x N, N x 1), with and without alpha,
 // and real renders of the reference renderer.
 #include <shadepipe/png.hpp>
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -70,6 +72,45 @@ Bytes reference_filtered(const Image& image, PngFilter filter, bool rgb) {
         out.push_back(static_cast<std::uint8_t>(image.rgba[i] - above));
       }
   }
+  return out;
+}
+
+/// The pixels (3 or 4 bytes each) of inflated scanlines, each row's filter undone by the PNG
+/// definitions (PNG 9.2-9.4); empty with a test failure on a filter type above 4.
+Bytes unfilter(const Bytes& filtered, int w, int h, std::size_t channels) {
+  const std::size_t row = static_cast<std::size_t>(w) * channels;
+  Bytes out(row * static_cast<std::size_t>(h));
+  if (filtered.size() != (row + 1) * static_cast<std::size_t>(h)) {
+    ADD_FAILURE() << "scanlines of " << filtered.size() << " bytes";
+    return {};
+  }
+  for (std::size_t y = 0; y < static_cast<std::size_t>(h); ++y) {
+    const std::uint8_t type = filtered[y * (row + 1)];
+    if (type > 4) {
+      ADD_FAILURE() << "row " << y << " has filter type " << int{type};
+      return {};
+    }
+    for (std::size_t i = 0; i < row; ++i) {
+      const int a = i >= channels ? out[y * row + i - channels] : 0;
+      const int b = y > 0 ? out[(y - 1) * row + i] : 0;
+      const int c = (i >= channels && y > 0) ? out[(y - 1) * row + i - channels] : 0;
+      const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+      const int predictor[5] = {0, a, b, (a + b) / 2,
+                                (pa <= pb && pa <= pc) ? a : (pb <= pc ? b : c)};
+      out[y * row + i] =
+          static_cast<std::uint8_t>(filtered[y * (row + 1) + 1 + i] + predictor[type]);
+    }
+  }
+  return out;
+}
+
+/// The image's pixels as the PNG stores them: RGB (alpha dropped) or RGBA.
+Bytes stored_pixels(const Image& image, bool rgb) {
+  if (!rgb) return image.rgba;
+  Bytes out;
+  for (std::size_t i = 0; i < image.rgba.size(); i += 4)
+    out.insert(out.end(), image.rgba.begin() + static_cast<std::ptrdiff_t>(i),
+               image.rgba.begin() + static_cast<std::ptrdiff_t>(i + 3));
   return out;
 }
 
@@ -170,6 +211,56 @@ TEST(PngLevels, EveryLevelDecodesWithLibpngAndInflatesToTheFilteredRows) {
   }
 }
 
+TEST(PngLevels, FastLevelsOwnFiltersDecodeAndUnfilterToThePixels) {
+  // The per-row choice (adaptive) and Paeth on every row: libpng reads the file back, and
+  // the inflated scanlines, unfiltered by the PNG definitions, are the pixels.
+  for (const auto& [name, image] : images())
+    for (const PngFilter filter : {PngFilter::adaptive, PngFilter::paeth})
+      for (const bool allow_rgb : {true, false}) {
+        const std::string what = name + (filter == PngFilter::paeth ? ", paeth" : ", adaptive") +
+                                 (allow_rgb ? "" : ", no RGB");
+        PngOptions options;
+        options.compression = kPngFast;
+        options.filter = filter;
+        options.allow_rgb = allow_rgb;
+        auto png = encode_png(image, options);
+        ASSERT_TRUE(png.ok()) << what << ": " << png.error().message;
+        auto decoded = decode_png(*png);
+        ASSERT_TRUE(decoded.ok()) << what << ": " << decoded.error().message;
+        EXPECT_EQ(decoded->rgba, image.rgba) << what;
+        const bool rgb = allow_rgb && image.opaque();
+        const std::size_t channels = rgb ? 3 : 4;
+        const std::size_t scanlines = (static_cast<std::size_t>(image.width) * channels + 1) *
+                                      static_cast<std::size_t>(image.height);
+        const Bytes z = idat_stream(*png);
+        const Bytes filtered = inflate_all(z.data(), z.size(), scanlines);
+        EXPECT_EQ(unfilter(filtered, image.width, image.height, channels),
+                  stored_pixels(image, rgb))
+            << what;
+        if (filter == PngFilter::paeth) {
+          for (std::size_t y = 0; y < filtered.size(); y += scanlines / image.height) {
+            EXPECT_EQ(filtered[y], 4) << what << ": every row Paeth";
+          }
+        }
+      }
+}
+
+TEST(PngLevels, FastLevelChoosesFiltersPerRow) {
+  // A render: black rows (None, continuing the zero run), the sphere's rows (a predictor).
+  const Image image = render(96, false);
+  PngOptions options;
+  options.compression = kPngFast;
+  options.filter = PngFilter::adaptive;
+  auto png = encode_png(image, options);
+  ASSERT_TRUE(png.ok());
+  const Bytes z = idat_stream(*png);
+  const Bytes filtered = inflate_all(z.data(), z.size(), (96 * 3 + 1) * 96);
+  std::set<int> types;
+  for (std::size_t y = 0; y < filtered.size(); y += 96 * 3 + 1) types.insert(filtered[y]);
+  EXPECT_GE(types.size(), 2u);
+  EXPECT_EQ(types.count(0), 1u) << "the black rows stay None";
+}
+
 TEST(PngLevels, LevelOneStaysTheDefault) {
   // The fast level misses the byte bound a default is held to (BENCHMARKS.md, issue 17).
   EXPECT_EQ(PngOptions{}.compression, 1);
@@ -189,12 +280,12 @@ TEST(PngLevels, FastLevelIsSmallerThanStoredOnRenders) {
   EXPECT_LT(b->size() * 4, a->size());  // a black background and a smooth sphere
 }
 
-/// fast_deflate::compress on its own, with pixels of 3 bytes and rows of 50: the stream
-/// inflates to exactly the input.
+/// fast_deflate::compress on its own, with pixels of 3 bytes: the stream inflates to exactly
+/// the input.
 void expect_round_trip(const Bytes& in, const std::string& what) {
   fast_deflate::Workspace work;
   Bytes out(fast_deflate::bound(in.size()));
-  const std::size_t n = fast_deflate::compress(in.data(), in.size(), 3, 50, out.data(), work);
+  const std::size_t n = fast_deflate::compress(in.data(), in.size(), 3, out.data(), work);
   ASSERT_LE(n, out.size()) << what;
   EXPECT_EQ(inflate_all(out.data(), n, in.size()), in) << what;
 }
@@ -216,9 +307,9 @@ TEST(FastDeflate, RunsOfEveryLengthAroundTheMatchLimits) {
   }
 }
 
-TEST(FastDeflate, MatchesAtEveryCandidateDistance) {
-  // A pattern repeating every 3 bytes, every 50 (a row) and every 51, mixed with runs, and
-  // matches longer than 258 at each distance.
+TEST(FastDeflate, MatchesAtBothDistancesAndPatternsNeitherFinds) {
+  // A pattern repeating every 3 bytes (the pixel distance), and every 50 and 51 (which no
+  // match reaches), mixed with runs, and repeats longer than 258.
   std::mt19937 rng(11);
   for (const std::size_t period : {std::size_t{3}, std::size_t{50}, std::size_t{51}}) {
     Bytes in;
@@ -231,6 +322,20 @@ TEST(FastDeflate, MatchesAtEveryCandidateDistance) {
         in.push_back(static_cast<std::uint8_t>(rng()));
     }
     expect_round_trip(in, "period " + std::to_string(period));
+  }
+}
+
+TEST(FastDeflate, BlocksOfTheirOwnCodeEndWhereAMatchEnds) {
+  // Noise around each 64 KiB block boundary, with a run that crosses it, ends on it or
+  // starts on it; the blocks' codes differ (noise, then a few values).
+  std::mt19937 rng(5);
+  for (const std::ptrdiff_t shift : {-700, -20, -1, 0, 1, 300}) {
+    Bytes in(150000);
+    for (auto& b : in) b = static_cast<std::uint8_t>(rng());
+    for (std::size_t i = 70000; i < in.size(); ++i) in[i] = static_cast<std::uint8_t>(rng() % 3);
+    for (const std::size_t boundary : {std::size_t{65536}, std::size_t{131072}})
+      std::fill_n(in.begin() + static_cast<std::ptrdiff_t>(boundary) + shift, 500, 0);
+    expect_round_trip(in, "run shifted by " + std::to_string(shift));
   }
 }
 
