@@ -771,6 +771,11 @@ TEST(Request, OutputRanges) {
   EXPECT_INVALID(R"({"output": []})", "/output");
   EXPECT_EQ(parse_ok(R"({"output": {"compression": 1}})").output.compression, 1);
   EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast"}})").output.compression, kPngFast);
+  // The fast level's filter is its own per-row choice unless the request names one.
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast"}})").output.filter, PngFilter::adaptive);
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast", "filter": "up"}})").output.filter,
+            PngFilter::up);
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": 1}})").output.filter, PngFilter::up);
   const Error e = parse_fail(R"({"output": {"compression": "fastest"}})");
   EXPECT_EQ(e.code, ErrorCode::invalid_request);
   EXPECT_EQ(e.path, "/output/compression");
