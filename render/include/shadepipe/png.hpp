@@ -28,9 +28,9 @@ enum class PngFilter {
 /// distances only (the byte and the pixel before) and writes a Huffman code per band of rows
 /// from the band's own counts. On the canonical S1 render about 3x (quiet) to 7x (loaded)
 /// faster than libdeflate's level 1 on one core, its file 1.16x level 1's and 1.48x that of
-/// libpng with zlib level 6 and all filters; BENCHMARKS.md has the table. With PngFilter::none, up or paeth every row
-/// gets that filter (larger files). Never uses a second thread. Images of 4 GiB of scanlines
-/// or more are compressed at level 1 instead.
+/// libpng with zlib level 6 and all filters; BENCHMARKS.md has the table. With PngFilter::none, up
+/// or paeth every row gets that filter (larger files). Never uses a second thread. Images of 4 GiB
+/// of scanlines or more are compressed at level 1 instead.
 inline constexpr int kPngFast = -1;
 
 struct PngOptions {
