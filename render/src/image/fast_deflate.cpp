@@ -46,10 +46,9 @@ constexpr int kEndOfBlock = 256;
 constexpr int kMaxLitLenBits = 12;  // four codes + 7 pending bits fit 55 of 64 bits
 constexpr int kDistanceSymbols = 30;
 constexpr int kMaxDistanceBits = 15;
-constexpr std::size_t kMaxDistance = 32768;
 constexpr int kCodeLengthSymbols = 19;
 constexpr int kMaxCodeLengthBits = 7;
-constexpr std::size_t kMinRun = 16;  // shorter runs are cheaper as zero literals (1-2 bits each)
+constexpr std::size_t kMinRun = 16;  // shorter matches cost about what their literals do
 constexpr std::size_t kMaxMatch = 258;
 /// Input bytes per block (each with its own Huffman code, from its own counts): the image
 /// in bands, each coded for its own content, at the cost of a block header (about 100

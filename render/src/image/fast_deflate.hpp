@@ -21,7 +21,7 @@ enum class RowFilter {
 struct Workspace {
   std::vector<std::uint8_t> filtered;  ///< the filtered scanlines, then sentinel bytes
   std::vector<std::uint8_t> rows;      ///< the zero row and two converted rows
-  std::vector<std::uint32_t> runs;     ///< (start, length) of the zero runs found
+  std::vector<std::uint32_t> runs;     ///< (start, length, distance index) of the matches
 };
 
 /// Largest number of bytes compress_image() writes for a zlib input (the filtered scanlines,
@@ -29,11 +29,11 @@ struct Workspace {
 std::size_t bound(std::size_t n);
 
 /// Filters the rows of an RGBA image (as RGB when bpp is 3, dropping alpha) and compresses
-/// them as one zlib stream (RFC 1950 header, one final dynamic-Huffman deflate block,
-/// Adler-32) into out, which holds bound(height * (width * bpp + 1)) bytes; returns the bytes
-/// written. The only matches are runs of zero bytes (distance 1): the residuals of flat areas
-/// and smooth shading, and rows the filter turns into zeros; the one Huffman code comes from
-/// the image's own counts. The scanlines must be fewer than 2^32 bytes.
+/// them as one zlib stream (RFC 1950 header, a dynamic-Huffman deflate block per 64 KiB of
+/// scanlines, each with its own code, Adler-32) into out, which holds
+/// bound(height * (width * bpp + 1)) bytes; returns the bytes written. The only matches are
+/// at distance 1 and bpp (runs of zeros or of one byte, a residual pixel that repeats), of
+/// at least 16 bytes. The scanlines must be fewer than 2^32 bytes.
 std::size_t compress_image(const std::uint8_t* rgba, std::size_t width, std::size_t height,
                            std::size_t bpp, RowFilter filter, std::uint8_t* out, Workspace& work);
 
