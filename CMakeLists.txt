@@ -15,6 +15,10 @@ option(SHADEPIPE_BUILD_BENCH "Build the benchmarks" ON)
 option(SHADEPIPE_WERROR "Treat warnings as errors" ON)
 option(SHADEPIPE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SHADEPIPE_WITH_OSMESA "Build the OSMesa backend when libOSMesa is found" ON)
+# OpenImageIO (EXR/TIFF output, reading EXR/TIFF/JPEG references) is built as a module that
+# workers load on first need (render/src/oiio/); OFF, or not found: those formats answer
+# unsupported_format.
+option(SHADEPIPE_WITH_OIIO "Build the OpenImageIO codec module when OpenImageIO is found" ON)
 option(SHADEPIPE_FUZZ "Build the libFuzzer targets in fuzz/ (clang, with SHADEPIPE_SANITIZE)" OFF)
 if(SHADEPIPE_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -40,6 +44,11 @@ pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 find_package(PNG REQUIRED)
 if(SHADEPIPE_WITH_OSMESA)
   pkg_check_modules(OSMESA IMPORTED_TARGET osmesa)
+endif()
+# Through pkg-config: Debian's OpenImageIOConfig.cmake names /usr/include/opencv4, which
+# exists only with libopencv-dev installed.
+if(SHADEPIPE_WITH_OIIO)
+  pkg_check_modules(OpenImageIO IMPORTED_TARGET OpenImageIO)
 endif()
 
 add_subdirectory(json)

@@ -18,6 +18,7 @@ add_custom_command(OUTPUT ${embedded}
 # image/ (PNG and compare).
 file(GLOB_RECURSE render_sources CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")
+list(FILTER render_sources EXCLUDE REGEX "/src/oiio/")
 
 # One object library: compiled once, linked into the installed library and into the tests
 # (which may also reach internal headers under src/). The glTF checks read JSON with
@@ -54,6 +55,32 @@ if(OSMESA_FOUND)
   message(STATUS "shadepipe: OSMesa backend enabled")
 else()
   message(STATUS "shadepipe: libOSMesa not found, the osmesa backend is left out")
+endif()
+
+# The OpenImageIO codec (src/oiio/): a module of its own, dlopen()ed by src/image/image_codec.cpp
+# the first time a request needs EXR, TIFF or JPEG, so that the supervisor and PNG-only
+# workers never map OpenImageIO and the ~260 libraries it pulls in. It sits in a folder
+# shadepipe/ beside libshadepipe_render.so, in the build tree and in the install libdir (a
+# private folder: a module has no soname to be a library of libdir itself), where the loader
+# looks.
+if(OpenImageIO_FOUND)
+  add_library(shadepipe_oiio MODULE src/oiio/oiio_codec.cpp)
+  target_include_directories(shadepipe_oiio PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src
+                                                    ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(shadepipe_oiio PRIVATE shadepipe_warnings shadepipe_sanitizers
+                                               PkgConfig::OpenImageIO)
+  set_target_properties(shadepipe_oiio PROPERTIES PREFIX "lib" OUTPUT_NAME shadepipe_oiio
+                        LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/shadepipe)
+  target_compile_definitions(shadepipe_render_obj PRIVATE SHADEPIPE_HAVE_OIIO=1
+    SHADEPIPE_OIIO_BUILD_DIR="${CMAKE_CURRENT_BINARY_DIR}/shadepipe"
+    SHADEPIPE_OIIO_INSTALL_DIR="${CMAKE_INSTALL_FULL_LIBDIR}/shadepipe")
+  add_dependencies(shadepipe_render_obj shadepipe_oiio)
+  install(TARGETS shadepipe_oiio LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/shadepipe
+          COMPONENT shadepipe)
+  message(STATUS "shadepipe: OpenImageIO ${OpenImageIO_VERSION} codec module enabled")
+else()
+  message(STATUS "shadepipe: OpenImageIO left out (SHADEPIPE_WITH_OIIO=${SHADEPIPE_WITH_OIIO}): "
+                 "EXR, TIFF and JPEG answer unsupported_format")
 endif()
 
 add_library(shadepipe_render SHARED)

@@ -8,7 +8,7 @@ packages=(
   clang clang-format libclang-rt-dev
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev
   libglm-dev nlohmann-json3-dev libtinygltf-dev
-  libdeflate-dev libpng-dev zlib1g-dev libseccomp-dev
+  libdeflate-dev libpng-dev zlib1g-dev libseccomp-dev libopenimageio-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-pytest python3-jsonschema python3-lxml
   lintian systemd chromium

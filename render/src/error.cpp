@@ -24,6 +24,8 @@ std::string_view to_string(ErrorCode code) {
       return "asset_denied";
     case ErrorCode::invalid_gltf:
       return "invalid_gltf";
+    case ErrorCode::unsupported_format:
+      return "unsupported_format";
     case ErrorCode::internal:
       return "internal";
   }

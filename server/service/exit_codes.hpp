@@ -22,6 +22,7 @@ inline int exit_code_for(ErrorCode code) {
     case ErrorCode::limit_exceeded:
     case ErrorCode::asset_denied:
     case ErrorCode::invalid_gltf:
+    case ErrorCode::unsupported_format:
       return kExitRequest;
     case ErrorCode::backend_unavailable:
       return kExitBackend;

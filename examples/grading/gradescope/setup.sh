@@ -19,7 +19,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libegl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev
   libglm-dev nlohmann-json3-dev libtinygltf-dev
-  libdeflate-dev libpng-dev zlib1g-dev libseccomp-dev
+  libdeflate-dev libpng-dev zlib1g-dev libseccomp-dev libopenimageio-dev
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -73,6 +73,13 @@ struct CompareResult {
 Result<CompareResult> compare_images(const Image& candidate, const Image& reference,
                                      const CompareOptions& options = {});
 
+/// Compares two float images of one size (EXR, 16-bit TIFF, a float render) in their own
+/// units, unclamped: a difference of 0.5 between 3.0 and 3.5 counts as 0.5, and the
+/// thresholds apply to it as they are. A NaN in either image is an infinite difference
+/// (the pixel fails whatever the threshold), unless both hold NaN there. Fails as above.
+Result<CompareResult> compare_images(const FloatImage& candidate, const FloatImage& reference,
+                                     const CompareOptions& options = {});
+
 /// The verdict idiff gives for these counts: fail when more than fail_percent of the pixels
 /// fail or max_error exceeds hard_fail; else warn when more than warn_percent warn or
 /// max_error exceeds hard_warn; else pass.

@@ -24,6 +24,7 @@ enum class ErrorCode {
   io_error,             ///< a file could not be read or written
   asset_denied,         ///< an asset path resolves outside the asset root
   invalid_gltf,         ///< a glTF asset is malformed or unsafe
+  unsupported_format,   ///< an image format this build or host cannot read or write
   internal,             ///< a bug: please report it
 };
 

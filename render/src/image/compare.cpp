@@ -1,6 +1,8 @@
-// Image comparison (compare.hpp). Differences are taken in 8-bit levels, exactly, and turned
-// into [0, 1] units only when the statistics are summed up, so that a one-level difference is
-// exactly 1/255 everywhere. The threshold tests use idiff's `!(f <= threshold)` form.
+// Image comparison (compare.hpp). Eight-bit differences are taken in levels, exactly, and
+// turned into [0, 1] units only when the statistics are summed up, so that a one-level
+// difference is exactly 1/255 everywhere; float images are compared in their own units with
+// the same code (a template over the two kinds). The threshold tests use idiff's
+// `!(f <= threshold)` form.
 #include <shadepipe/compare.hpp>
 
 #include <algorithm>
@@ -56,27 +58,57 @@ Verdict verdict_for(const CompareResult& r, const CompareOptions& o) {
 
 namespace {
 
-/// Largest channel difference between two pixels, in levels.
-int pixel_distance(const std::uint8_t* a, const std::uint8_t* b, int channels) {
-  int d = 0;
-  for (int c = 0; c < channels; ++c) d = std::max(d, std::abs(int(a[c]) - int(b[c])));
+/// How one kind of image is compared. Eight-bit images are compared in whole levels with
+/// integer sums, turned into [0, 1] units only at the end (so one level is exactly 1/255);
+/// float images in their own units, in double.
+struct Levels {
+  using Sample = std::uint8_t;
+  using Diff = int;
+  using Sum = std::uint64_t;
+  static constexpr double kScale = 255.0;
+  static Diff diff(Sample a, Sample b) { return std::abs(int(a) - int(b)); }
+  static const Sample* pixel(const Image& i, int x, int y) { return i.pixel(x, y); }
+  static const std::vector<Sample>& data(const Image& i) { return i.rgba; }
+};
+struct Floats {
+  using Sample = double;
+  using Diff = double;
+  using Sum = double;
+  static constexpr double kScale = 1.0;
+  /// NaN against a number is the largest difference there is; NaN against NaN none.
+  static Diff diff(Sample a, Sample b) {
+    if (a == b || (std::isnan(a) && std::isnan(b))) return 0.0;
+    const double d = std::abs(a - b);
+    return std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
+  }
+  static const Sample* pixel(const FloatImage& i, int x, int y) { return i.pixel(x, y); }
+  static const std::vector<Sample>& data(const FloatImage& i) { return i.rgba; }
+};
+
+/// Largest channel difference between two pixels.
+template <class K>
+typename K::Diff pixel_distance(const typename K::Sample* a, const typename K::Sample* b,
+                                int channels) {
+  typename K::Diff d = 0;
+  for (int c = 0; c < channels; ++c) d = std::max(d, K::diff(a[c], b[c]));
   return d;
 }
 
 /// The pixel of `other` within `radius` of (x, y) closest to `self`'s pixel there.
-const std::uint8_t* best_match(const Image& self, const Image& other, int x, int y, int radius,
-                               int channels, int& distance) {
-  const std::uint8_t* p = self.pixel(x, y);
-  const std::uint8_t* best = other.pixel(x, y);
-  distance = pixel_distance(p, best, channels);
+template <class K, class I>
+const typename K::Sample* best_match(const I& self, const I& other, int x, int y, int radius,
+                                     int channels, typename K::Diff& distance) {
+  const typename K::Sample* p = K::pixel(self, x, y);
+  const typename K::Sample* best = K::pixel(other, x, y);
+  distance = pixel_distance<K>(p, best, channels);
   for (int dy = -radius; dy <= radius && distance > 0; ++dy) {
     const int yy = y + dy;
     if (yy < 0 || yy >= other.height) continue;
     for (int dx = -radius; dx <= radius && distance > 0; ++dx) {
       const int xx = x + dx;
       if (xx < 0 || xx >= other.width) continue;
-      const std::uint8_t* q = other.pixel(xx, yy);
-      const int d = pixel_distance(p, q, channels);
+      const typename K::Sample* q = K::pixel(other, xx, yy);
+      const typename K::Diff d = pixel_distance<K>(p, q, channels);
       if (d < distance) {
         distance = d;
         best = q;
@@ -86,10 +118,11 @@ const std::uint8_t* best_match(const Image& self, const Image& other, int x, int
   return best;
 }
 
-}  // namespace
-
-Result<CompareResult> compare_images(const Image& candidate, const Image& reference,
-                                     const CompareOptions& options) {
+template <class K, class I>
+Result<CompareResult> compare(const I& candidate, const I& reference,
+                              const CompareOptions& options) {
+  using Diff = typename K::Diff;
+  using Sum = typename K::Sum;
   if (auto s = validate(options); !s) return s.error();
   if (candidate.width != reference.width || candidate.height != reference.height)
     return make_error(ErrorCode::invalid_request,
@@ -101,7 +134,7 @@ Result<CompareResult> compare_images(const Image& candidate, const Image& refere
                       "an image has a negative size: " + std::to_string(candidate.width) + "x" +
                           std::to_string(candidate.height));
   const std::size_t n = std::size_t(candidate.width) * std::size_t(candidate.height);
-  if (candidate.rgba.size() != n * 4 || reference.rgba.size() != n * 4)
+  if (K::data(candidate).size() != n * 4 || K::data(reference).size() != n * 4)
     return make_error(ErrorCode::invalid_request, "an image's pixel data does not match its size");
 
   CompareResult r;
@@ -113,33 +146,33 @@ Result<CompareResult> compare_images(const Image& candidate, const Image& refere
   const int channels = r.channels;
   const int radius = options.shift_tolerance;
 
-  std::array<std::uint64_t, 4> sum{}, max{};
-  std::uint64_t sum_sq = 0;
-  int max_levels = -1;
+  std::array<Sum, 4> sum{}, max{};
+  Sum sum_sq = 0;
+  Diff max_levels = -1;
   for (int y = 0; y < r.height; ++y) {
     for (int x = 0; x < r.width; ++x) {
-      const std::uint8_t* a = candidate.pixel(x, y);
-      const std::uint8_t* b = reference.pixel(x, y);
+      const typename K::Sample* a = K::pixel(candidate, x, y);
+      const typename K::Sample* b = K::pixel(reference, x, y);
       if (radius > 0) {
         // Both directions: a candidate edge must lie near a reference edge and vice versa,
         // so that a feature missing from either image is never forgiven.
-        int d_ab = 0, d_ba = 0;
-        const std::uint8_t* match_b =
-            best_match(candidate, reference, x, y, radius, channels, d_ab);
-        const std::uint8_t* match_a =
-            best_match(reference, candidate, x, y, radius, channels, d_ba);
+        Diff d_ab = 0, d_ba = 0;
+        const typename K::Sample* match_b =
+            best_match<K>(candidate, reference, x, y, radius, channels, d_ab);
+        const typename K::Sample* match_a =
+            best_match<K>(reference, candidate, x, y, radius, channels, d_ba);
         if (d_ba > d_ab) {
           a = match_a;
         } else {
           b = match_b;
         }
       }
-      int pixel_max = 0;
+      Diff pixel_max = 0;
       for (int c = 0; c < channels; ++c) {
-        const int d = std::abs(int(a[c]) - int(b[c]));
-        sum[c] += std::uint64_t(d);
-        sum_sq += std::uint64_t(d) * std::uint64_t(d);
-        max[c] = std::max<std::uint64_t>(max[c], std::uint64_t(d));
+        const Diff d = K::diff(a[c], b[c]);
+        sum[c] += Sum(d);
+        sum_sq += Sum(d) * Sum(d);
+        max[c] = std::max<Sum>(max[c], Sum(d));
         if (d > max_levels) {
           max_levels = d;
           r.max_x = x;
@@ -148,29 +181,42 @@ Result<CompareResult> compare_images(const Image& candidate, const Image& refere
         }
         pixel_max = std::max(pixel_max, d);
       }
-      const double f = pixel_max / 255.0;
+      const double f = pixel_max / K::kScale;
       r.error_map[std::size_t(y) * r.width + x] = static_cast<float>(f);
       if (!(f <= options.fail)) ++r.fail_pixels;
       if (!(f <= options.warn)) ++r.warn_pixels;
     }
   }
   const double values = static_cast<double>(n) * channels;
-  std::uint64_t total = 0;
+  Sum total = 0;
   for (int c = 0; c < channels; ++c) {
-    r.channel[c].max = static_cast<double>(max[c]) / 255.0;
-    r.channel[c].mean = n > 0 ? static_cast<double>(sum[c]) / 255.0 / static_cast<double>(n) : 0.0;
+    r.channel[c].max = static_cast<double>(max[c]) / K::kScale;
+    r.channel[c].mean =
+        n > 0 ? static_cast<double>(sum[c]) / K::kScale / static_cast<double>(n) : 0.0;
     total += sum[c];
   }
-  r.max_error = std::max(max_levels, 0) / 255.0;
+  r.max_error = std::max<Diff>(max_levels, 0) / K::kScale;
   if (n > 0) {
-    r.mean_error = static_cast<double>(total) / 255.0 / values;
-    r.rmse = std::sqrt(static_cast<double>(sum_sq) / values) / 255.0;
+    r.mean_error = static_cast<double>(total) / K::kScale / values;
+    r.rmse = std::sqrt(static_cast<double>(sum_sq) / values) / K::kScale;
     r.fail_percent = 100.0 * static_cast<double>(r.fail_pixels) / static_cast<double>(n);
     r.warn_percent = 100.0 * static_cast<double>(r.warn_pixels) / static_cast<double>(n);
   }
   r.psnr = r.rmse > 0.0 ? -20.0 * std::log10(r.rmse) : std::numeric_limits<double>::infinity();
   r.verdict = verdict_for(r, options);
   return r;
+}
+
+}  // namespace
+
+Result<CompareResult> compare_images(const Image& candidate, const Image& reference,
+                                     const CompareOptions& options) {
+  return compare<Levels>(candidate, reference, options);
+}
+
+Result<CompareResult> compare_images(const FloatImage& candidate, const FloatImage& reference,
+                                     const CompareOptions& options) {
+  return compare<Floats>(candidate, reference, options);
 }
 
 Image diff_heatmap(const CompareResult& result, const Image& reference, double full_scale) {
