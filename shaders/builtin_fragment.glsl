@@ -7,7 +7,8 @@
 // evaluate the model with this fragment's colours; gouraud and flat add the texel times the
 // interpolated diffuse term to the rest. Their alpha counts where the material blends (its
 // diffuse alpha below 1); an opaque material writes alpha 1. SP_EXPOSURE scales the
-// shaded colour before it is clamped.
+// shaded colour before it is clamped; SP_UNCLAMPED (EXR output, a float target) leaves the
+// clamp out.
 
 #if SP_EXACT_SPHERE
 sample in vec3 vEyePos;
@@ -127,5 +128,9 @@ void main() {
 #ifdef SP_EXPOSURE
   I = uExposure > 0.0 ? I * uExposure : vec3(0.0);
 #endif
+#ifdef SP_UNCLAMPED
+  fragColor = vec4(I, alpha);
+#else
   fragColor = vec4(clamp(I, 0.0, 1.0), alpha);
+#endif
 }

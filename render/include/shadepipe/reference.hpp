@@ -18,11 +18,15 @@ struct ReferenceOptions {
   int supersample = 0;
   /// Worker threads; 0 uses std::thread::hardware_concurrency().
   int threads = 0;
+  /// false: each sample keeps its colour as computed (times the exposure), above 1 or not,
+  /// for float output (EXR) that measures against the unclamped truth.
+  bool clamp = true;
 };
 
 /// Renders the scene into linear RGBA doubles, top row first (like Image): each sample's
-/// colour is clamped to [0, 1], then the N x N samples of a pixel are averaged. Where
-/// nothing is hit the background shows (clamped to [0, 1], alpha included).
+/// colour is clamped to [0, 1] (unless ReferenceOptions::clamp is false), then the N x N samples of
+/// a pixel are averaged. Where nothing is hit the background shows (clamped to [0, 1], alpha
+/// included).
 ///
 /// Fails with invalid_request on an invalid scene (see validate, path into the scene), on a
 /// mesh build_mesh rejects ("/objects/I/mesh..."), on a polygon mode other than fill (the

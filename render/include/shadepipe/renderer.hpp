@@ -97,11 +97,21 @@ struct RenderOptions {
   /// Also read the image back as floats before quantising (RGBA32F target), for the
   /// stability checks: lets a test see NaN or Inf that 8 bits would hide.
   bool float_output = false;
+  /// With float_output: the built-in shaders write the shaded colour (times the exposure)
+  /// as it is, before its clamp to [0, 1], so values above 1 survive (EXR output). Custom
+  /// shaders write what they write either way. The 8-bit image is still the clamped one.
+  bool unclamped = false;
+  /// Also read the depth buffer back into RenderOutput::depth: for each pixel the eye-space
+  /// distance along the view axis (positive, in scene units), +infinity where nothing was
+  /// drawn. Computed in double from the 24-bit depth buffer and the frame's projection;
+  /// under MSAA the depth of one sample of each pixel (GL's depth resolve).
+  bool depth = false;
 };
 
 struct RenderOutput {
   Image image;
-  FloatImage float_image;  ///< filled when RenderOptions::float_output
+  FloatImage float_image;    ///< filled when RenderOptions::float_output
+  std::vector<float> depth;  ///< RenderOptions::depth: width * height, top row first
   RenderStats stats;
   /// Things a caller should know that did not stop the render, once each: uniforms of a
   /// custom program that nothing set, attributes nothing feeds, samplers without a texture,

@@ -25,6 +25,7 @@ std::string FeatureKey::preamble() const {
   if (vertex_color) def("SP_VERTEX_COLOR", 1);
   if (diffuse_texture) def("SP_DIFFUSE_TEXTURE", 1);
   if (exposure) def("SP_EXPOSURE", 1);
+  if (unclamped) def("SP_UNCLAMPED", 1);
   return p;
 }
 
@@ -37,7 +38,8 @@ std::string FeatureKey::name() const {
          std::to_string(spot_lights) + (specular ? "/spec" : "/nospec") +
          (exact_sphere ? "/exact" : "") + (blended ? "/blend" : "") +
          (constants.empty() ? "" : "/inline") + (vertex_color ? "/color" : "") +
-         (diffuse_texture ? "/texture" : "") + (exposure ? "/exposure" : "");
+         (diffuse_texture ? "/texture" : "") + (exposure ? "/exposure" : "") +
+         (unclamped ? "/unclamped" : "");
 }
 
 }  // namespace shadepipe::detail

@@ -33,6 +33,9 @@ struct FeatureKey {
   bool diffuse_texture = false;
   /// The scene's exposure is not 1: the shaded colour is scaled by uExposure (SP_EXPOSURE).
   bool exposure = false;
+  /// The colour is written unclamped, into a float target (RenderOptions::unclamped;
+  /// SP_UNCLAMPED).
+  bool unclamped = false;
   /// Non-empty: the material and lights compiled in as constants (inline_lighting.hpp), the
   /// body of SP_CONSTANTS; such a program serves only draws with exactly these values.
   std::string constants;

@@ -97,6 +97,7 @@ struct Job {
   int band_rows = 1;  ///< pixel rows per band
   int bands = 1;
   glm::dvec4 background{0.0};  ///< clamped to [0, 1], as a unorm colour buffer stores it
+  bool clamp = true;           ///< ReferenceOptions::clamp
 };
 
 /// The nearest opaque fragment of one sample, shaded after all opaque objects are drawn.
@@ -474,6 +475,10 @@ class BandRenderer {
  private:
   /// The intensity scaled by the scene's exposure, before the clamp of lighting_colour.
   glm::dvec3 exposed(const glm::dvec3& intensity) const { return intensity * job_.scene->exposure; }
+  /// lighting_colour, or without its clamp (ReferenceOptions::clamp).
+  glm::dvec4 colour(const glm::dvec3& intensity, const Material& m) const {
+    return job_.clamp ? detail::lighting_colour(intensity, m) : glm::dvec4(intensity, m.diffuse.w);
+  }
   std::size_t index(int row, int col) const {
     return static_cast<std::size_t>(row) * static_cast<std::size_t>(cols_) +
            static_cast<std::size_t>(col);
@@ -546,12 +551,11 @@ class BandRenderer {
           continue;
         }
         const Material& m = *job_.objects[static_cast<std::size_t>(f.object)].eye->material;
-        colour_[i] = detail::lighting_colour(
-            exposed(f.has_intensity
-                        ? f.a
-                        : detail::lighting_intensity(f.p, f.a, m, lights, scene.global_ambient,
-                                                     scene.reflection)),
-            m);
+        colour_[i] = colour(exposed(f.has_intensity ? f.a
+                                                    : detail::lighting_intensity(
+                                                          f.p, f.a, m, lights, scene.global_ambient,
+                                                          scene.reflection)),
+                            m);
       }
     }
   }
@@ -561,12 +565,12 @@ class BandRenderer {
     if (!(h.depth < fragments_[i].depth)) return;  // depth test, no depth write
     const Scene& scene = *job_.scene;
     const Material& m = *obj.eye->material;
-    const glm::dvec4 src = detail::lighting_colour(
-        exposed(h.has_intensity
-                    ? h.a
-                    : detail::lighting_intensity(h.p, h.a, m, std::span(job_.frame->lights),
-                                                 scene.global_ambient, scene.reflection)),
-        m);
+    const glm::dvec4 src =
+        colour(exposed(h.has_intensity
+                           ? h.a
+                           : detail::lighting_intensity(h.p, h.a, m, std::span(job_.frame->lights),
+                                                        scene.global_ambient, scene.reflection)),
+               m);
     glm::dvec4& dst = colour_[i];
     const double a = src.w;
     dst = glm::dvec4(glm::dvec3(src) * a + glm::dvec3(dst) * (1.0 - a), a + dst.w * (1.0 - a));
@@ -756,6 +760,7 @@ Result<FloatImage> render_reference(const Scene& scene, const ReferenceOptions& 
       std::max(1LL, std::min<long long>(32 / job.n, (1LL << 19) / samples_per_row)));
   job.bands = (scene.height + job.band_rows - 1) / job.band_rows;
   job.background = glm::clamp(scene.background, glm::dvec4(0.0), glm::dvec4(1.0));
+  job.clamp = options.clamp;
   if (auto s = prepare_objects(scene, job); !s) return s.error();
 
   FloatImage image;

@@ -4,6 +4,7 @@
 #include "renderer/render_target.hpp"
 
 #include <cstring>
+#include <limits>
 #include <string>
 
 namespace shadepipe::detail {
@@ -120,6 +121,49 @@ void RenderTarget::read_back(bool float_output, Image& image, FloatImage& float_
       std::memcpy(&image.rgba[y * w * 4], &readback_[(h - 1 - y) * w * 4], w * 4);
   }
   gl_.BindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+void RenderTarget::read_depth(const glm::dmat4& projection, std::vector<float>& depth) {
+  const std::size_t w = static_cast<std::size_t>(width_);
+  const std::size_t h = static_cast<std::size_t>(height_);
+  gl::Framebuffer single;
+  gl::Renderbuffer single_depth;
+  if (samples_ > 1) {
+    single = gl::Framebuffer::create(gl_);
+    single_depth = gl::Renderbuffer::create(gl_);
+    gl_.BindRenderbuffer(GL_RENDERBUFFER, single_depth.get());
+    gl_.RenderbufferStorageMultisample(GL_RENDERBUFFER, 0, GL_DEPTH_COMPONENT24, width_, height_);
+    gl_.BindFramebuffer(GL_FRAMEBUFFER, single.get());
+    gl_.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER,
+                                single_depth.get());
+    gl_.BindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo_.get());
+    gl_.BindFramebuffer(GL_DRAW_FRAMEBUFFER, single.get());
+    gl_.BlitFramebuffer(0, 0, width_, height_, 0, 0, width_, height_, GL_DEPTH_BUFFER_BIT,
+                        GL_NEAREST);
+  }
+  gl_.BindFramebuffer(GL_FRAMEBUFFER, samples_ > 1 ? single.get() : draw_fbo_.get());
+  gl_.PixelStorei(GL_PACK_ALIGNMENT, 1);
+  std::vector<float> raw(w * h);
+  gl_.ReadPixels(0, 0, width_, height_, GL_DEPTH_COMPONENT, GL_FLOAT, raw.data());
+  gl_.BindFramebuffer(GL_FRAMEBUFFER, 0);
+  // clip = P * eye with eye = (x, y, z, 1): z_ndc = (P22 z + P32) / (P23 z + P33), solved for
+  // z (glm is column-major: P[column][row]).
+  const double p22 = projection[2][2], p32 = projection[3][2];
+  const double p23 = projection[2][3], p33 = projection[3][3];
+  depth.resize(w * h);
+  for (std::size_t y = 0; y < h; ++y) {
+    for (std::size_t x = 0; x < w; ++x) {
+      const double window = raw[(h - 1 - y) * w + x];
+      float& out = depth[y * w + x];
+      if (window >= 1.0) {
+        out = std::numeric_limits<float>::infinity();
+        continue;
+      }
+      const double ndc = 2.0 * window - 1.0;
+      const double z = (p32 - ndc * p33) / (ndc * p23 - p22);
+      out = static_cast<float>(-z);
+    }
+  }
 }
 
 }  // namespace shadepipe::detail

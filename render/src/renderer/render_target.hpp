@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <glm/glm.hpp>
+
 #include <shadepipe/error.hpp>
 #include <shadepipe/image.hpp>
 
@@ -42,6 +44,12 @@ class RenderTarget {
   /// Reads the image back into `image` (reusing its storage) and, with `float_output`,
   /// `float_image`, whose quantisation `image` then is. Unbinds the framebuffer.
   void read_back(bool float_output, Image& image, FloatImage& float_image);
+
+  /// Reads the depth buffer back (under MSAA through a depth blit into a single-sample
+  /// buffer made for the call) and turns each window depth into the eye-space distance
+  /// along the view axis, in double, with `projection` (perspective or orthographic);
+  /// +infinity where the buffer still holds its clear value 1. Top row first.
+  void read_depth(const glm::dmat4& projection, std::vector<float>& depth);
 
  private:
   const gl::Api& gl_;

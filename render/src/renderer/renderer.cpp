@@ -99,6 +99,8 @@ struct Renderer::Impl {
   /// The light constants of the frame in progress when its draws compile their lighting
   /// in (plan_inlining), else nullopt.
   std::optional<std::string> inlined_lights;
+  /// This render's RenderOptions::unclamped (float output only).
+  bool unclamped = false;
   detail::ProgramBinaryCache binary_cache;
   detail::BuiltinPrograms builtin_programs;
   detail::CustomPrograms custom_programs;
@@ -169,6 +171,7 @@ struct Renderer::Impl {
     key.vertex_color = has_colors(o.object->mesh);
     key.diffuse_texture = !o.material->diffuse_texture.empty();
     key.exposure = scene.exposure != 1.0;
+    key.unclamped = unclamped;
     if (const auto* sphere = std::get_if<SphereMesh>(&o.object->mesh); sphere && sphere->exact) {
       key.exact_sphere = true;
       key.shading = Shading::phong;
@@ -412,6 +415,8 @@ struct Renderer::Impl {
     out.stats = RenderStats{};
     out.warnings.clear();
     out.interfaces.clear();
+    out.depth.clear();
+    unclamped = options.float_output && options.unclamped;
     RenderStats& stats = out.stats;
     warnings.clear();
     textures_read.clear();
@@ -473,6 +478,7 @@ struct Renderer::Impl {
 
     const detail::Stopwatch t_read;
     target.read_back(options.float_output, out.image, out.float_image);
+    if (options.depth) target.read_depth(f.projection, out.depth);
     stats.readback_ms = t_read.ms();
     if (auto s = check(detail::GlStage::readback, {}); !s) return s;
     for (const auto& [name, texture] : scene.textures)
