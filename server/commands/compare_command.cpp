@@ -1,15 +1,19 @@
-// `shadepipe compare`: two PNG files, or one "op": "compare" request rendered in this
-// process, compared with idiff's tolerances (api/COMPARE.md).
+// `shadepipe compare`: two image files (PNG, EXR, TIFF, JPEG), or one "op": "compare" request
+// rendered in this process, compared with idiff's tolerances (api/COMPARE.md). PNG files are
+// read by the library's PNG decoder, the others through the OpenImageIO module, loaded only
+// when a file needs it.
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include <shadepipe/compare.hpp>
+#include <shadepipe/image_codec.hpp>
 #include <shadepipe/json/json_text.hpp>
 #include <shadepipe/png.hpp>
 
@@ -27,15 +31,19 @@ namespace shadepipe::server {
 namespace {
 
 constexpr const char* kCompareHelp =
-    R"(Usage: shadepipe compare A.png B.png [options]
+    R"(Usage: shadepipe compare A B [options]
        shadepipe compare REQUEST.json [options]
 
 Compares two images the way OpenImageIO's idiff does and prints the metrics (largest,
 mean and per-channel absolute error, RMSE, PSNR, pixels over the fail and warn
-thresholds) and a verdict. With one argument, REQUEST.json is an "op": "compare" request
+thresholds) and a verdict. A and B are PNG, EXR, TIFF or JPEG files (told by their
+contents; all but PNG need a build with OpenImageIO); alpha is read unassociated. When
+both are float (EXR, or TIFF of 16 bits or more) they are compared in float, unclamped,
+in their own units; otherwise both are taken to 8 bits (round(255 v), clamped) and
+compared in levels. With one argument, REQUEST.json is an "op": "compare" request
 (api/COMPARE.md): its candidate and reference configurations are rendered here, in this
 process, and compared with the request's "tolerance" (options below override it).
-Differences are per channel in [0, 1] (one 8-bit level is 0.00392).
+Differences are per channel in [0, 1] for 8-bit images (one level is 0.00392).
 
 Exit status: 0 pass, 6 warn, 7 fail; 1-5 as for every command (see shadepipe --help).
 
@@ -77,17 +85,40 @@ Status write_file(const std::string& path, const std::vector<std::uint8_t>& byte
   return Ok{};
 }
 
-Result<Image> read_png(const std::string& path) {
+/// An image file read for comparison: its 8-bit image, and its float values when the file
+/// holds more than 8 bits.
+struct ReadImage {
+  Image levels;
+  std::optional<FloatImage> floats;
+};
+
+Result<ReadImage> read_image(const std::string& path, std::shared_ptr<const ImageCodec>& codec) {
   auto bytes = read_file(path);
   if (!bytes) return bytes.error();
-  const auto* data = reinterpret_cast<const std::uint8_t*>(bytes->data());
-  auto image = decode_png({data, bytes->size()});
-  if (!image) {
-    Error e = image.error();
+  const std::span<const std::uint8_t> data(reinterpret_cast<const std::uint8_t*>(bytes->data()),
+                                           bytes->size());
+  const auto located = [&](Error e) {
     e.message = path + ": " + e.message;
     return e;
+  };
+  const auto format = sniff_image_format(data);
+  if (!format || *format == ImageFormat::png) {
+    auto image = decode_png(data);
+    if (!image) return located(image.error());
+    return ReadImage{std::move(image.value()), std::nullopt};
   }
-  return image;
+  if (!codec) {
+    auto loaded = ImageCodec::load(*format);
+    if (!loaded) return located(loaded.error());
+    codec = std::move(loaded.value());
+  }
+  auto decoded = codec->decode(data);
+  if (!decoded) return located(decoded.error());
+  const DecodedImage& d = decoded.value();
+  FloatImage f{d.width, d.height, std::vector<double>(d.rgba.begin(), d.rgba.end())};
+  ReadImage out{quantize(f), std::nullopt};
+  if (d.is_float || d.bits > 8) out.floats = std::move(f);
+  return out;
 }
 
 int fail(const Error& e) {
@@ -203,21 +234,23 @@ int run_compare(std::span<char*> arguments) {
     }
   }
   if (inputs.empty() || inputs.size() > 2) {
-    std::fprintf(stderr, "shadepipe compare: give two PNG files or one request; see --help\n");
+    std::fprintf(stderr, "shadepipe compare: give two image files or one request; see --help\n");
     return kExitUsage;
   }
 
   if (inputs.size() == 2) {
-    auto a = read_png(inputs[0]);
+    std::shared_ptr<const ImageCodec> codec;
+    auto a = read_image(inputs[0], codec);
     if (!a) return fail(a.error());
-    auto b = read_png(inputs[1]);
+    auto b = read_image(inputs[1], codec);
     if (!b) return fail(b.error());
     CompareOptions o;
     over.apply(o);
-    auto r = compare_images(a.value(), b.value(), o);
+    auto r = a->floats && b->floats ? compare_images(*a->floats, *b->floats, o)
+                                    : compare_images(a->levels, b->levels, o);
     if (!r) return fail(r.error());
     if (!diff_path.empty()) {
-      auto png = encode_png(diff_heatmap(r.value(), b.value(), diff_scale));
+      auto png = encode_png(diff_heatmap(r.value(), b->levels, diff_scale));
       if (!png) return fail(png.error());
       if (auto s = write_file(diff_path, png.value()); !s) return fail(s.error());
     }

@@ -44,6 +44,10 @@ Renders one request (a JSON object, api/REQUEST.md) to a PNG. With no REQUEST th
 built-in default scene is drawn (a red sphere lit by one point light); `-` reads the
 request from stdin. The PNG goes to OUT.png (default: shadepipe.png), or to stdout with
 `-o -`. A summary line (size, backend, timings) goes to stderr unless --quiet.
+The request's "output" chooses the format ("png", "exr" with "precision" and "depth",
+"tiff"; api/REQUEST.md); when it names none, an OUT ending in .exr, .tif or .tiff asks for
+that format (EXR: half, unclamped linear RGBA; TIFF: 16-bit). EXR and TIFF need a build
+with OpenImageIO.
 
 A file ending in .glb or .gltf is a glTF 2.0 model, rendered as it is, 512 x 512:
 its scene's objects, materials and textures; its KHR_lights_punctual lights or, when it
@@ -57,7 +61,7 @@ given (MODEL must then lie beneath DIR). What the model has that is not drawn
 light, write a request naming the model (api/REQUEST.md, "glTF").
 
 Options:
-  -o, --output FILE   where to write the PNG (`-` for stdout; default shadepipe.png)
+  -o, --output FILE   where to write the image (`-` for stdout; default shadepipe.png)
   -q, --quiet         print nothing on success
   --stats             also print the per-phase timings and cache counts to stderr
   -h, --help          this text
@@ -142,6 +146,16 @@ int fail(const Error& e, const std::string& source) {
   return exit_code_for(e.code);
 }
 
+/// The format an output file's name asks for: exr for .exr, tiff for .tif and .tiff, else png.
+ImageFormat format_for_file(std::string_view path) {
+  const auto ends = [&](std::string_view suffix) {
+    return path.size() >= suffix.size() && path.substr(path.size() - suffix.size()) == suffix;
+  };
+  if (ends(".exr")) return ImageFormat::exr;
+  if (ends(".tif") || ends(".tiff")) return ImageFormat::tiff;
+  return ImageFormat::png;
+}
+
 }  // namespace
 
 int run_render(std::span<char*> arguments) {
@@ -179,6 +193,7 @@ int run_render(std::span<char*> arguments) {
   const bool model = is_model(request_path);
   std::vector<std::string> prefixes;
   Result<Request> request = make_error(ErrorCode::internal, "no request was read");
+  bool format_given = false;  // the request's "output" names its format
   if (model) {
     request = model_request(request_path, common, prefixes);
     if (!request) {
@@ -198,6 +213,8 @@ int run_render(std::span<char*> arguments) {
     if (!json) return fail(json.error(), source);
     request = parse_request(json.value(), common.limits, {}, ParseContext{common.asset_root});
     if (!request) return fail(request.error(), source);
+    const auto out = json->find("output");
+    format_given = out != json->end() && out->is_object() && out->contains("format");
   }
   if (request->op != Op::render)
     return fail(make_error(ErrorCode::invalid_request,
@@ -206,6 +223,7 @@ int run_render(std::span<char*> arguments) {
                            "/op"),
                 source);
 
+  if (!format_given) request->output.format = format_for_file(output);
   if (common.reference) request->backend = "reference";
   const bool needs_gl = request->backend != "reference";
   apply_shader_cache_environment(common);
@@ -229,7 +247,7 @@ int run_render(std::span<char*> arguments) {
     for (const std::string& w : result->warnings)
       std::fprintf(stderr, "warning: %s\n", without_prefix(w, prefixes).c_str());
     std::fprintf(stderr, "shadepipe: wrote %s (%dx%d, %zu bytes) with backend %s (%s) in %.0f ms\n",
-                 output == "-" ? "the PNG to stdout" : output.c_str(), result->width,
+                 output == "-" ? "the image to stdout" : output.c_str(), result->width,
                  result->height, result->png.size(), result->backend.c_str(),
                  needs_gl ? service.value()->context()->gl_renderer().c_str() : "float64 CPU",
                  total);

@@ -58,7 +58,9 @@ ReplyBody compare_reply_body(const CompareOutcome& o, const CompareOptions& tole
   body.fields["tolerance"] = tolerance_json(tolerance);
   if (!o.heatmap.empty()) body.images.push_back({"heatmap", {o.heatmap.begin(), o.heatmap.end()}});
   if (!o.reference.png.empty())
-    body.images.push_back({"reference", {o.reference.png.begin(), o.reference.png.end()}});
+    body.images.push_back({"reference",
+                           {o.reference.png.begin(), o.reference.png.end()},
+                           std::string(mime_type(o.reference.format))});
   return body;
 }
 

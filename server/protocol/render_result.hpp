@@ -5,16 +5,19 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <shadepipe/compare.hpp>
+#include <shadepipe/image_codec.hpp>
 #include <shadepipe/renderer.hpp>
 
 namespace shadepipe::server {
 
 struct RenderResult {
-  std::vector<std::uint8_t> png;
+  std::vector<std::uint8_t> png;  ///< the encoded image: PNG, or `format` when another
+  ImageFormat format = ImageFormat::png;
   int width = 0, height = 0;
   RenderStats stats;
   double encode_ms = 0;
@@ -27,8 +30,10 @@ struct RenderResult {
 
 /// The outcome of "op": "compare".
 struct CompareOutcome {
-  RenderResult candidate;             ///< with the candidate's PNG
-  RenderResult reference;             ///< with a PNG only when the request asked for it
+  RenderResult candidate;  ///< with the candidate's PNG
+  RenderResult reference;  ///< with a PNG only when the request asked for it
+  /// "reference": {"image": ...}: the format of the stored reference image (no render).
+  std::optional<ImageFormat> reference_file;
   CompareResult metrics;              ///< error_map included
   std::vector<std::uint8_t> heatmap;  ///< PNG, when the request asked for it
 };

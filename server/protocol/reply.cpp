@@ -119,7 +119,9 @@ ReplyBody render_reply_body(const RenderResult& r) {
   if (!r.profile.empty()) body.fields["profile"] = r.profile;
   if (!r.warnings.empty()) body.fields["warnings"] = r.warnings;
   add_interface(body.fields, r.interfaces);
-  body.images.push_back({"image", std::string(r.png.begin(), r.png.end())});
+  if (r.format != ImageFormat::png) body.fields["format"] = std::string(to_string(r.format));
+  body.images.push_back(
+      {"image", std::string(r.png.begin(), r.png.end()), std::string(mime_type(r.format))});
   return body;
 }
 
@@ -194,11 +196,11 @@ ReplyMessage success_message(const ojson& id, const ojson& result, std::vector<R
   if (encoding == OutputOptions::Encoding::base64) {
     header["blobs"] = ojson::array();
     for (const ReplyImage& image : images)
-      header[image.name] = {{"type", "image/png"}, {"base64", base64_encode(image.png)}};
+      header[image.name] = {{"type", image.type}, {"base64", base64_encode(image.png)}};
   } else {
     ojson blobs = ojson::array();
     for (ReplyImage& image : images) {
-      blobs.push_back({{"name", image.name}, {"type", "image/png"}, {"bytes", image.png.size()}});
+      blobs.push_back({{"name", image.name}, {"type", image.type}, {"bytes", image.png.size()}});
       r.blobs.push_back(std::move(image.png));
     }
     header["blobs"] = std::move(blobs);

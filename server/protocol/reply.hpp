@@ -105,7 +105,8 @@ ReplyJson worker_stats_json(std::initializer_list<const RenderResult*> results, 
 /// The images a reply carries, by name ("image", "heatmap", "reference"), in order.
 struct ReplyImage {
   std::string name;
-  std::string png;
+  std::string png;  ///< the encoded bytes, of `type`
+  std::string type = "image/png";
 };
 
 /// What a worker makes of a render or a compare, before the service adds "id", "ok",
@@ -121,7 +122,7 @@ void add_interface(ReplyJson& fields, const std::vector<std::string>& interfaces
 
 /// A render's body: {"width", "height", "backend", "profile" (when any), "warnings" (when
 /// any), "interface" (custom shaders only: a name, or a list when the objects' programs
-/// differ)} and the image.
+/// differ), "format" (when not "png")} and the image.
 ReplyBody render_reply_body(const RenderResult& result);
 
 /// A render's or a compare's success reply. `result` is the worker's result header: its

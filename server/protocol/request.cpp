@@ -241,7 +241,11 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
     }
   }
   read_custom_shaders(j, limits.max_shader_bytes, r.object_sources, s);
-  if (auto spec = read_compare_fields(j, r.op == Op::compare)) {
+  if (auto spec = read_compare_fields(j, r.op == Op::compare, limits, blobs, context)) {
+    if (spec->reference_file) {  // a stored image: no configuration to render
+      r.compare = std::move(spec);
+      return r;
+    }
     auto reference = parse_request(reference_request(j), limits, blobs, context);
     if (!reference) {
       Error e = reference.error();

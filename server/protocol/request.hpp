@@ -13,6 +13,7 @@
 
 #include <shadepipe/error.hpp>
 #include <shadepipe/gltf.hpp>
+#include <shadepipe/image_codec.hpp>
 #include <shadepipe/png.hpp>
 #include <shadepipe/scene.hpp>
 
@@ -22,8 +23,11 @@ namespace shadepipe::server {
 
 /// How the reply carries the rendered image.
 struct OutputOptions {
-  std::string format = "png";  ///< the only format so far
-  int compression = 1;         ///< a libdeflate level 0..12, or "fast" (kPngFast)
+  /// "format": png (today's encoder), exr or tiff (OpenImageIO, from a float colour buffer).
+  ImageFormat format = ImageFormat::png;
+  bool exr_float = false;  ///< "precision": "float" (exr; default "half")
+  bool depth = false;      ///< "depth": true (exr): a Z channel of eye-space distances
+  int compression = 1;     ///< a libdeflate level 0..12, or "fast" (kPngFast)
   PngFilter filter = PngFilter::up;
   enum class Encoding {
     binary,  ///< a blob after the reply header

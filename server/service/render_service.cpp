@@ -117,25 +117,39 @@ Status RenderService::prepare(GlProfile profile) {
 }
 
 Result<const Image*> RenderService::draw(const Scene& scene, const std::string& backend,
-                                         RenderResult& result, int slot) {
+                                         const OutputOptions& output, RenderResult& result,
+                                         int slot) {
   RenderOutput& out = outputs_[slot];
+  const bool float_output = output.format != ImageFormat::png;
   if (backend == "reference") {
     if (has_custom_shaders(scene))
       return make_error(ErrorCode::invalid_request,
                         "the float64 reference renderer draws the built-in model only; custom "
                         "\"shaders\" need the GL backend",
                         "/backend");
+    if (output.depth)
+      return make_error(ErrorCode::invalid_request,
+                        "the float64 reference renderer writes colour only; a depth channel "
+                        "needs the GL backend",
+                        "/output/depth");
     const auto t0 = Clock::now();
-    auto ref = render_reference(scene);
+    ReferenceOptions options;
+    options.clamp = output.format != ImageFormat::exr;  // EXR holds the unclamped truth
+    auto ref = render_reference(scene, options);
     if (!ref) return ref.error();
     result.stats.draw_ms = ms_since(t0);
     result.backend = "reference";
     out.image = quantize(ref.value());
+    if (float_output) out.float_image = std::move(ref.value());
     return &out.image;
   }
   auto renderer = renderer_for(scene, result.profile);
   if (!renderer) return renderer.error();
-  if (auto s = renderer.value()->render(scene, out); !s) return s.error();
+  RenderOptions options;
+  options.float_output = float_output;
+  options.unclamped = output.format == ImageFormat::exr;
+  options.depth = output.depth;
+  if (auto s = renderer.value()->render(scene, out, options); !s) return s.error();
   result.stats = out.stats;
   result.warnings = std::move(out.warnings);
   result.interfaces = std::move(out.interfaces);
@@ -155,12 +169,92 @@ Status RenderService::encode(const Image& image, const OutputOptions& output,
   return Ok{};
 }
 
+Result<const ImageCodec*> RenderService::codec(ImageFormat format, const std::string& path) {
+  if (!codec_) {
+    auto loaded = ImageCodec::load(format);
+    if (!loaded) {
+      Error e = loaded.error();
+      e.path = path;
+      return e;
+    }
+    codec_ = std::move(loaded.value());
+  }
+  return codec_.get();
+}
+
+Status RenderService::encode_float(int slot, const OutputOptions& output, RenderResult& result) {
+  auto c = codec(output.format, "/output/format");
+  if (!c) return c.error();
+  const auto t0 = Clock::now();
+  const RenderOutput& out = outputs_[slot];
+  auto bytes = c.value()->encode(out.float_image, output.format, output.exr_float,
+                                 output.depth ? &out.depth : nullptr);
+  if (!bytes) return bytes.error();
+  result.encode_ms = ms_since(t0);
+  result.png = std::move(bytes.value());
+  result.format = output.format;
+  return Ok{};
+}
+
+Result<CompareResult> RenderService::compare_with_file(const CompareSpec& spec,
+                                                       const OutputOptions& output,
+                                                       CompareOutcome& out, Image& reference) {
+  const std::vector<std::uint8_t>& bytes = *spec.reference_file;
+  const std::string& at = spec.reference_file_path;
+  const ImageFormat format = sniff_image_format(bytes).value_or(ImageFormat::png);
+  out.reference_file = format;
+  out.reference.backend = std::string(to_string(format));
+  const RenderOutput& candidate = outputs_[0];
+  const auto located = [&](Error e) {
+    e.message = "the reference image (" + at + "): " + e.message;
+    e.path = at;
+    return e;
+  };
+  if (format == ImageFormat::png) {
+    auto decoded = decode_png(bytes);
+    if (!decoded) return located(decoded.error());
+    reference = std::move(decoded.value());
+    auto r = compare_images(candidate.image, reference, spec.tolerance);
+    if (!r) return located(r.error());
+    return r;
+  }
+  auto c = codec(format, at);
+  if (!c) return c.error();
+  // A reference of another size cannot be compared, so the candidate's size is its limit:
+  // a header declaring more is refused before any pixel is decoded.
+  DecodeLimits limits;
+  limits.max_pixels = std::uint64_t(candidate.image.width) * std::uint64_t(candidate.image.height);
+  auto decoded = c.value()->decode(bytes, limits);
+  if (!decoded) {
+    Error e = decoded.error();
+    if (e.code == ErrorCode::limit_exceeded)
+      e = make_error(ErrorCode::invalid_request, e.message + " (the candidate is " +
+                                                     std::to_string(candidate.image.width) + "x" +
+                                                     std::to_string(candidate.image.height) +
+                                                     "): the images differ in size");
+    return located(e);
+  }
+  const DecodedImage& d = decoded.value();
+  FloatImage floats{d.width, d.height, std::vector<double>(d.rgba.begin(), d.rgba.end())};
+  reference = quantize(floats);
+  const bool reference_float = d.is_float || d.bits > 8;
+  auto r = reference_float && output.format != ImageFormat::png
+               ? compare_images(candidate.float_image, floats, spec.tolerance)
+               : compare_images(candidate.image, reference, spec.tolerance);
+  if (!r) return located(r.error());
+  return r;
+}
+
 Result<RenderResult> RenderService::render(const Request& request) {
   RenderResult result;
-  auto image = draw(request.scene, request.backend, result, 0);
+  auto image = draw(request.scene, request.backend, request.output, result, 0);
   if (!image) return image.error();
   result.warnings.insert(result.warnings.begin(), request.warnings.begin(), request.warnings.end());
-  if (auto s = encode(*image.value(), request.output, result); !s) return s.error();
+  if (auto s = request.output.format == ImageFormat::png
+                   ? encode(*image.value(), request.output, result)
+                   : encode_float(0, request.output, result);
+      !s)
+    return s.error();
   result.width = image.value()->width;
   result.height = image.value()->height;
   return result;
@@ -171,15 +265,26 @@ Result<CompareOutcome> RenderService::compare(const Request& request) {
     return make_error(ErrorCode::internal, "compare() needs a compare request", "/op");
   const CompareSpec& spec = *request.compare;
   CompareOutcome out;
-  auto candidate_image = draw(request.scene, request.backend, out.candidate, 0);
+  auto candidate_image = draw(request.scene, request.backend, request.output, out.candidate, 0);
   if (!candidate_image) return candidate_image.error();
   out.candidate.warnings.insert(out.candidate.warnings.begin(), request.warnings.begin(),
                                 request.warnings.end());
-  auto reference_image = draw(spec.reference, spec.reference_backend, out.reference, 1);
-  if (!reference_image) return as_reference_error(reference_image.error());
   const Image& candidate = *candidate_image.value();
-  const Image& reference = *reference_image.value();
-  auto metrics = compare_images(candidate, reference, spec.tolerance);
+  Image stored;  // the decoded reference file, in 8 bits
+  Result<CompareResult> metrics = Error{};
+  if (spec.reference_file) {
+    metrics = compare_with_file(spec, request.output, out, stored);
+  } else {
+    auto reference_image =
+        draw(spec.reference, spec.reference_backend, request.output, out.reference, 1);
+    if (!reference_image) return as_reference_error(reference_image.error());
+    metrics =
+        request.output.format == ImageFormat::png
+            ? compare_images(candidate, *reference_image.value(), spec.tolerance)
+            : compare_images(outputs_[0].float_image, outputs_[1].float_image, spec.tolerance);
+  }
+  const Image& reference = spec.reference_file ? stored : outputs_[1].image;
+  if (!metrics && spec.reference_file) return metrics.error();
   if (!metrics) {
     Error e = metrics.error();
     e.message = "the candidate and the reference cannot be compared: " + e.message;
@@ -187,11 +292,22 @@ Result<CompareOutcome> RenderService::compare(const Request& request) {
     return e;
   }
   out.metrics = std::move(metrics.value());
-  if (auto s = encode(candidate, request.output, out.candidate); !s) return s.error();
+  const bool png = request.output.format == ImageFormat::png;
+  if (auto s = png ? encode(candidate, request.output, out.candidate)
+                   : encode_float(0, request.output, out.candidate);
+      !s)
+    return s.error();
   out.candidate.width = out.reference.width = candidate.width;
   out.candidate.height = out.reference.height = candidate.height;
-  if (spec.reference_image)
-    if (auto s = encode(reference, request.output, out.reference); !s) return s.error();
+  if (spec.reference_image && spec.reference_file) {
+    out.reference.png = *spec.reference_file;  // the stored file, as it came
+    out.reference.format = *out.reference_file;
+  } else if (spec.reference_image) {
+    if (auto s = png ? encode(reference, request.output, out.reference)
+                     : encode_float(1, request.output, out.reference);
+        !s)
+      return s.error();
+  }
   if (spec.heatmap) {
     const Image heat = diff_heatmap(out.metrics, reference, spec.heatmap_scale);
     RenderResult scratch;

@@ -16,6 +16,7 @@
 
 #include <shadepipe/compare.hpp>
 #include <shadepipe/context.hpp>
+#include <shadepipe/image_codec.hpp>
 #include <shadepipe/png.hpp>
 #include <shadepipe/renderer.hpp>
 
@@ -59,11 +60,23 @@ class RenderService {
   /// Draws a scene with `backend` ("" or "reference") into outputs_[slot] and returns its
   /// image (valid until the next draw into that slot); fills the result's stats, backend,
   /// profile and warnings, not its PNG.
-  Result<const Image*> draw(const Scene& scene, const std::string& backend, RenderResult& result,
-                            int slot);
+  /// `output` chooses the target: float colour for exr and tiff (unclamped for exr), and
+  /// the depth read back when it asks for it.
+  Result<const Image*> draw(const Scene& scene, const std::string& backend,
+                            const OutputOptions& output, RenderResult& result, int slot);
   /// The renderer for a scene's profile, made current; creates the compatibility one lazily.
   Result<Renderer*> renderer_for(const Scene& scene, std::string& profile);
   Status encode(const Image& image, const OutputOptions& output, RenderResult& result);
+  /// Encodes outputs_[slot]'s float image (and depth) as output.format asks (exr, tiff),
+  /// through the OpenImageIO module, loaded on first need.
+  Status encode_float(int slot, const OutputOptions& output, RenderResult& result);
+  /// The OpenImageIO module, loaded for the first request that needs it; unsupported_format
+  /// at `path` when it cannot be.
+  Result<const ImageCodec*> codec(ImageFormat format, const std::string& path);
+  /// "reference": {"image": ...}: decodes the stored reference and compares the candidate
+  /// (outputs_[0]) with it, in float when both are float, else in 8-bit levels.
+  Result<CompareResult> compare_with_file(const CompareSpec& spec, const OutputOptions& output,
+                                          CompareOutcome& out, Image& reference);
 
   ContextOptions options_;
   RendererOptions renderer_options_;
@@ -71,8 +84,9 @@ class RenderService {
   std::unique_ptr<Renderer> renderer_;
   std::unique_ptr<Context> compat_context_;  ///< created on first need
   std::unique_ptr<Renderer> compat_renderer_;
-  Context* current_ = nullptr;  ///< the context made current last
-  PngEncoder encoder_;          ///< keeps its buffers warm between requests
+  Context* current_ = nullptr;               ///< the context made current last
+  PngEncoder encoder_;                       ///< keeps its buffers warm between requests
+  std::shared_ptr<const ImageCodec> codec_;  ///< null until a request needs OpenImageIO
   bool parallel_encode_ = true;
   /// The images of the last render (slot 0) and of a compare's reference (slot 1), kept so
   /// that the next request of the same size renders into memory already faulted in.

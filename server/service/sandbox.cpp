@@ -17,6 +17,8 @@
 #include <cstring>
 #include <memory>
 
+#include <shadepipe/image_codec.hpp>
+
 #include "service/listener.hpp"  // UniqueFd
 
 namespace shadepipe::server {
@@ -249,6 +251,9 @@ SandboxPaths worker_sandbox_paths(const std::string& asset_root,
   // it learns about the machine, and the device nodes it opens.
   paths.read = {"/usr", "/lib", "/lib64", "/lib32", "/etc", "/proc", "/sys", "/dev"};
   if (!asset_root.empty()) paths.read.push_back(asset_root);
+  // The OpenImageIO module, dlopen()ed after the sandbox by the first request for EXR, TIFF
+  // or JPEG: installed it is under /usr already, in a build tree it is not.
+  if (std::string codec = image_codec_directory(); !codec.empty()) paths.read.push_back(codec);
   // A GPU's render nodes are opened read-write (for a context made after the sandbox:
   // the compatibility profile's, on first use).
   paths.read_write = {"/dev/dri"};

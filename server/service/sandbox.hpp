@@ -62,6 +62,7 @@ Result<SandboxState> confine_file_system(const SandboxPaths& paths);
 Status install_syscall_filter(SandboxState& state);
 
 /// The paths a render worker needs: the system's folders to read, `asset_root` (when set)
+/// to read, the OpenImageIO module's folder (image_codec_directory(), loaded on first need)
 /// to read, and the shader caches (`cache_dirs`, those that are set) to read and write.
 SandboxPaths worker_sandbox_paths(const std::string& asset_root,
                                   const std::vector<std::string>& cache_dirs);

@@ -52,13 +52,15 @@ bool send(int fd, const ojson& header, const std::vector<ReplyImage>& images = {
 
 /// A result message: the reply body's fields, the stats, and the images (sent as blobs).
 std::pair<ojson, std::vector<ReplyImage>> result_message(ReplyBody body, ojson stats) {
-  ojson names = ojson::array(), lengths = ojson::array();
+  ojson names = ojson::array(), lengths = ojson::array(), types = ojson::array();
   for (const ReplyImage& image : body.images) {
     names.push_back(image.name);
     lengths.push_back(image.png.size());
+    types.push_back(image.type);
   }
   ojson out = {{"kind", "result"},          {"ok", true},      {"fields", std::move(body.fields)},
                {"stats", std::move(stats)}, {"images", names}, {"blobs", lengths}};
+  out["types"] = std::move(types);
   return {std::move(out), std::move(body.images)};
 }
 

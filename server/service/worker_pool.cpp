@@ -289,10 +289,13 @@ void WorkerPool::on_worker_message(Worker& w, ReplyJson header, std::vector<std:
   if (header.value("ok", false)) {
     std::vector<ReplyImage> images;
     const ReplyJson names = header.value("images", ReplyJson::array());
+    const ReplyJson types = header.value("types", ReplyJson::array());
     for (std::size_t i = 0; i < blobs.size(); ++i) {
       std::string name = i < names.size() && names[i].is_string() ? names[i].get<std::string>()
                                                                   : "blob" + std::to_string(i);
-      images.push_back({std::move(name), std::move(blobs[i])});
+      std::string type =
+          i < types.size() && types[i].is_string() ? types[i].get<std::string>() : "image/png";
+      images.push_back({std::move(name), std::move(blobs[i]), std::move(type)});
     }
     reply = success_reply(job.id, header, std::move(images), job.encoding, timings);
   } else {

@@ -59,8 +59,29 @@ class Reply:
         return out
 
     @property
+    def image_types(self) -> dict:
+        """The type of each image by name: "image/png", or for the request's "output"
+        format "image/x-exr" or "image/tiff" (a compare's stored reference keeps its own,
+        "image/jpeg" included)."""
+        out = {}
+        for descriptor in self.header.get("blobs", []):
+            if isinstance(descriptor, dict):
+                out[descriptor.get("name", "image")] = descriptor.get("type", "image/png")
+        for name in ("image", "heatmap", "reference"):
+            value = self.header.get(name)
+            if isinstance(value, dict) and "base64" in value:
+                out[name] = value.get("type", "image/png")
+        return out
+
+    @property
+    def format(self) -> str:
+        """The image's format: "png", or "exr" / "tiff" when the request asked for it."""
+        return self.header.get("format", "png")
+
+    @property
     def image(self) -> bytes:
-        """The PNG of a render reply (the candidate's, for compare)."""
+        """The image of a render reply (the candidate's, for compare): PNG bytes, or EXR or
+        TIFF bytes when the request's "output" asked for that format (see format)."""
         image = self.images.get("image")
         if image is None:
             raise ProtocolError("protocol_error", "the reply carries no image")
@@ -250,7 +271,8 @@ class Client:
         return reply
 
     def render(self, scene: dict, blobs: Sequence[bytes] = ()) -> bytes:
-        """Renders one request (api/REQUEST.md) and returns the PNG bytes.
+        """Renders one request (api/REQUEST.md) and returns the image's bytes: PNG, or the
+        EXR or TIFF its "output" asks for.
 
         Raises the ShadepipeError subclass of the error code when the service refuses or
         fails (InvalidRequest, LimitExceeded, Timeout, WorkerCrashed, Overloaded, ...).

@@ -55,7 +55,7 @@ class ShadepipeError(Exception):
 class InvalidRequest(ShadepipeError):
     """The request could not be read or is not valid: invalid_request, invalid_json,
     invalid_utf8, header_too_large, truncated, asset_denied, invalid_gltf, image_decode,
-    io_error. Fix the request; sending it again as it is fails the same way."""
+    unsupported_format, io_error. Fix the request; sending it again as it is fails the same way."""
 
 
 class LimitExceeded(ShadepipeError):
@@ -125,6 +125,7 @@ _BY_CODE = {
     "asset_denied": InvalidRequest,
     "invalid_gltf": InvalidRequest,
     "image_decode": InvalidRequest,
+    "unsupported_format": InvalidRequest,
     "io_error": InvalidRequest,
     "limit_exceeded": LimitExceeded,
     "timeout": Timeout,

@@ -21,6 +21,7 @@ namespace {
 
 constexpr const char* kModuleFile = "libshadepipe_oiio.so";
 
+#ifdef SHADEPIPE_HAVE_OIIO
 std::string folder_of_this_binary() {
   Dl_info info{};
   if (::dladdr(reinterpret_cast<void*>(&image_codec_built), &info) == 0 ||
@@ -30,6 +31,7 @@ std::string folder_of_this_binary() {
   const auto slash = path.rfind('/');
   return (slash == std::string::npos ? std::string(".") : path.substr(0, slash)) + "/shadepipe";
 }
+#endif
 
 Error unsupported(ImageFormat format, const std::string& why) {
   return make_error(ErrorCode::unsupported_format,

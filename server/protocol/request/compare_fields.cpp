@@ -7,7 +7,11 @@
 #include <cmath>
 #include <string_view>
 
+#include <shadepipe/asset_file.hpp>
+#include <shadepipe/image_codec.hpp>
 #include <shadepipe/json/reader.hpp>
+
+#include "protocol/request.hpp"
 
 namespace shadepipe::server {
 
@@ -24,6 +28,71 @@ using namespace std::string_view_literals;
 constexpr std::array kToleranceFields{"fail"sv,         "fail_percent"sv, "hard_fail"sv, "warn"sv,
                                       "warn_percent"sv, "hard_warn"sv,    "shift"sv,     "alpha"sv};
 constexpr std::array kHeatmapFields{"scale"sv};
+constexpr std::array kReferenceImageFields{"image"sv};
+constexpr std::array kImageSourceFields{"blob"sv, "file"sv};
+
+/// "reference": {"image": {"blob": N} | {"file": PATH}}: the file's bytes, checked up to their
+/// signature (the worker decodes them) and against --max-asset-bytes.
+void read_reference_file(const Field& reference, const RequestLimits& limits,
+                         std::span<const std::span<const std::uint8_t>> blobs,
+                         const ParseContext& context, CompareSpec& spec) {
+  const Fields outer(reference, kReferenceImageFields);
+  const Field image = outer["image"];
+  const Fields in(image, kImageSourceFields);
+  const Field blob = in["blob"];
+  const Field file = in["file"];
+  if ((blob && file) || (!blob && !file))
+    invalid(image.path +
+                " needs one of \"blob\" (a blob's index) or \"file\" (a path beneath "
+                "the server's asset root)",
+            image.path);
+  const std::string note = " (the server's --max-asset-bytes)";
+  std::vector<std::uint8_t> bytes;
+  if (blob) {
+    spec.reference_file_path = blob.path;
+    const double index = json_reader::number(blob);
+    if (std::floor(index) != index || index < 0 || index >= static_cast<double>(blobs.size()))
+      invalid(blob.path + " is " + blob.dump() + ", but the message carries " +
+                  std::to_string(blobs.size()) + " blob(s)",
+              blob.path);
+    const auto b = blobs[static_cast<std::size_t>(index)];
+    if (b.size() > limits.max_asset_bytes)
+      json_reader::fail(ErrorCode::limit_exceeded,
+                        "the reference image of " + blob.path + " is " + std::to_string(b.size()) +
+                            " bytes, over the limit of " + std::to_string(limits.max_asset_bytes) +
+                            note,
+                        blob.path);
+    bytes.assign(b.begin(), b.end());
+  } else {
+    spec.reference_file_path = file.path;
+    if (!file->is_string()) json_reader::wrong_type(file, "a path (a string)");
+    const std::string relative = file->get<std::string>();
+    if (context.asset_root.empty())
+      json_reader::fail(ErrorCode::asset_denied,
+                        file.path +
+                            ": file references are refused: the server has no asset "
+                            "root (--asset-root DIR); attach the image as a blob",
+                        file.path);
+    auto read = read_asset_file(context.asset_root, relative, limits.max_asset_bytes);
+    if (!read)
+      json_reader::fail(read.error().code,
+                        "the reference image " + file.path + ": " + read.error().message,
+                        file.path);
+    bytes = std::move(read.value());
+  }
+  const auto format = sniff_image_format(bytes);
+  if (!format)
+    json_reader::fail(
+        ErrorCode::image_decode,
+        spec.reference_file_path + ": the reference image is not a PNG, EXR, TIFF or JPEG file",
+        spec.reference_file_path);
+  if (*format != ImageFormat::png && !image_codec_built())
+    json_reader::fail(ErrorCode::unsupported_format,
+                      spec.reference_file_path + ": a " + std::string(to_string(*format)) +
+                          " reference image needs OpenImageIO, which this build leaves out",
+                      spec.reference_file_path);
+  spec.reference_file = std::move(bytes);
+}
 
 CompareOptions parse_tolerance(const Field& f) {
   const Fields in(f, kToleranceFields);
@@ -72,7 +141,10 @@ json reference_request(const json& j) {
 
 namespace request_detail {
 
-std::optional<CompareSpec> read_compare_fields(const json& j, bool compare) {
+std::optional<CompareSpec> read_compare_fields(const json& j, bool compare,
+                                               const RequestLimits& limits,
+                                               std::span<const std::span<const std::uint8_t>> blobs,
+                                               const ParseContext& context) {
   if (!compare) {
     for (const char* key : kCompareFields)
       if (j.contains(key))
@@ -98,8 +170,11 @@ std::optional<CompareSpec> read_compare_fields(const json& j, bool compare) {
   }
   if (const auto it = j.find("reference_image"); it != j.end())
     spec.reference_image = json_reader::boolean(plain_field(*it, "/reference_image"));
-  if (const auto it = j.find("reference"); it != j.end())
-    json_reader::expect_object(plain_field(*it, "/reference"));
+  if (const auto it = j.find("reference"); it != j.end()) {
+    const Field reference = plain_field(*it, "/reference");
+    json_reader::expect_object(reference);
+    if (it->contains("image")) read_reference_file(reference, limits, blobs, context, spec);
+  }
   return spec;
 }
 

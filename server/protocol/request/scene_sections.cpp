@@ -53,7 +53,8 @@ constexpr std::array kInlineFields{"positions"sv, "normals"sv, "indices"sv,
                                    "topology"sv,  "colors"sv,  "texcoords"sv};
 constexpr std::array kTransformFields{"translate"sv, "rotate"sv, "scale"sv, "matrix"sv};
 constexpr std::array kRotateFields{"axis"sv, "deg"sv};
-constexpr std::array kOutputFields{"format"sv, "compression"sv, "filter"sv, "encoding"sv};
+constexpr std::array kOutputFields{"format"sv,   "compression"sv, "filter"sv,
+                                   "encoding"sv, "precision"sv,   "depth"sv};
 constexpr std::array<Choice<Projection>, 2> kProjections{
     {{"perspective", Projection::perspective}, {"orthographic", Projection::orthographic}}};
 constexpr std::array<Choice<Topology>, 5> kTopologies{{{"triangles", Topology::triangles},
@@ -66,7 +67,9 @@ constexpr std::array<Choice<Primitive>, 4> kPrimitives{{{"sphere", Primitive::sp
                                                         {"cube", Primitive::cube},
                                                         {"plane", Primitive::plane},
                                                         {"torus", Primitive::torus}}};
-constexpr std::array<Choice<int>, 1> kFormats{{{"png", 0}}};
+constexpr std::array<Choice<ImageFormat>, 3> kFormats{
+    {{"png", ImageFormat::png}, {"exr", ImageFormat::exr}, {"tiff", ImageFormat::tiff}}};
+constexpr std::array<Choice<bool>, 2> kPrecisions{{{"half", false}, {"float", true}}};
 /// The compression levels named rather than numbered (the numbers are libdeflate's).
 constexpr std::array<Choice<int>, 1> kCompressions{{{"fast", kPngFast}}};
 constexpr std::array<Choice<PngFilter>, 4> kFilters{{{"none", PngFilter::none},
@@ -574,8 +577,27 @@ OutputOptions parse_output(const Field& f) {
   const Fields in(f, kOutputFields);
   OutputOptions out;
   if (auto v = in["format"]) {
-    (void)choice(v, "format", kFormats);
-    out.format = "png";
+    out.format = choice(v, "format", kFormats);
+    if (out.format != ImageFormat::png && !image_codec_built())
+      fail(ErrorCode::unsupported_format,
+           "\"" + std::string(to_string(out.format)) +
+               "\" output needs OpenImageIO, which this build of shadepipe leaves out; ask for "
+               "\"png\"",
+           v.path);
+  }
+  const bool exr = out.format == ImageFormat::exr;
+  // PNG's encoder settings and EXR's channels belong to their format only.
+  for (const char* key : {"compression", "filter"})
+    if (auto v = in[key]; v && out.format != ImageFormat::png)
+      invalid(v.path + " applies to \"png\" output only", v.path);
+  if (auto v = in["precision"]) {
+    if (!exr) invalid(v.path + " applies to \"exr\" output only", v.path);
+    out.exr_float = choice(v, "precision", kPrecisions);
+  }
+  if (auto v = in["depth"]) {
+    out.depth = json_reader::boolean(v);
+    if (out.depth && !exr)
+      invalid(v.path + ": a depth channel is written to \"exr\" output only", v.path);
   }
   if (auto v = in["compression"])
     out.compression =

@@ -181,13 +181,18 @@ TEST(ImageCodec, HostileFilesFailWithTypedErrors) {
     ASSERT_FALSE(huge);
     EXPECT_EQ(huge.error().code, ErrorCode::image_decode) << huge.error().message;
   }
-  // A TIFF declaring 2^31 - 1 columns: its header reads, and the limit refuses it before
+  // A TIFF declaring 2^31 - 1 columns: OpenImageIO's own size limit refuses it at open.
+  auto absurd = codec->decode(with_tiff_width(tiff, 0x7fffffff));
+  ASSERT_FALSE(absurd);
+  EXPECT_EQ(absurd.error().code, ErrorCode::image_decode) << absurd.error().message;
+  // One declaring 2^20 columns: its header reads, and the caller's limit refuses it before
   // any strip is decoded.
-  auto wide = codec->decode(with_tiff_width(tiff, 0x7fffffff));
+  DecodeLimits million;
+  million.max_pixels = std::uint64_t{1} << 20;
+  auto wide = codec->decode(with_tiff_width(tiff, 1u << 20), million);
   ASSERT_FALSE(wide);
   EXPECT_EQ(wide.error().code, ErrorCode::limit_exceeded) << wide.error().message;
-  EXPECT_NE(wide.error().message.find("2147483647x4"), std::string::npos)
-      << wide.error().message;
+  EXPECT_NE(wide.error().message.find("1048576x4"), std::string::npos) << wide.error().message;
   // An inverted window (xmax < xmin).
   auto inverted = codec->decode(with_data_window(exr, -5, 3));
   ASSERT_FALSE(inverted);

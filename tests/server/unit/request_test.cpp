@@ -72,7 +72,7 @@ TEST(Request, EmptyObjectIsTheDefaultScene) {
   EXPECT_TRUE(r.id.is_null());
   EXPECT_EQ(r.op, Op::render);
   EXPECT_EQ(r.backend, "");
-  EXPECT_EQ(r.output.format, "png");
+  EXPECT_EQ(r.output.format, ImageFormat::png);
   EXPECT_EQ(r.output.compression, 1);
   EXPECT_EQ(r.output.filter, PngFilter::up);
   EXPECT_EQ(r.output.encoding, OutputOptions::Encoding::binary);
