@@ -5,7 +5,7 @@
 # CTest (label "fuzz"): fuzz_make_seeds writes the seed corpora into this build directory,
 # then each target replays its seeds and every input under fuzz/regressions/<name>/ (the
 # crashes found so far) once: a replay that crashes fails.
-set(shadepipe_fuzzers framing request gltf png compare)
+set(shadepipe_fuzzers framing request gltf png compare images)
 set(shadepipe_fuzz_seeds ${CMAKE_CURRENT_BINARY_DIR}/seeds)
 
 add_executable(fuzz_make_seeds make_seeds.cpp)

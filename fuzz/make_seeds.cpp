@@ -1,11 +1,12 @@
 // Writes the seed corpora of the fuzz targets: `fuzz_make_seeds OUT_DIR SOURCE_DIR` fills
-// OUT_DIR/{framing,request,gltf,png,compare}/ (scripts/fuzz.sh runs it into the build
+// OUT_DIR/{framing,request,gltf,png,compare,images}/ (scripts/fuzz.sh runs it into the build
 // directory, so no corpus is committed). The seeds are the repository's own inputs: the
 // requests of examples/ and the canonical scenes (bench/scenes/), the student shaders of
 // examples/grading, the regression vectors of tests/{render,server}/unit/*_test.cpp and
 // tests/protocol/*.py (rebuilt here, since they are code there), framed transcripts of the
 // protocol, glTF assets built with tests/gltf_builder.hpp (sound ones, and each hostile
-// vector of gltf_test.cpp), and PNGs of our own encoder.
+// vector of gltf_test.cpp), PNGs of our own encoder, and EXR and TIFF files written through
+// the OpenImageIO module (whole, truncated, and with a huge declared size) when it is built.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -18,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include <shadepipe/image.hpp>
+#include <shadepipe/image_codec.hpp>
 #include <shadepipe/png.hpp>
 
 #include "fuzz_support.hpp"
@@ -512,6 +514,38 @@ void compare_seeds() {
   }
 }
 
+void image_seeds() {
+  int n = 0;
+  const auto add = [&](const Bytes& bytes) { seed("images", "i" + std::to_string(n++), bytes); };
+  // A JPEG's start (SOI, an APP0 marker) and a PNG: the other signatures the decoder takes.
+  add(Bytes{0xff, 0xd8, 0xff, 0xe0, 0x00, 0x10, 'J', 'F', 'I', 'F', 0x00, 0x01, 0x01});
+  shadepipe::Image small{3, 2, Bytes(24, 200)};
+  if (auto png = shadepipe::encode_png(small)) add(png.value());
+  auto codec = shadepipe::ImageCodec::load(shadepipe::ImageFormat::exr);
+  if (!codec) return;
+  shadepipe::FloatImage f{5, 4, std::vector<double>(80)};
+  for (std::size_t i = 0; i < f.rgba.size(); ++i) f.rgba[i] = 0.1 * double(i % 23) - 0.3;
+  const std::vector<float> depth(20, 2.5f);
+  const Bytes files[] = {
+      codec.value()->encode(f, shadepipe::ImageFormat::exr).value(),
+      codec.value()->encode(f, shadepipe::ImageFormat::exr, true, &depth).value(),
+      codec.value()->encode(f, shadepipe::ImageFormat::tiff).value()};
+  for (const Bytes& file : files) {
+    add(file);
+    add(Bytes(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(file.size() / 2)));
+  }
+  // TIFF (little-endian) whose IFD declares 2^20 x 2^20 pixels: refused before decoding.
+  Bytes huge = files[2];
+  for (std::size_t i = 8; i + 12 <= huge.size() && i < 256; i += 2)
+    if (huge[i] == 0x00 && huge[i + 1] == 0x01 && huge[i + 2] == 0x04) {  // tag 256 LONG
+      huge[i + 8] = 0x00;
+      huge[i + 9] = 0x00;
+      huge[i + 10] = 0x10;
+      huge[i + 11] = 0x00;
+    }
+  add(huge);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -526,6 +560,7 @@ int main(int argc, char** argv) {
   framing_seeds(source);
   png_seeds();
   compare_seeds();
+  image_seeds();
   std::printf("fuzz_make_seeds: %d seeds in %s\n", g_count, g_out.c_str());
   return 0;
 }

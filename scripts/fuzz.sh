@@ -17,7 +17,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds="${1:-${SHADEPIPE_FUZZ_SECONDS:-60}}"
-targets=(${SHADEPIPE_FUZZ_TARGETS:-framing request gltf png compare})
+targets=(${SHADEPIPE_FUZZ_TARGETS:-framing request gltf png compare images})
 build="${SHADEPIPE_ASAN_DIR:-build-asan}"
 jobs="${SHADEPIPE_FUZZ_JOBS:-2}"
 

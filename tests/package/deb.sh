@@ -35,6 +35,12 @@ for f in usr/bin/shadepipe usr/share/man/man1/shadepipe.1.gz usr/share/doc/shade
          usr/lib/systemd/system/shadepipe.socket; do
   [ -e "root/$f" ] || { echo "the packages lack /$f"; exit 1; }
 done
+# The OpenImageIO module, when the build has it: packaged in its private folder, found
+# from there by the packaged library (a render to EXR below).
+oiio_module=usr/lib/shadepipe/libshadepipe_oiio.so
+if [ -e "$build_dir/render/shadepipe/libshadepipe_oiio.so" ] && [ ! -e "root/$oiio_module" ]; then
+  echo "the packages lack /$oiio_module"; exit 1
+fi
 if readelf -d root/usr/bin/shadepipe | grep -Eq 'RPATH|RUNPATH'; then
   echo "the packaged executable sets a library search path"; exit 1
 fi
@@ -51,4 +57,10 @@ root/usr/bin/shadepipe render -o default.png 2>render.log
 # 512 x 512 in the IHDR chunk, after the 8-byte signature and the chunk's length and type.
 [ "$(od -An -tx1 -j16 -N8 default.png | tr -d ' \n')" = "0000020000000200" ] ||
   { echo "the packaged render is not a 512x512 PNG"; cat render.log; exit 1; }
+if [ -e "root/$oiio_module" ]; then
+  root/usr/bin/shadepipe render -o default.exr 2>render.log ||
+    { echo "the packaged render to EXR failed"; cat render.log; exit 1; }
+  [ "$(od -An -tx1 -N4 default.exr | tr -d ' \n')" = "762f3101" ] ||
+    { echo "the packaged EXR render is not an EXR file"; exit 1; }
+fi
 echo "packages: ${runtime[0]##*/} ${dev[0]##*/}, lintian clean of errors, info and render run"
