@@ -16,3 +16,9 @@ target_link_libraries(shadepipe_floor PRIVATE PkgConfig::EGL PNG::PNG shadepipe_
 # real renders (png_encode_bench.cpp).
 add_executable(shadepipe_png_bench png_encode_bench.cpp)
 target_link_libraries(shadepipe_png_bench PRIVATE shadepipe::render PNG::PNG shadepipe_warnings)
+
+# The accuracy budget's validation study (BENCHMARKS.md, "Issue 21"; bench/run_accuracy.sh
+# runs it and plots the result).
+add_executable(shadepipe_accuracy_study accuracy_study.cpp)
+target_link_libraries(shadepipe_accuracy_study PRIVATE shadepipe::render shadepipe_warnings
+                                                       shadepipe_sanitizers)

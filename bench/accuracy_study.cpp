@@ -1,0 +1,380 @@
+// shadepipe_accuracy_study: the validation of the accuracy budget (api/REQUEST.md,
+// "Accuracy"; BENCHMARKS.md, "Issue 21").
+//
+// For each random scene (accuracy_scenes.hpp) it renders the accuracy reference once (the
+// float64 reference renderer at 4 x 4 supersampling, per-fragment shading, exact surfaces,
+// tori at 1024 x 512), then every cell of the trade-off grid restricted to what the model
+// can choose (one tessellation for all spheres and tori, 8 to 512 slices with stacks =
+// slices / 2; spheres exact or not; msaa 1 or 4; the scene's shading), and the model's
+// choice for each budget. Each image is compared with the reference (mean absolute error
+// in 8-bit levels over RGB, the budget's measure) and each configuration timed: the fastest
+// of --reps warm Renderer::render calls, back to back after a warm-up (the fastest, not
+// the median: the study runs on a shared machine, where others only ever add time). Per scene and
+// budget, the cheapest grid cell whose error is within the budget is found by exhaustive search and
+// compared with the model's choice.
+//
+// Output: --cells FILE (every grid cell: measured and predicted error, time), --csv FILE
+// (every scene and budget: the model's choice, predicted and measured error, its time, the
+// best grid cell and its time), a summary on stdout, progress on stderr.
+// bench/plot_accuracy.py draws predicted against measured error from both.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <shadepipe/accuracy.hpp>
+#include <shadepipe/context.hpp>
+#include <shadepipe/error.hpp>
+#include <shadepipe/image.hpp>
+#include <shadepipe/reference.hpp>
+#include <shadepipe/renderer.hpp>
+#include <shadepipe/scene.hpp>
+
+#include "accuracy_scenes.hpp"
+
+namespace shadepipe::bench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kHelp =
+    R"(Usage: shadepipe_accuracy_study [options]
+
+Validates the accuracy model on random scenes: the model's choice for each budget against
+the cheapest cell of the trade-off grid that meets it, both measured against the float64
+reference (4 x 4 supersampling).
+
+Options:
+  --scenes N        how many scenes (default 200)
+  --first N         the index of the first scene (default 0)
+  --seed N          the scene generator's seed (default 21)
+  --size WxH        image size (default 128x128)
+  --budgets LIST    comma-separated budgets in levels (default 2,0.5,0.1)
+  --reps N          timed renders per configuration (default 5); the fastest is reported
+  --cells FILE      write every grid cell as CSV
+  --csv FILE        write every scene and budget as CSV
+  --threads N       reference renderer threads (default: all cores)
+  -h, --help        this text
+)";
+
+struct Options {
+  int scenes = 200;
+  int first = 0;
+  std::uint64_t seed = 21;
+  int width = 128, height = 128;
+  std::vector<double> budgets{2.0, 0.5, 0.1};
+  int reps = 5;
+  std::string cells_file, csv_file;
+  int threads = 0;
+};
+
+double mean_abs(const Image& a, const Image& b) {
+  const std::size_t pixels = std::size_t(a.width) * std::size_t(a.height);
+  std::uint64_t sum = 0;
+  for (std::size_t p = 0; p < pixels; ++p)
+    for (std::size_t c = 0; c < 3; ++c)
+      sum += std::uint64_t(std::abs(int(a.rgba[p * 4 + c]) - int(b.rgba[p * 4 + c])));
+  return double(sum) / (double(pixels) * 3.0);
+}
+
+/// One configuration to render: a grid cell or a model's choice.
+struct Config {
+  std::string label;  ///< "64", "exact+64", or "model@0.5"
+  Scene scene;
+  int msaa = 1;
+  double measured = 0, predicted = 0, predicted_ms = 0, ms = 0;
+  std::vector<double> times;
+};
+
+void set_grid(Scene& s, int slices, bool exact, int msaa) {
+  s.msaa = msaa;
+  for (Object& o : s.objects) {
+    if (auto* sp = std::get_if<SphereMesh>(&o.mesh)) {
+      sp->slices = slices;
+      sp->stacks = std::max(slices / 2, 2);
+      sp->exact = exact;
+    } else if (auto* t = std::get_if<TorusMesh>(&o.mesh)) {
+      t->slices = slices;
+      t->stacks = std::max(slices / 2, 3);
+    }
+  }
+}
+
+std::string plan_label(const AccuracyPlan& plan) {
+  std::string text;
+  for (const AccuracyObjectChoice& c : plan.objects) {
+    if (!text.empty()) text += ' ';
+    if (c.exact)
+      text += "exact";
+    else if (c.primitive == "sphere" || c.primitive == "torus")
+      text += std::to_string(c.slices);
+    else
+      text += "-";
+  }
+  return text;
+}
+
+bool parse_args(int argc, char** argv, Options& o, int& exit_code) {
+  exit_code = 2;
+  for (int i = 1; i < argc; ++i) {
+    const std::string_view a = argv[i];
+    if (a == "-h" || a == "--help") {
+      std::fputs(kHelp, stdout);
+      exit_code = 0;
+      return false;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "shadepipe_accuracy_study: %s needs a value\n", argv[i]);
+      return false;
+    }
+    const std::string v = argv[++i];
+    if (a == "--scenes") {
+      o.scenes = std::atoi(v.c_str());
+    } else if (a == "--first") {
+      o.first = std::atoi(v.c_str());
+    } else if (a == "--seed") {
+      o.seed = std::strtoull(v.c_str(), nullptr, 10);
+    } else if (a == "--size") {
+      if (std::sscanf(v.c_str(), "%dx%d", &o.width, &o.height) != 2) return false;
+    } else if (a == "--budgets") {
+      o.budgets.clear();
+      std::stringstream in(v);
+      std::string part;
+      while (std::getline(in, part, ',')) o.budgets.push_back(std::atof(part.c_str()));
+    } else if (a == "--reps") {
+      o.reps = std::max(1, std::atoi(v.c_str()));
+    } else if (a == "--cells") {
+      o.cells_file = v;
+    } else if (a == "--csv") {
+      o.csv_file = v;
+    } else if (a == "--threads") {
+      o.threads = std::atoi(v.c_str());
+    } else {
+      std::fprintf(stderr, "shadepipe_accuracy_study: unknown option %s\n", argv[i - 1]);
+      return false;
+    }
+  }
+  return o.scenes > 0 && o.width > 0 && o.height > 0 && !o.budgets.empty();
+}
+
+std::string fmt(double v, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+int run(const Options& options) {
+  const auto started = Clock::now();
+  auto context = Context::create({});
+  if (!context) {
+    std::fprintf(stderr, "no GL context: %s\n", context.error().message.c_str());
+    return 1;
+  }
+  Renderer renderer(*context.value());
+  const int max_samples = std::min(4, context.value()->max_samples());
+  std::vector<int> msaa_list{1};
+  if (max_samples >= 4) msaa_list.push_back(4);
+
+  std::ofstream cells_out, csv_out;
+  if (!options.cells_file.empty()) {
+    cells_out.open(options.cells_file);
+    cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms\n";
+  }
+  if (!options.csv_file.empty()) {
+    csv_out.open(options.csv_file);
+    csv_out
+        << "scene,shading,objects,budget,model_config,model_msaa,predicted,measured,"
+           "within,model_ms,model_predicted_ms,best_grid_config,best_grid_msaa,best_grid_measured,"
+           "best_grid_ms,time_ratio\n";
+  }
+
+  struct Tally {
+    int cases = 0, within = 0, feasible = 0, time_ok = 0, feasible_within = 0;
+    std::vector<double> ratios;
+  };
+  std::map<double, Tally> tallies;
+
+  for (int index = options.first; index < options.first + options.scenes; ++index) {
+    const Scene base = accuracy_scene(options.seed, index, options.width, options.height);
+    ReferenceOptions ref_options;
+    ref_options.supersample = 4;
+    ref_options.threads = options.threads;
+    const auto ref_start = Clock::now();
+    auto truth_float = render_reference(accuracy_reference(base), ref_options);
+    if (!truth_float) {
+      std::fprintf(stderr, "scene %d: reference: %s\n", index, truth_float.error().message.c_str());
+      return 1;
+    }
+    const Image truth = quantize(truth_float.value());
+    const double ref_ms =
+        std::chrono::duration<double, std::milli>(Clock::now() - ref_start).count();
+    bool has_sphere = false, has_torus = false;
+    for (const Object& o : base.objects) {
+      has_sphere = has_sphere || std::holds_alternative<SphereMesh>(o.mesh);
+      has_torus = has_torus || std::holds_alternative<TorusMesh>(o.mesh);
+    }
+
+    std::vector<Config> configs;
+    for (const int msaa : msaa_list)
+      for (const bool exact : {false, true}) {
+        if (exact && !has_sphere) continue;
+        for (const int slices : {8, 16, 32, 64, 128, 256, 512}) {
+          // With exact spheres and no torus, the tessellation changes nothing.
+          if (exact && !has_torus && slices != 8) continue;
+          Config c;
+          c.label = exact ? (has_torus ? "exact+" + std::to_string(slices) : "exact")
+                          : std::to_string(slices);
+          c.scene = base;
+          c.msaa = msaa;
+          set_grid(c.scene, slices, exact, msaa);
+          configs.push_back(std::move(c));
+        }
+      }
+    const std::size_t grid_cells = configs.size();
+    std::vector<AccuracyPlan> plans;
+    for (const double budget : options.budgets) {
+      AccuracyRequest request;
+      request.budget = budget;
+      request.max_samples = max_samples;
+      auto plan = plan_accuracy(base, request);
+      if (!plan) {
+        std::fprintf(stderr, "scene %d: plan: %s\n", index, plan.error().message.c_str());
+        return 1;
+      }
+      Config c;
+      c.label = "model@" + fmt(budget);
+      c.scene = base;
+      apply_accuracy(c.scene, plan.value());
+      c.msaa = plan.value().msaa;
+      c.predicted = plan.value().predicted_error;
+      c.predicted_ms = plan.value().predicted_ms;
+      plans.push_back(plan.value());
+      configs.push_back(std::move(c));
+    }
+    for (std::size_t i = 0; i < grid_cells; ++i) {
+      auto p = predict_accuracy(configs[i].scene);
+      configs[i].predicted = p ? p.value().predicted_error : -1.0;
+      configs[i].predicted_ms = p ? p.value().predicted_ms : -1.0;
+    }
+
+    // Render and time, one msaa at a time (they share the framebuffer), interleaved.
+    for (const int msaa : msaa_list) {
+      std::vector<Config*> group;
+      for (Config& c : configs)
+        if (c.msaa == msaa) group.push_back(&c);
+      for (Config* c : group) {
+        auto out = renderer.render(c->scene);
+        if (!out) {
+          std::fprintf(stderr, "scene %d %s: %s\n", index, c->label.c_str(),
+                       out.error().message.c_str());
+          return 1;
+        }
+        c->measured = mean_abs(out.value().image, truth);
+      }
+      // Each configuration's renders back to back, after a warm-up of its own: a render
+      // after another configuration pays for the switch (caches, state), and the first
+      // model configuration would always follow the grid's most expensive one. The fastest
+      // counts: other processes on a shared machine only ever add time.
+      for (Config* c : group) {
+        (void)renderer.render(c->scene);
+        for (int rep = 0; rep < options.reps; ++rep) {
+          const auto t0 = Clock::now();
+          (void)renderer.render(c->scene);
+          c->times.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        }
+        c->ms = *std::min_element(c->times.begin(), c->times.end());
+      }
+    }
+
+    const char* shading = base.shading == Shading::gouraud ? "gouraud" : "phong";
+    for (std::size_t i = 0; i < grid_cells; ++i) {
+      const Config& c = configs[i];
+      if (cells_out)
+        cells_out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ','
+                  << fmt(c.measured) << ',' << fmt(c.predicted) << ',' << fmt(c.ms) << ','
+                  << fmt(c.predicted_ms) << '\n';
+    }
+    std::string line = "scene " + std::to_string(index) + " (" + shading + ", " +
+                       std::to_string(base.objects.size()) + " objects, reference " +
+                       fmt(ref_ms / 1000.0, 2) + " s):";
+    for (std::size_t b = 0; b < options.budgets.size(); ++b) {
+      const double budget = options.budgets[b];
+      const Config& model = configs[grid_cells + b];
+      const Config* best = nullptr;
+      for (std::size_t i = 0; i < grid_cells; ++i)
+        if (configs[i].measured <= budget && (!best || configs[i].ms < best->ms))
+          best = &configs[i];
+      Tally& t = tallies[budget];
+      ++t.cases;
+      const bool within = model.measured <= budget;
+      if (within) ++t.within;
+      double ratio = 0;
+      if (best) {
+        ++t.feasible;
+        if (within) ++t.feasible_within;
+        ratio = model.ms / best->ms;
+        t.ratios.push_back(ratio);
+        if (ratio <= 1.25) ++t.time_ok;
+      }
+      if (csv_out)
+        csv_out << index << ',' << shading << ',' << base.objects.size() << ',' << fmt(budget)
+                << ',' << plan_label(plans[b]) << ',' << model.msaa << ',' << fmt(model.predicted)
+                << ',' << fmt(model.measured) << ',' << (within ? 1 : 0) << ',' << fmt(model.ms)
+                << ',' << fmt(model.predicted_ms) << ',' << (best ? best->label : "none") << ','
+                << (best ? best->msaa : 0) << ',' << (best ? fmt(best->measured) : "") << ','
+                << (best ? fmt(best->ms) : "") << ',' << (best ? fmt(ratio, 3) : "") << '\n';
+      line +=
+          " [" + fmt(budget) + ": model " + plan_label(plans[b]) + " msaa " +
+          std::to_string(model.msaa) + " pred " + fmt(model.predicted, 3) + " meas " +
+          fmt(model.measured, 3) + (within ? "" : " MISS") + ", " + fmt(model.ms, 3) +
+          " ms; grid " +
+          (best ? best->label + "/" + std::to_string(best->msaa) + " " + fmt(best->ms, 3) + " ms"
+                : std::string("none")) +
+          "]";
+    }
+    std::fprintf(stderr, "%s\n", line.c_str());
+    cells_out.flush();
+    csv_out.flush();
+  }
+
+  std::printf("accuracy study: %d scenes from %d, seed %llu, %dx%d, %d reps; GL %s; %.0f s\n",
+              options.scenes, options.first, static_cast<unsigned long long>(options.seed),
+              options.width, options.height, options.reps, context.value()->gl_renderer().c_str(),
+              std::chrono::duration<double>(Clock::now() - started).count());
+  for (const auto& [budget, t] : tallies) {
+    std::vector<double> r = t.ratios;
+    std::sort(r.begin(), r.end());
+    const double med = r.empty() ? 0 : r[r.size() / 2];
+    const double p90 = r.empty() ? 0 : r[std::min(r.size() - 1, r.size() * 9 / 10)];
+    std::printf(
+        "budget %s: within %d/%d (%.1f%%); grid meets it in %d, model within there %d; "
+        "time within 1.25x of the best grid cell %d/%d (%.1f%%), ratio median %.2f, p90 "
+        "%.2f, max %.2f\n",
+        fmt(budget).c_str(), t.within, t.cases, 100.0 * t.within / t.cases, t.feasible,
+        t.feasible_within, t.time_ok, t.feasible, t.feasible ? 100.0 * t.time_ok / t.feasible : 0.0,
+        med, p90, r.empty() ? 0 : r.back());
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace shadepipe::bench
+
+int main(int argc, char** argv) {
+  shadepipe::bench::Options options;
+  int exit_code = 0;
+  if (!shadepipe::bench::parse_args(argc, argv, options, exit_code)) {
+    if (exit_code != 0)
+      std::fputs("shadepipe_accuracy_study: bad arguments (see --help)\n", stderr);
+    return exit_code;
+  }
+  return shadepipe::bench::run(options);
+}

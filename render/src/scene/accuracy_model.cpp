@@ -1,0 +1,785 @@
+// The accuracy model (shadepipe/accuracy.hpp, api/REQUEST.md "Accuracy").
+//
+// Why a closed form and not trial renders: a request must be planned in microseconds, on
+// the CPU, before the GL renderer sees it, and a trial render would need the float64
+// reference to judge it. So each object's share of the image's mean absolute error is a
+// sum of terms, each an upper estimate of one way the GL image departs from the
+// reference (4 x 4 supersampled, per-fragment shading, exact surfaces):
+//   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
+//     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
+//   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
+//     r (1 - cos(pi / n)) pixels (2/3 of it on average along a chord; kChord);
+//   - the outer ring of facets, seen obliquely, shows other normals than the surface it
+//     stands for (kBand, of the object's colour spread);
+//   - Gouraud interpolation: the lighting interpolated across a facet misses the curvature
+//     of the highlight (the integral of |Laplacian| of a cos^s lobe is 8 pi / e whatever
+//     s, so the fine-facet error is ~1.16 facet-angle^2 r^2 in pixels, saturating at the
+//     highlight's whole energy plus a facet's worth of smear) and of the Lambert term;
+//   - spotlight cone edges crossing the object: smeared over a facet under Gouraud,
+//     aliased like a silhouette otherwise (MSAA shades meshes once per pixel, so it does
+//     not help them there; exact spheres shade per sample);
+//   - per-pixel sampling of a highlight against the reference's 16 samples.
+// Contrasts come from the lighting itself, evaluated at sample points of the surface
+// (lighting_intensity, the reference's own function), so lit and unlit silhouettes weigh
+// what they show. The terms overlap (the chord error and the aliasing at one edge, the
+// highlight and its sampling) and are added: that, and taking each light's full strength
+// wherever the object can be reached by it, is where the model is conservative.
+//
+// The cost model is linear in triangles, shaded fragments and samples, with constants
+// fitted to the study's timings on llvmpipe (bench/accuracy_study.cpp, BENCHMARKS.md).
+// It ranks choices; only its ratios matter.
+#include <shadepipe/accuracy.hpp>
+#include <shadepipe/mesh.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <span>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "reference/lighting.hpp"
+#include "scene/frame.hpp"
+
+namespace shadepipe {
+namespace {
+
+using detail::EyeLight;
+using detail::EyeObject;
+using detail::Frame;
+using detail::LightKind;
+
+constexpr double kPi = std::numbers::pi;
+/// The rim band's error per pixel, as a share of the object's colour spread (calibrated).
+constexpr double kBand = 0.12;
+/// The chord error's mean offset along a chord, as a share of its sagitta: 2/3 for a
+/// circular arc, lowered to what the study measures (the pixels the offset crosses are
+/// partly covered anyway).
+constexpr double kChord = 0.5;
+
+/// Mean error of a pixel an edge crosses, as a share of the contrast across the edge, per
+/// sample count (1, 2, 4, 8, 16), calibrated on the study's scenes (BENCHMARKS.md): about
+/// 1.27 pixels per unit of edge length times the mean coverage error of s samples against
+/// the reference's 16. A mesh under MSAA is shaded once per pixel, at the pixel's centre
+/// even where that lies outside the triangle (attributes extrapolated), so its silhouette
+/// pixels keep much of their error; an exact sphere is shaded per sample.
+double edge_factor(int samples, bool per_sample = false) {
+  if (samples >= 16) return per_sample ? 0.05 : 0.17;
+  if (samples >= 8) return per_sample ? 0.08 : 0.19;
+  if (samples >= 4) return per_sample ? 0.13 : 0.22;
+  if (samples >= 2) return per_sample ? 0.2 : 0.27;
+  return 0.34;
+}
+
+/// Cost constants, in ms (llvmpipe on the study's machine, BENCHMARKS.md). llvmpipe
+/// rasterises per sample, so a triangle and an exact sphere's pixel cost more under MSAA.
+struct CostModel {
+  double frame = 0.04;                  ///< per render
+  double per_sample = 4.0e-6;           ///< per pixel and sample (clear, raster, resolve)
+  double per_float_sample = 3.0e-6;     ///< extra per sample when exact spheres keep float samples
+  double per_triangle = 2.0e-4;         ///< at msaa 1
+  double per_triangle_sample = 2.2e-4;  ///< per triangle and sample beyond the first
+  double per_fragment_phong = 1.2e-5;
+  double per_fragment_vertex = 2.0e-6;  ///< gouraud and flat
+  double per_exact_pixel = 4.0e-5;      ///< ray cast and shading, per covered pixel at msaa 1
+  double per_exact_sample = 1.8e-5;     ///< per covered sample beyond the first
+  double exact_draw = 0.06;             ///< per exact sphere (its program and proxy box)
+};
+constexpr CostModel kCost{};
+
+/// The sample counts the model may choose from, when msaa is free.
+constexpr std::array kSampleChoices{1, 4, 16};
+/// The tessellations (slices; stacks = slices / 2) the model may choose from.
+constexpr std::array kSliceChoices{8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512};
+
+/// An object's configuration.
+struct Config {
+  int slices = 0, stacks = 0;
+  bool exact = false;
+};
+
+/// What the model knows of one object on screen, independent of its configuration.
+struct Footprint {
+  std::size_t index = 0;
+  enum class Kind { sphere, torus, cube, plane, unmodelled } kind = Kind::unmodelled;
+  Shading shading = Shading::phong;
+  double r = 0;                  ///< sphere: projected radius, px; torus: outer radius, px
+  double tube = 0;               ///< torus: projected tube radius, px
+  double ring = 0;               ///< torus: projected major radius, px
+  double area = 0;               ///< pixels covered (upper estimate, clipped to the frame)
+  double perimeter = 0;          ///< silhouette length in the frame, px (cube: visible edges too)
+  double contrast = 0;           ///< mean |colour - background| along the silhouette, levels
+  double shade_range = 0;        ///< the spread of the object's lit colours (max - min), levels
+  double shininess = 0;          ///< effective exponent (x4 under Phong reflection)
+  std::vector<double> specular;  ///< per light: peak specular contribution, levels
+  double diffuse = 0;            ///< summed diffuse strength, levels
+  double spot_edges = 0;         ///< sum over crossing spot cones: contrast x edge length
+  double curved = 0;             ///< cube/plane: the planar faces' area, px
+  Config given;
+};
+
+double mean3(const glm::dvec3& v) {
+  return (v.x + v.y + v.z) / 3.0;
+}
+
+glm::dvec3 clamp01(const glm::dvec3& v) {
+  return glm::clamp(v, glm::dvec3(0.0), glm::dvec3(1.0));
+}
+
+/// Surface samples of a primitive in object space: position and normal.
+struct SurfacePoint {
+  glm::dvec3 p, n;
+};
+
+std::vector<SurfacePoint> surface_points(const MeshSource& mesh) {
+  std::vector<SurfacePoint> out;
+  constexpr int kU = 32, kV = 16;
+  if (const auto* s = std::get_if<SphereMesh>(&mesh)) {
+    for (int j = 0; j < kV; ++j)
+      for (int i = 0; i < kU; ++i) {
+        const double u = 2.0 * kPi * (i + 0.5) / kU, v = kPi * (j + 0.5) / kV;
+        const glm::dvec3 n(std::sin(v) * std::cos(u), std::cos(v), std::sin(v) * std::sin(u));
+        out.push_back({s->radius * n, n});
+      }
+  } else if (const auto* t = std::get_if<TorusMesh>(&mesh)) {
+    for (int j = 0; j < kV; ++j)
+      for (int i = 0; i < kU; ++i) {
+        const double u = 2.0 * kPi * (i + 0.5) / kU, w = 2.0 * kPi * (j + 0.5) / kV;
+        const glm::dvec3 n(std::cos(w) * std::cos(u), std::cos(w) * std::sin(u), std::sin(w));
+        const double ring = t->major_radius + t->minor_radius * std::cos(w);
+        out.push_back(
+            {glm::dvec3(ring * std::cos(u), ring * std::sin(u), t->minor_radius * std::sin(w)), n});
+      }
+  } else if (const auto* c = std::get_if<CubeMesh>(&mesh)) {
+    const double h = c->size / 2.0;
+    for (int axis = 0; axis < 3; ++axis)
+      for (int sign = -1; sign <= 1; sign += 2)
+        for (int a = -1; a <= 1; ++a)
+          for (int b = -1; b <= 1; ++b) {
+            glm::dvec3 n(0.0), p(0.0);
+            n[axis] = sign;
+            p[axis] = sign * h;
+            p[(axis + 1) % 3] = a * h * 0.9;
+            p[(axis + 2) % 3] = b * h * 0.9;
+            out.push_back({p, n});
+          }
+  } else if (const auto* pl = std::get_if<PlaneMesh>(&mesh)) {
+    const double h = pl->size / 2.0;
+    for (int a = -2; a <= 2; ++a)
+      for (int b = -2; b <= 2; ++b)
+        out.push_back({glm::dvec3(a * h / 2.0, 0.0, b * h / 2.0), glm::dvec3(0.0, 1.0, 0.0)});
+  }
+  return out;
+}
+
+/// Pixels per eye-space unit at the depth of an eye-space point, and the point on screen.
+struct ScreenScale {
+  double px_per_unit = 0;
+  double x = 0, y = 0;  ///< window coordinates of the point (may lie outside)
+  bool behind = false;
+};
+
+ScreenScale screen_scale(const Frame& frame, const Scene& scene, const glm::dvec3& c) {
+  ScreenScale s;
+  const double h = scene.height;
+  if (frame.camera.projection == Projection::orthographic) {
+    s.px_per_unit = h / frame.camera.ortho_height;
+  } else {
+    const double depth = std::max(-c.z, frame.camera.near);
+    s.behind = -c.z < frame.camera.near;
+    s.px_per_unit = (h / 2.0) / std::tan(frame.camera.fov_y_deg * kPi / 360.0) / depth;
+  }
+  const glm::dvec4 clip = frame.projection * glm::dvec4(c, 1.0);
+  if (clip.w > 0.0) {
+    s.x = (clip.x / clip.w + 1.0) / 2.0 * scene.width;
+    s.y = (clip.y / clip.w + 1.0) / 2.0 * scene.height;
+  } else {
+    s.x = scene.width / 2.0;
+    s.y = scene.height / 2.0;
+  }
+  return s;
+}
+
+/// The share of a disc of radius r at (x, y) that lies in the frame (by its bounding square).
+double visible_share(const Scene& scene, double x, double y, double r) {
+  if (r <= 0) return 0;
+  const double w = std::max(0.0, std::min(x + r, double(scene.width)) - std::max(x - r, 0.0));
+  const double h = std::max(0.0, std::min(y + r, double(scene.height)) - std::max(y - r, 0.0));
+  return std::min(1.0, (w * h) / (4.0 * r * r));
+}
+
+double max_column(const glm::dmat4& m) {
+  return std::max({glm::length(glm::dvec3(m[0])), glm::length(glm::dvec3(m[1])),
+                   glm::length(glm::dvec3(m[2]))});
+}
+
+/// The light's attenuation and whether it can reach a bounding sphere (centre c, radius R).
+struct Reach {
+  double att = 1.0;
+  bool reaches = true;
+  bool cone_edge = false;  ///< a spot cone's edge crosses the sphere
+};
+
+Reach reach(const EyeLight& light, const glm::dvec3& c, double radius) {
+  Reach r;
+  if (light.kind == LightKind::parallel) return r;
+  const glm::dvec3 to = c - light.position;
+  const double dist = glm::length(to);
+  const double d = std::max(0.0, dist - radius);
+  const double denom = light.attenuation.x + light.attenuation.y * d + light.attenuation.z * d * d;
+  r.att = denom > 1e-30 ? std::min(1.0 / denom, 1e6) : 1e6;
+  if (light.kind == LightKind::spot && dist > radius) {
+    const double alpha = std::acos(std::clamp(glm::dot(to / dist, light.direction), -1.0, 1.0));
+    const double beta = std::asin(std::min(1.0, radius / dist));
+    const double cutoff = std::acos(std::clamp(light.cos_cutoff, -1.0, 1.0));
+    r.reaches = alpha - beta < cutoff;
+    r.cone_edge = r.reaches && alpha + beta > cutoff;
+  } else if (light.kind == LightKind::spot) {
+    r.cone_edge = true;
+  }
+  return r;
+}
+
+/// Everything configuration-independent about one object.
+Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye) {
+  Footprint f;
+  const Object& o = *eye.object;
+  f.index = std::size_t(&o - scene.objects.data());
+  f.shading = eye.shading;
+  const bool custom = o.shaders.has_value() || scene.shaders.has_value();
+  if (custom || eye.polygon_mode != PolygonMode::fill) return f;
+
+  const double scale = max_column(eye.model_view);
+  const glm::dvec3 centre(eye.model_view * glm::dvec4(0.0, 0.0, 0.0, 1.0));
+  double bound = 0;  // bounding radius, eye units
+  if (const auto* s = std::get_if<SphereMesh>(&o.mesh)) {
+    f.kind = Footprint::Kind::sphere;
+    bound = s->radius * scale;
+    f.given = {s->slices, s->stacks, s->exact};
+  } else if (const auto* t = std::get_if<TorusMesh>(&o.mesh)) {
+    f.kind = Footprint::Kind::torus;
+    bound = (t->major_radius + t->minor_radius) * scale;
+    f.given = {t->slices, t->stacks, false};
+  } else if (const auto* c = std::get_if<CubeMesh>(&o.mesh)) {
+    f.kind = Footprint::Kind::cube;
+    bound = c->size * std::sqrt(3.0) / 2.0 * scale;
+  } else if (const auto* p = std::get_if<PlaneMesh>(&o.mesh)) {
+    f.kind = Footprint::Kind::plane;
+    bound = p->size * std::sqrt(2.0) / 2.0 * scale;
+    f.given = {p->subdivisions, 0, false};
+  } else {
+    return f;
+  }
+
+  const ScreenScale ss = screen_scale(frame, scene, centre);
+  const double limit = 2.0 * std::max(scene.width, scene.height);
+  double r = bound * ss.px_per_unit;
+  if (frame.camera.projection == Projection::perspective) {
+    const double depth = std::max(-centre.z, frame.camera.near);
+    r = depth > bound * 1.001
+            ? bound / std::sqrt(depth * depth - bound * bound) * depth * ss.px_per_unit
+            : limit;
+  }
+  r = std::min(r, limit);
+  const bool all_behind =
+      frame.camera.projection == Projection::perspective && -centre.z + bound < frame.camera.near;
+  const double share = all_behind ? 0.0 : ss.behind ? 1.0 : visible_share(scene, ss.x, ss.y, r);
+  const double frame_px = double(scene.width) * double(scene.height);
+  const double unit = r / std::max(bound, 1e-300);  // px per eye unit, at the object
+  f.r = r;
+  switch (f.kind) {
+    case Footprint::Kind::sphere:
+      f.area = kPi * r * r * share;
+      f.perimeter = 2.0 * kPi * r * share;
+      break;
+    case Footprint::Kind::torus: {
+      const auto& t = std::get<TorusMesh>(o.mesh);
+      f.tube = t.minor_radius * scale * unit;
+      f.ring = t.major_radius * scale * unit;
+      const double inner = std::max(0.0, f.ring - f.tube);
+      f.area = kPi * (r * r - inner * inner) * share;
+      f.perimeter = 2.0 * kPi * (r + inner) * share;
+      break;
+    }
+    case Footprint::Kind::cube: {
+      const double edge = std::get<CubeMesh>(o.mesh).size * scale * unit;
+      f.area = std::min(kPi * r * r, 1.75 * edge * edge) * share;
+      f.perimeter = 5.0 * edge * share;
+      f.curved = f.area;
+      break;
+    }
+    case Footprint::Kind::plane: {
+      const double edge = std::get<PlaneMesh>(o.mesh).size * scale * unit;
+      f.area = std::min(kPi * r * r, edge * edge) * share;
+      f.perimeter = 4.0 * edge * share;
+      f.curved = f.area;
+      break;
+    }
+    case Footprint::Kind::unmodelled:
+      break;
+  }
+  f.area = std::min(f.area, frame_px);
+
+  // Lighting strengths, per light: where the object can be lit at all, at full strength.
+  const Material& m = eye.material ? *eye.material : Material{};
+  const glm::dvec3 kd = m.diffuse_texture.empty() ? glm::dvec3(m.diffuse) : glm::dvec3(1.0);
+  const double levels = 255.0 * std::max(scene.exposure, 0.0);
+  f.shininess = m.shininess * (scene.reflection == Reflection::phong ? 4.0 : 1.0);
+  for (const EyeLight& light : frame.lights) {
+    const Reach rc = reach(light, centre, bound);
+    if (!rc.reaches) {
+      f.specular.push_back(0.0);
+      continue;
+    }
+    const double spec =
+        std::min(levels, levels * mean3(clamp01(m.specular * light.specular)) * rc.att);
+    const double diff = std::min(levels, levels * mean3(clamp01(kd * light.diffuse)) * rc.att);
+    f.specular.push_back(spec);
+    f.diffuse += diff;
+    if (rc.cone_edge) f.spot_edges += (spec + diff) * 2.0 * r * std::min(share * 2.0, 1.0);
+  }
+  f.diffuse = std::min(f.diffuse, levels);
+
+  // The silhouette's contrast: the lit colour of grazing surface points against the
+  // background (cubes and planes: every visible point, their edges are all silhouettes or
+  // creases).
+  const glm::dvec3 background = clamp01(glm::dvec3(scene.background));
+  double rim_sum = 0, visible_max = 0, visible_sum = 0;
+  int visible_count = 0;
+  glm::dvec3 lo(1.0), hi(0.0);
+  int rim_count = 0;
+  for (const SurfacePoint& sp : surface_points(o.mesh)) {
+    const glm::dvec3 p(eye.model_view * glm::dvec4(sp.p, 1.0));
+    const glm::dvec3 n = glm::normalize(eye.normal_matrix * sp.n);
+    const double facing = glm::dot(n, -glm::normalize(p));
+    if (facing < -0.05) continue;
+    const glm::dvec3 colour =
+        glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
+                                                    scene.reflection)) *
+                     scene.exposure,
+                 glm::dvec3(1.0));
+    const double diff = 255.0 * mean3(glm::abs(colour - background));
+    lo = glm::min(lo, colour);
+    hi = glm::max(hi, colour);
+    visible_max = std::max(visible_max, diff);
+    visible_sum += diff;
+    ++visible_count;
+    if (facing < 0.35) {
+      rim_sum += diff;
+      ++rim_count;
+    }
+  }
+  const bool planar = f.kind == Footprint::Kind::cube || f.kind == Footprint::Kind::plane;
+  if (planar)
+    f.contrast = visible_count > 0 ? visible_sum / visible_count : 0.0;
+  else
+    f.contrast = rim_count > 0 ? rim_sum / rim_count : visible_max;
+  f.shade_range = 255.0 * mean3(glm::max(hi - lo, glm::dvec3(0.0)));
+  return f;
+}
+
+/// The sagitta of a chord spanning `angle` on a circle of radius r, px.
+double sagitta(double r, double angle) {
+  return r * (1.0 - std::cos(std::min(angle, kPi) / 2.0));
+}
+
+/// Gouraud's error at the highlights and over the Lambert term, in level-pixels, for facets
+/// spanning angles da x db on a surface of curvature radii ra x rb px (count: highlights).
+double gouraud_error(const Footprint& f, double da, double db, double ra, double rb, double count) {
+  const double s = f.shininess;
+  const double facet = da * ra * db * rb;
+  double e = 0;
+  for (const double spec : f.specular) {
+    if (spec <= 0) continue;
+    const double lobe = std::min(f.area, count * 2.0 * kPi * ra * rb / (s + 2.0));
+    const double fine = count * 1.16 * da * db * ra * rb * s / (s + 2.0);
+    e += 0.3 * spec * std::min(fine, lobe + count * facet / 3.0);
+  }
+  e += f.diffuse * std::max(da, db) * std::max(da, db) / 8.0 * f.area;
+  // A spot cone's edge smeared over one facet on either side.
+  e += f.spot_edges * std::sqrt(facet) / 4.0;
+  return e;
+}
+
+/// One object's predicted error (levels over the whole image) under a configuration.
+double object_error(const Footprint& f, const Config& c, int samples, double frame_px) {
+  if (f.kind == Footprint::Kind::unmodelled) return 0;
+  const double edge = edge_factor(samples, c.exact);
+  double e = edge * f.contrast * f.perimeter;  // level-pixels
+  const double spec_total = [&] {
+    double t = 0;
+    for (const double s : f.specular) t += s;
+    return t;
+  }();
+  // A highlight sampled at pixel centres instead of 16 samples (about 8 pi / e / 24 px of
+  // its peak), never more than the lobe itself.
+  const double sampling = 0.4 * spec_total * (c.exact ? 4.0 / std::max(samples, 4) : 1.0);
+  switch (f.kind) {
+    case Footprint::Kind::sphere: {
+      const bool per_fragment = c.exact || f.shading == Shading::phong;
+      if (!c.exact) {
+        const double da = 2.0 * kPi / std::max(c.slices, 3);
+        const double db = kPi / std::max(c.stacks, 2);
+        e += kChord * f.contrast * f.perimeter * std::max(sagitta(f.r, da), sagitta(f.r, db));
+        // The outer ring of facets, seen obliquely: its pixels take the normals of other
+        // points of the sphere than the ones they show.
+        e += kBand * f.shade_range * f.perimeter * 2.0 *
+             std::max(sagitta(f.r, da), sagitta(f.r, db));
+        if (f.shading == Shading::gouraud) e += gouraud_error(f, da, db, f.r, f.r, 1.0);
+        if (f.shading == Shading::flat)
+          e += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
+      }
+      if (per_fragment) {
+        const double spot_edge = c.exact ? edge : edge_factor(1);
+        e += spot_edge * f.spot_edges / 2.0;
+      }
+      e += sampling;
+      break;
+    }
+    case Footprint::Kind::torus: {
+      const double da = 2.0 * kPi / std::max(c.slices, 3);
+      const double db = 2.0 * kPi / std::max(c.stacks, 3);
+      e += kChord * f.contrast * f.perimeter * (sagitta(f.r, da) + sagitta(f.tube, db));
+      e += kBand * f.shade_range * f.perimeter * 2.0 * (sagitta(f.r, da) + sagitta(f.tube, db));
+      if (f.shading == Shading::gouraud)
+        e += gouraud_error(f, da, db, f.ring + f.tube, f.tube, 2.0);
+      if (f.shading == Shading::flat)
+        e += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
+      if (f.shading == Shading::phong) e += edge_factor(1) * f.spot_edges / 2.0;
+      e += 2.0 * sampling;
+      break;
+    }
+    case Footprint::Kind::cube:
+    case Footprint::Kind::plane: {
+      // Planar faces: per-vertex lighting over one quad (per subdivision) misses what the
+      // changing light and view directions draw on it, the highlight above all.
+      const double cells = f.kind == Footprint::Kind::plane ? double(std::max(c.slices, 1)) : 1.0;
+      if (f.shading != Shading::phong)
+        e += (0.02 * f.diffuse + (f.shininess > 0 ? 0.08 : 0.0) * spec_total) * f.curved /
+             (cells * cells);
+      else
+        e += edge_factor(1) * f.spot_edges / 2.0;
+      e += sampling;
+      break;
+    }
+    case Footprint::Kind::unmodelled:
+      break;
+  }
+  return e / frame_px;
+}
+
+double object_cost(const Footprint& f, const Config& c, int samples) {
+  if (f.kind == Footprint::Kind::unmodelled) return 0;
+  double triangles = 12;
+  if (f.kind == Footprint::Kind::sphere && !c.exact)
+    triangles = 2.0 * c.slices * std::max(c.stacks - 1, 1);
+  if (f.kind == Footprint::Kind::torus) triangles = 2.0 * c.slices * c.stacks;
+  if (f.kind == Footprint::Kind::plane) triangles = 2.0 * c.slices * c.slices;
+  const int s = std::max(samples, 1);
+  double ms = (kCost.per_triangle + kCost.per_triangle_sample * (s - 1)) * triangles;
+  if (c.exact) {
+    ms += kCost.exact_draw + (kCost.per_exact_pixel + kCost.per_exact_sample * (s - 1)) * f.area;
+  } else {
+    ms += (f.shading == Shading::phong ? kCost.per_fragment_phong : kCost.per_fragment_vertex) *
+          f.area;
+  }
+  return ms;
+}
+
+double frame_cost(const Scene& scene, int samples, bool any_exact) {
+  const double px = double(scene.width) * double(scene.height);
+  double ms = kCost.frame + kCost.per_sample * px * samples;
+  if (any_exact && samples > 1) ms += kCost.per_float_sample * px * samples;
+  return ms;
+}
+
+/// The configurations an object may take, given what is free.
+std::vector<Config> candidates(const Footprint& f, const AccuracyFreedom& free) {
+  std::vector<Config> out;
+  const Config g = f.given;
+  if (f.kind == Footprint::Kind::sphere || f.kind == Footprint::Kind::torus) {
+    const int min_stacks = f.kind == Footprint::Kind::sphere ? 2 : 3;
+    const bool exact_given = f.kind == Footprint::Kind::sphere && !free.exact && g.exact;
+    if (!exact_given) {
+      if (!free.slices && !free.stacks) {
+        out.push_back({g.slices, g.stacks, false});
+      } else {
+        for (const int n : kSliceChoices) {
+          Config c{g.slices, g.stacks, false};
+          if (free.slices) c.slices = n;
+          if (free.stacks) c.stacks = std::max(n / 2, min_stacks);
+          out.push_back(c);
+        }
+      }
+    }
+    if (f.kind == Footprint::Kind::sphere && (free.exact || g.exact))
+      out.push_back({g.slices, g.stacks, true});
+  } else {
+    out.push_back(g);
+  }
+  // Drop duplicates (a fixed field repeats the same configuration).
+  std::vector<Config> unique;
+  for (const Config& c : out)
+    if (std::none_of(unique.begin(), unique.end(), [&](const Config& u) {
+          return u.slices == c.slices && u.stacks == c.stacks && u.exact == c.exact;
+        }))
+      unique.push_back(c);
+  return unique;
+}
+
+std::string primitive_name(Footprint::Kind k) {
+  switch (k) {
+    case Footprint::Kind::sphere:
+      return "sphere";
+    case Footprint::Kind::torus:
+      return "torus";
+    case Footprint::Kind::cube:
+      return "cube";
+    case Footprint::Kind::plane:
+      return "plane";
+    case Footprint::Kind::unmodelled:
+      break;
+  }
+  return "mesh";
+}
+
+struct Option {
+  Config config;
+  double error = 0, cost = 0;
+};
+
+/// For one sample count: each object's choice, greedily trading cost for error along the
+/// lower convex hull of its options until the sum is within the budget.
+struct SamplePlan {
+  std::vector<std::size_t> pick;  ///< per footprint, index into its hull
+  double error = 0, cost = 0;
+  bool met = false;
+};
+
+std::vector<Option> lower_hull(std::vector<Option> options) {
+  std::sort(options.begin(), options.end(), [](const Option& a, const Option& b) {
+    return a.cost < b.cost || (a.cost == b.cost && a.error < b.error);
+  });
+  std::vector<Option> front;  // strictly falling error with cost
+  for (const Option& o : options)
+    if (front.empty() || o.error < front.back().error) front.push_back(o);
+  std::vector<Option> hull;
+  for (const Option& o : front) {
+    while (hull.size() >= 2) {
+      const Option& a = hull[hull.size() - 2];
+      const Option& b = hull.back();
+      // b is on or above the segment a-o: drop it.
+      const double cross =
+          (b.cost - a.cost) * (o.error - a.error) - (b.error - a.error) * (o.cost - a.cost);
+      if (cross > 0) break;
+      hull.pop_back();
+    }
+    hull.push_back(o);
+  }
+  return hull;
+}
+
+SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double budget) {
+  SamplePlan p;
+  p.pick.assign(hulls.size(), 0);
+  for (std::size_t i = 0; i < hulls.size(); ++i) {
+    p.error += hulls[i][0].error;
+    p.cost += hulls[i][0].cost;
+  }
+  while (p.error > budget) {
+    std::optional<std::size_t> best;
+    double best_ratio = 0;
+    for (std::size_t i = 0; i < hulls.size(); ++i) {
+      if (p.pick[i] + 1 >= hulls[i].size()) continue;
+      const Option& now = hulls[i][p.pick[i]];
+      const Option& next = hulls[i][p.pick[i] + 1];
+      // A step that buys almost nothing is not taken, so a budget out of reach does not
+      // drive every object to its most expensive option.
+      if (now.error - next.error < 0.005 * budget) continue;
+      const double ratio = (now.error - next.error) / std::max(next.cost - now.cost, 1e-9);
+      if (!best || ratio > best_ratio) {
+        best = i;
+        best_ratio = ratio;
+      }
+    }
+    if (!best) break;
+    const Option& now = hulls[*best][p.pick[*best]];
+    const Option& next = hulls[*best][p.pick[*best] + 1];
+    p.error += next.error - now.error;
+    p.cost += next.cost - now.cost;
+    ++p.pick[*best];
+  }
+  p.met = p.error <= budget;
+  return p;
+}
+
+std::string fixed2(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+Result<std::vector<Footprint>> footprints(const Scene& scene, const Frame& frame) {
+  std::vector<Footprint> out(scene.objects.size());
+  for (const EyeObject& eye : frame.objects) {
+    Footprint f = footprint(frame, scene, eye);
+    out[f.index] = std::move(f);
+  }
+  return out;
+}
+
+void add_unmodelled_warnings(const Scene& scene, const std::vector<Footprint>& fps,
+                             AccuracyPlan& plan) {
+  for (const Footprint& f : fps) {
+    if (f.kind != Footprint::Kind::unmodelled) continue;
+    const Object& o = scene.objects[f.index];
+    std::string why = "its mesh is not a built-in primitive";
+    if (o.shaders || scene.shaders)
+      why = "it is drawn with custom shaders";
+    else if (o.polygon_mode.value_or(scene.polygon_mode) != PolygonMode::fill)
+      why = "its polygon mode is not fill";
+    plan.warnings.push_back("/objects/" + std::to_string(f.index) +
+                            ": the accuracy model leaves this object out of its prediction (" +
+                            why + ")");
+  }
+}
+
+}  // namespace
+
+Result<AccuracyPlan> predict_accuracy(const Scene& scene) {
+  auto frame = detail::prepare_frame(scene);
+  if (!frame) return frame.error();
+  auto fps = footprints(scene, frame.value());
+  if (!fps) return fps.error();
+  const double px = double(scene.width) * double(scene.height);
+  AccuracyPlan plan;
+  plan.msaa = scene.msaa;
+  bool any_exact = false;
+  for (const Footprint& f : fps.value()) {
+    AccuracyObjectChoice c;
+    c.object = f.index;
+    c.name = scene.objects[f.index].name;
+    c.primitive = primitive_name(f.kind);
+    c.modelled = f.kind != Footprint::Kind::unmodelled;
+    c.slices = f.given.slices;
+    c.stacks = f.given.stacks;
+    c.exact = f.given.exact;
+    any_exact = any_exact || c.exact;
+    c.predicted_error = object_error(f, f.given, scene.msaa, px);
+    c.predicted_ms = object_cost(f, f.given, scene.msaa);
+    plan.predicted_error += c.predicted_error;
+    plan.predicted_ms += c.predicted_ms;
+    plan.objects.push_back(std::move(c));
+  }
+  plan.predicted_ms += frame_cost(scene, scene.msaa, any_exact);
+  plan.budget = plan.predicted_error;
+  add_unmodelled_warnings(scene, fps.value(), plan);
+  return plan;
+}
+
+Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& request) {
+  auto frame = detail::prepare_frame(scene);
+  if (!frame) return frame.error();
+  auto fps_result = footprints(scene, frame.value());
+  if (!fps_result) return fps_result.error();
+  const std::vector<Footprint>& fps = fps_result.value();
+  const double px = double(scene.width) * double(scene.height);
+
+  std::vector<int> sample_counts;
+  if (request.msaa) {
+    for (const int s : kSampleChoices)
+      if (s <= std::max(request.max_samples, 1)) sample_counts.push_back(s);
+  } else {
+    sample_counts.push_back(scene.msaa);
+  }
+
+  std::optional<AccuracyPlan> best, closest;
+  for (const int samples : sample_counts) {
+    std::vector<std::vector<Option>> hulls;
+    for (const Footprint& f : fps) {
+      const AccuracyFreedom free =
+          f.index < request.objects.size() ? request.objects[f.index] : AccuracyFreedom{};
+      std::vector<Option> options;
+      for (const Config& c : candidates(f, free))
+        options.push_back({c, object_error(f, c, samples, px), object_cost(f, c, samples)});
+      hulls.push_back(lower_hull(std::move(options)));
+    }
+    const SamplePlan sp = plan_for(hulls, request.budget);
+    AccuracyPlan plan;
+    plan.budget = request.budget;
+    plan.msaa = samples;
+    plan.msaa_chosen = request.msaa;
+    bool any_exact = false;
+    for (std::size_t i = 0; i < fps.size(); ++i) {
+      const Footprint& f = fps[i];
+      const Option& o = hulls[i][sp.pick[i]];
+      const AccuracyFreedom free =
+          f.index < request.objects.size() ? request.objects[f.index] : AccuracyFreedom{};
+      AccuracyObjectChoice c;
+      c.object = f.index;
+      c.name = scene.objects[f.index].name;
+      c.primitive = primitive_name(f.kind);
+      c.modelled = f.kind != Footprint::Kind::unmodelled;
+      c.slices = o.config.slices;
+      c.stacks = o.config.stacks;
+      c.exact = o.config.exact;
+      any_exact = any_exact || c.exact;
+      if (f.kind == Footprint::Kind::sphere || f.kind == Footprint::Kind::torus) {
+        if (free.slices && !c.exact) c.chosen.push_back("slices");
+        if (free.stacks && !c.exact) c.chosen.push_back("stacks");
+        if (f.kind == Footprint::Kind::sphere && free.exact) c.chosen.push_back("exact");
+      }
+      c.predicted_error = o.error;
+      c.predicted_ms = o.cost;
+      plan.objects.push_back(std::move(c));
+    }
+    plan.predicted_error = sp.error;
+    plan.predicted_ms = sp.cost + frame_cost(scene, samples, any_exact);
+    plan.met = sp.met;
+    if (sp.met && (!best || plan.predicted_ms < best->predicted_ms)) best = plan;
+    if (!closest || plan.predicted_error < closest->predicted_error) closest = plan;
+  }
+  AccuracyPlan plan = best ? *best : *closest;
+  if (!plan.met)
+    plan.warnings.push_back("/accuracy: the budget of " + fixed2(request.budget) +
+                            " levels cannot be met with the fields left free; the closest "
+                            "choice is predicted at " +
+                            fixed2(plan.predicted_error) + " levels");
+  add_unmodelled_warnings(scene, fps, plan);
+  return plan;
+}
+
+void apply_accuracy(Scene& scene, const AccuracyPlan& plan) {
+  scene.msaa = plan.msaa;
+  for (const AccuracyObjectChoice& c : plan.objects) {
+    if (c.object >= scene.objects.size()) continue;
+    Object& o = scene.objects[c.object];
+    if (auto* s = std::get_if<SphereMesh>(&o.mesh)) {
+      s->slices = c.slices;
+      s->stacks = c.stacks;
+      s->exact = c.exact;
+    } else if (auto* t = std::get_if<TorusMesh>(&o.mesh)) {
+      t->slices = c.slices;
+      t->stacks = c.stacks;
+    }
+  }
+}
+
+Scene accuracy_reference(const Scene& scene) {
+  Scene s = scene;
+  s.shading = Shading::phong;
+  for (Object& o : s.objects) {
+    o.shading.reset();
+    if (auto* t = std::get_if<TorusMesh>(&o.mesh)) {
+      t->slices = kReferenceTorusSlices;
+      t->stacks = kReferenceTorusSlices / 2;
+    }
+  }
+  return s;
+}
+
+}  // namespace shadepipe
