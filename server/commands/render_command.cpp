@@ -17,6 +17,7 @@
 #include <iostream>
 #include <iterator>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -59,6 +60,10 @@ light, write a request naming the model (api/REQUEST.md, "glTF").
 Options:
   -o, --output FILE   where to write the PNG (`-` for stdout; default shadepipe.png)
   -q, --quiet         print nothing on success
+  --accuracy L        an accuracy budget of L levels (mean absolute error against the
+                      float64 reference, api/REQUEST.md "Accuracy"): sets the request's
+                      "accuracy", so the tessellation, msaa and exact fields it leaves out
+                      are chosen to meet it; --stats prints the choice
   --stats             also print the per-phase timings and cache counts to stderr
   -h, --help          this text
 )";
@@ -148,6 +153,7 @@ int run_render(std::span<char*> arguments) {
   CommonOptions common;
   std::string request_path, output = "shadepipe.png";
   bool quiet = false, stats = false;
+  std::optional<double> accuracy;
   ArgumentCursor args(arguments);
   while (!args.done()) {
     const std::string_view a = args.next();
@@ -160,6 +166,20 @@ int run_render(std::span<char*> arguments) {
       quiet = true;
     } else if (a == "--stats") {
       stats = true;
+    } else if (a == "--accuracy") {
+      if (const auto v = args.value("a number of levels > 0")) {
+        char* end = nullptr;
+        const std::string text(*v);
+        const double budget = std::strtod(text.c_str(), &end);
+        if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(budget) ||
+            !(budget > 0)) {
+          std::fprintf(stderr,
+                       "shadepipe render: --accuracy needs a number of levels > 0, got \"%s\"\n",
+                       text.c_str());
+          return kExitUsage;
+        }
+        accuracy = budget;
+      }
     } else if (parse_common_option(args, common)) {
     } else if ((a.empty() || a[0] != '-' || a == "-") && request_path.empty()) {
       request_path = a;
@@ -196,9 +216,13 @@ int run_render(std::span<char*> arguments) {
     }
     auto json = parse_json_text(text, common.json);
     if (!json) return fail(json.error(), source);
+    if (accuracy && json.value().is_object()) json.value()["accuracy"] = *accuracy;
     request = parse_request(json.value(), common.limits, {}, ParseContext{common.asset_root});
     if (!request) return fail(request.error(), source);
   }
+  if (accuracy && model)
+    request->warnings.push_back(
+        "--accuracy: a model file has no built-in primitives for it to tessellate; ignored");
   if (request->op != Op::render)
     return fail(make_error(ErrorCode::invalid_request,
                            "`shadepipe render` only renders; use `shadepipe info` for op info and "
@@ -245,6 +269,22 @@ int run_render(std::span<char*> arguments) {
                  s.shader_hits, s.shader_misses, s.shader_cache_hits, s.shader_cache_misses,
                  s.mesh_hits, s.mesh_misses, static_cast<unsigned long long>(s.triangles),
                  static_cast<unsigned long long>(s.hidden_triangles), s.inlined_draws);
+    if (const auto& plan = result->accuracy) {
+      std::fprintf(stderr, "accuracy: budget %g levels, predicted %.3g (%s), msaa %d%s\n",
+                   plan->budget, plan->predicted_error, plan->met ? "met" : "not met", plan->msaa,
+                   plan->msaa_chosen ? " (chosen)" : " (given)");
+      for (const AccuracyObjectChoice& c : plan->objects) {
+        std::fprintf(stderr, "accuracy: object %zu \"%s\" (%s): ", c.object, c.name.c_str(),
+                     c.primitive.c_str());
+        if (c.exact)
+          std::fprintf(stderr, "exact");
+        else if (c.primitive == "sphere" || c.primitive == "torus")
+          std::fprintf(stderr, "%d x %d", c.slices, c.stacks);
+        else
+          std::fprintf(stderr, "as given");
+        std::fprintf(stderr, ", predicted %.3g levels\n", c.predicted_error);
+      }
+    }
   }
   return kExitOk;
 }

@@ -5,9 +5,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include <shadepipe/accuracy.hpp>
 #include <shadepipe/compare.hpp>
 #include <shadepipe/renderer.hpp>
 
@@ -23,6 +25,8 @@ struct RenderResult {
   std::vector<std::string> warnings;  ///< RenderOutput::warnings
   /// RenderOutput::interfaces: the reply's "interface" (empty: built-in draws only).
   std::vector<std::string> interfaces;
+  /// What the accuracy model chose (a request with "accuracy"): the reply's stats.accuracy.
+  std::optional<AccuracyPlan> accuracy;
 };
 
 /// The outcome of "op": "compare".

@@ -123,6 +123,35 @@ ReplyBody render_reply_body(const RenderResult& r) {
   return body;
 }
 
+ojson accuracy_json(const AccuracyPlan& plan) {
+  // Levels to 4 significant digits and ms to 3 decimals: the model is no finer.
+  auto round4 = [](double v) {
+    if (v == 0.0 || !std::isfinite(v)) return v;
+    const double scale = std::pow(10.0, 3 - std::floor(std::log10(std::abs(v))));
+    return std::round(v * scale) / scale;
+  };
+  ojson objects = ojson::array();
+  for (const AccuracyObjectChoice& c : plan.objects) {
+    ojson o = {{"index", c.object}, {"name", c.name}, {"primitive", c.primitive}};
+    if (c.primitive == "sphere" || c.primitive == "torus") {
+      o["slices"] = c.slices;
+      o["stacks"] = c.stacks;
+    }
+    if (c.primitive == "sphere") o["exact"] = c.exact;
+    o["chosen"] = c.chosen;
+    o["modelled"] = c.modelled;
+    o["predicted_error"] = round4(c.predicted_error);
+    objects.push_back(std::move(o));
+  }
+  return {{"budget", plan.budget},
+          {"predicted_error", round4(plan.predicted_error)},
+          {"met", plan.met},
+          {"msaa", plan.msaa},
+          {"msaa_chosen", plan.msaa_chosen},
+          {"predicted_ms", std::round(plan.predicted_ms * 1000.0) / 1000.0},
+          {"objects", std::move(objects)}};
+}
+
 ojson worker_stats_json(std::initializer_list<const RenderResult*> results, double parse_ms,
                         long worker_pid) {
   RenderStats sum;
@@ -145,23 +174,29 @@ ojson worker_stats_json(std::initializer_list<const RenderResult*> results, doub
     sum.hidden_triangles += s.hidden_triangles;
     encode_ms += r->encode_ms;
   }
-  return {{"parse_ms", parse_ms},
-          {"scene_ms", sum.scene_ms},
-          {"compile_ms", sum.compile_ms},
-          {"upload_ms", sum.upload_ms},
-          {"draw_ms", sum.draw_ms},
-          {"readback_ms", sum.readback_ms},
-          {"encode_ms", encode_ms},
-          {"shader_hits", sum.shader_hits},
-          {"shader_misses", sum.shader_misses},
-          {"shader_cache_hits", sum.shader_cache_hits},
-          {"shader_cache_misses", sum.shader_cache_misses},
-          {"mesh_hits", sum.mesh_hits},
-          {"mesh_misses", sum.mesh_misses},
-          {"triangles", sum.triangles},
-          {"inlined_draws", sum.inlined_draws},
-          {"hidden_triangles", sum.hidden_triangles},
-          {"worker_pid", worker_pid}};
+  ojson stats = {{"parse_ms", parse_ms},
+                 {"scene_ms", sum.scene_ms},
+                 {"compile_ms", sum.compile_ms},
+                 {"upload_ms", sum.upload_ms},
+                 {"draw_ms", sum.draw_ms},
+                 {"readback_ms", sum.readback_ms},
+                 {"encode_ms", encode_ms},
+                 {"shader_hits", sum.shader_hits},
+                 {"shader_misses", sum.shader_misses},
+                 {"shader_cache_hits", sum.shader_cache_hits},
+                 {"shader_cache_misses", sum.shader_cache_misses},
+                 {"mesh_hits", sum.mesh_hits},
+                 {"mesh_misses", sum.mesh_misses},
+                 {"triangles", sum.triangles},
+                 {"inlined_draws", sum.inlined_draws},
+                 {"hidden_triangles", sum.hidden_triangles},
+                 {"worker_pid", worker_pid}};
+  for (const RenderResult* r : results)
+    if (r->accuracy) {
+      stats["accuracy"] = accuracy_json(*r->accuracy);
+      break;
+    }
+  return stats;
 }
 
 ReplyMessage success_message(const ojson& id, const ojson& result, std::vector<ReplyImage> images,
@@ -184,6 +219,8 @@ ReplyMessage success_message(const ojson& id, const ojson& result, std::vector<R
         "mesh_misses", "triangles", "inlined_draws", "hidden_triangles", "worker_pid"}) {
     stats[key] = worker.value(key, 0);
   }
+  if (const auto accuracy = worker.find("accuracy"); accuracy != worker.end())
+    stats["accuracy"] = *accuracy;
 
   ReplyMessage r;
   ojson& header = r.header;

@@ -96,9 +96,13 @@ struct SupervisorTimings {
   double total_ms = 0;  ///< from the request's arrival until its reply was ready
 };
 
+/// What the accuracy model chose, as the reply's "stats"."accuracy" (api/PROTOCOL.md).
+ReplyJson accuracy_json(const AccuracyPlan& plan);
+
 /// The render library's stats and the worker's encode and parse times, as the "stats"
 /// object of a reply (without the supervisor's phases). With several results (a compare
-/// renders two scenes) the phases and counts are summed.
+/// renders two scenes) the phases and counts are summed; "accuracy" is added where a
+/// result has a plan.
 ReplyJson worker_stats_json(std::initializer_list<const RenderResult*> results, double parse_ms,
                             long worker_pid);
 

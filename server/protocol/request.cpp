@@ -25,6 +25,7 @@
 #include <shadepipe/json/reader.hpp>
 #include <shadepipe/mesh.hpp>
 
+#include "protocol/request/accuracy_fields.hpp"
 #include "protocol/request/compare_fields.hpp"
 #include "protocol/request/custom_shader_fields.hpp"
 #include "protocol/request/gltf_import.hpp"
@@ -69,7 +70,7 @@ constexpr std::array kRequestFields{
     "point_size"sv, "msaa"sv,      "global_ambient"sv, "lights"sv,          "materials"sv,
     "objects"sv,    "output"sv,    "backend"sv,        "blobs"sv,           "shaders"sv,
     "reference"sv,  "tolerance"sv, "heatmap"sv,        "reference_image"sv, "textures"sv,
-    "exposure"sv};
+    "exposure"sv,   "accuracy"sv};
 constexpr std::array<Choice<Op>, 3> kOps{
     {{"render", Op::render}, {"info", Op::info}, {"compare", Op::compare}}};
 constexpr std::array<Choice<Reflection>, 2> kReflections{
@@ -241,6 +242,7 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
     }
   }
   read_custom_shaders(j, limits.max_shader_bytes, r.object_sources, s);
+  r.accuracy = read_accuracy(j, r.object_sources, limits.max_msaa);
   if (auto spec = read_compare_fields(j, r.op == Op::compare)) {
     auto reference = parse_request(reference_request(j), limits, blobs, context);
     if (!reference) {

@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <shadepipe/accuracy.hpp>
 #include <shadepipe/error.hpp>
 #include <shadepipe/gltf.hpp>
 #include <shadepipe/png.hpp>
@@ -88,6 +89,10 @@ struct Request {
   OutputOptions output;
   std::string backend;  ///< "" = the service's context; "reference" = float64 reference renderer
   std::optional<CompareSpec> compare;  ///< for Op::compare
+  /// "accuracy": the budget and the fields left free for the model (api/REQUEST.md,
+  /// "Accuracy"); the service plans and applies it before rendering (the compare op's
+  /// candidate only). nullopt: nothing is chosen.
+  std::optional<AccuracyRequest> accuracy;
   /// For each scene object, the index in the request's "objects" it came from: an object
   /// whose mesh is a glTF asset expands into one scene object per primitive instance.
   std::vector<std::size_t> object_sources;

@@ -1,8 +1,10 @@
 #include "service/render_service.hpp"
 
+#include <shadepipe/accuracy.hpp>
 #include <shadepipe/png.hpp>
 #include <shadepipe/reference.hpp>
 
+#include <algorithm>
 #include <chrono>
 
 namespace shadepipe::server {
@@ -155,10 +157,36 @@ Status RenderService::encode(const Image& image, const OutputOptions& output,
   return Ok{};
 }
 
+Status RenderService::plan(const Request& request, RenderResult& result,
+                           std::optional<Scene>& planned) {
+  if (!request.accuracy) return Ok{};
+  if (request.backend == "reference" || !context_) {
+    result.warnings.push_back(
+        "/accuracy: the float64 reference renderer is the accuracy budget's measure, so "
+        "\"accuracy\" chooses nothing for \"backend\": \"reference\"");
+    return Ok{};
+  }
+  AccuracyRequest wanted = *request.accuracy;
+  wanted.max_samples = std::min(wanted.max_samples, context_->max_samples());
+  auto chosen = plan_accuracy(request.scene, wanted);
+  if (!chosen) return chosen.error();
+  planned = request.scene;
+  apply_accuracy(*planned, chosen.value());
+  result.accuracy = std::move(chosen.value());
+  return Ok{};
+}
+
 Result<RenderResult> RenderService::render(const Request& request) {
   RenderResult result;
-  auto image = draw(request.scene, request.backend, result, 0);
+  std::optional<Scene> planned;
+  if (auto s = plan(request, result, planned); !s) return s.error();
+  std::vector<std::string> planning = std::move(result.warnings);
+  if (result.accuracy)
+    planning.insert(planning.end(), result.accuracy->warnings.begin(),
+                    result.accuracy->warnings.end());
+  auto image = draw(planned ? *planned : request.scene, request.backend, result, 0);
   if (!image) return image.error();
+  result.warnings.insert(result.warnings.begin(), planning.begin(), planning.end());
   result.warnings.insert(result.warnings.begin(), request.warnings.begin(), request.warnings.end());
   if (auto s = encode(*image.value(), request.output, result); !s) return s.error();
   result.width = image.value()->width;
@@ -171,8 +199,16 @@ Result<CompareOutcome> RenderService::compare(const Request& request) {
     return make_error(ErrorCode::internal, "compare() needs a compare request", "/op");
   const CompareSpec& spec = *request.compare;
   CompareOutcome out;
-  auto candidate_image = draw(request.scene, request.backend, out.candidate, 0);
+  std::optional<Scene> planned;
+  if (auto s = plan(request, out.candidate, planned); !s) return s.error();
+  std::vector<std::string> planning = std::move(out.candidate.warnings);
+  if (out.candidate.accuracy)
+    planning.insert(planning.end(), out.candidate.accuracy->warnings.begin(),
+                    out.candidate.accuracy->warnings.end());
+  auto candidate_image =
+      draw(planned ? *planned : request.scene, request.backend, out.candidate, 0);
   if (!candidate_image) return candidate_image.error();
+  out.candidate.warnings.insert(out.candidate.warnings.begin(), planning.begin(), planning.end());
   out.candidate.warnings.insert(out.candidate.warnings.begin(), request.warnings.begin(),
                                 request.warnings.end());
   auto reference_image = draw(spec.reference, spec.reference_backend, out.reference, 1);

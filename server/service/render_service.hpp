@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,10 @@ class RenderService {
   /// The renderer for a scene's profile, made current; creates the compatibility one lazily.
   Result<Renderer*> renderer_for(const Scene& scene, std::string& profile);
   Status encode(const Image& image, const OutputOptions& output, RenderResult& result);
+  /// For a request with "accuracy": sets `planned` to its scene with the fields left free
+  /// chosen by the model, and the plan into the result; leaves `planned` empty without
+  /// "accuracy" or for the reference backend (a warning then says it was ignored).
+  Status plan(const Request& request, RenderResult& result, std::optional<Scene>& planned);
 
   ContextOptions options_;
   RendererOptions renderer_options_;
