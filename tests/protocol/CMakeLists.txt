@@ -22,6 +22,7 @@ shadepipe_pytest(protocol_shader_presets protocol
 shadepipe_pytest(protocol_inline_lighting protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_inline_lighting.py)
 shadepipe_pytest(protocol_cull_hidden protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_cull_hidden.py)
+shadepipe_pytest(protocol_accuracy protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_accuracy.py)
 shadepipe_pytest(protocol_sandbox protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_sandbox.py)
 shadepipe_pytest(protocol_render_threads protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_render_threads.py)

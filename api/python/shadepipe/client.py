@@ -249,12 +249,20 @@ class Client:
         self._check_id(header, reply)
         return reply
 
-    def render(self, scene: dict, blobs: Sequence[bytes] = ()) -> bytes:
+    def render(self, scene: dict, blobs: Sequence[bytes] = (), *,
+               accuracy: float | None = None) -> bytes:
         """Renders one request (api/REQUEST.md) and returns the PNG bytes.
+
+        ``accuracy`` sets the request's ``"accuracy"`` budget (levels of mean absolute error
+        against the float64 reference, api/REQUEST.md "Accuracy"): the tessellation, msaa
+        and exact fields the scene leaves out are chosen to meet it; ``request()`` returns
+        the reply whose ``stats["accuracy"]`` says what was chosen.
 
         Raises the ShadepipeError subclass of the error code when the service refuses or
         fails (InvalidRequest, LimitExceeded, Timeout, WorkerCrashed, Overloaded, ...).
         """
+        if accuracy is not None:
+            scene = {**scene, "accuracy": accuracy}
         return self.request(scene, blobs).raise_for_error().image
 
     def render_many(self, scenes: Iterable[dict], *,
