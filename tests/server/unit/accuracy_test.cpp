@@ -1,0 +1,189 @@
+// The accuracy budget without GL: the request field "accuracy" (which fields it leaves
+// free), the model's contract (explicit fields kept, the budget met at a predicted cost
+// that falls as the budget loosens, warnings for what it cannot model) and the reply's
+// stats.accuracy. The budget against real renders is tests/accuracy/.
+#include <gtest/gtest.h>
+
+#include <string>
+#include <variant>
+
+#include <shadepipe/accuracy.hpp>
+#include <shadepipe/json/json_text.hpp>
+
+#include "protocol/reply.hpp"
+#include "protocol/request.hpp"
+
+namespace shadepipe::server {
+namespace {
+
+Request parse_ok(const std::string& text) {
+  auto j = parse_json_text(text);
+  EXPECT_TRUE(j.ok());
+  auto r = parse_request(j.value());
+  if (!r) {
+    ADD_FAILURE() << r.error().message << " at " << r.error().path;
+    return {};
+  }
+  return std::move(r).value();
+}
+
+Error parse_fail(const std::string& text) {
+  auto r = parse_request(parse_json_text(text).value());
+  EXPECT_FALSE(r.ok()) << text;
+  return r ? Error{} : r.error();
+}
+
+TEST(AccuracyRequest, AbsentMeansNothingIsChosen) {
+  const Request r = parse_ok("{}");
+  EXPECT_FALSE(r.accuracy.has_value());
+}
+
+TEST(AccuracyRequest, LeavesOutOnlyWhatTheRequestOmits) {
+  const Request r = parse_ok(R"({"accuracy": 0.5, "objects": [
+      {"name": "a", "mesh": {"primitive": "sphere", "slices": 20}},
+      {"name": "b", "mesh": {"primitive": "sphere", "exact": false, "stacks": 9}},
+      {"name": "c", "mesh": {"primitive": "torus"}}]})");
+  ASSERT_TRUE(r.accuracy.has_value());
+  EXPECT_DOUBLE_EQ(r.accuracy->budget, 0.5);
+  EXPECT_TRUE(r.accuracy->msaa);
+  ASSERT_EQ(r.accuracy->objects.size(), 3u);
+  EXPECT_FALSE(r.accuracy->objects[0].slices);
+  EXPECT_TRUE(r.accuracy->objects[0].stacks);
+  EXPECT_TRUE(r.accuracy->objects[0].exact);
+  EXPECT_TRUE(r.accuracy->objects[1].slices);
+  EXPECT_FALSE(r.accuracy->objects[1].stacks);
+  EXPECT_FALSE(r.accuracy->objects[1].exact);
+  EXPECT_TRUE(r.accuracy->objects[2].slices);
+  EXPECT_FALSE(parse_ok(R"({"accuracy": 2, "msaa": 4})").accuracy->msaa);
+}
+
+TEST(AccuracyRequest, MustBeAPositiveNumber) {
+  for (const char* bad : {R"({"accuracy": 0})", R"({"accuracy": -1})", R"({"accuracy": "1"})",
+                          R"({"accuracy": null})"}) {
+    const Error e = parse_fail(bad);
+    EXPECT_EQ(e.code, ErrorCode::invalid_request) << bad;
+    EXPECT_EQ(e.path, "/accuracy") << bad;
+  }
+}
+
+Scene two_object_scene() {
+  Scene s = default_scene();
+  s.width = s.height = 128;
+  Object torus;
+  torus.name = "ring";
+  torus.mesh = TorusMesh{};
+  torus.model = compose_transform({0.6, 0.0, 0.5}, {1, 0, 0}, 50.0, {0.5, 0.5, 0.5});
+  s.objects.push_back(torus);
+  return s;
+}
+
+TEST(AccuracyModel, ExplicitFieldsAreKept) {
+  Scene s = two_object_scene();
+  AccuracyRequest request;
+  request.budget = 0.05;
+  request.msaa = false;
+  s.msaa = 1;
+  request.objects = {AccuracyFreedom{false, false, false}, AccuracyFreedom{true, false, true}};
+  std::get<SphereMesh>(s.objects[0].mesh).slices = 10;
+  std::get<SphereMesh>(s.objects[0].mesh).stacks = 5;
+  std::get<TorusMesh>(s.objects[1].mesh).stacks = 7;
+  auto plan = plan_accuracy(s, request);
+  ASSERT_TRUE(plan.ok());
+  EXPECT_EQ(plan->msaa, 1);
+  EXPECT_FALSE(plan->msaa_chosen);
+  EXPECT_EQ(plan->objects[0].slices, 10);
+  EXPECT_EQ(plan->objects[0].stacks, 5);
+  EXPECT_FALSE(plan->objects[0].exact);
+  EXPECT_TRUE(plan->objects[0].chosen.empty());
+  EXPECT_EQ(plan->objects[1].stacks, 7);
+  EXPECT_EQ(plan->objects[1].chosen, std::vector<std::string>{"slices"});
+  // A 10 x 5 sphere cannot meet 0.05 levels: the plan says so.
+  EXPECT_FALSE(plan->met);
+  ASSERT_FALSE(plan->warnings.empty());
+  EXPECT_EQ(plan->warnings[0].rfind("/accuracy: the budget of 0.05 levels cannot be met", 0), 0u)
+      << plan->warnings[0];
+}
+
+TEST(AccuracyModel, MeetsTheBudgetAndCostsLessWhenItLoosens) {
+  const Scene s = two_object_scene();
+  double last_ms = 1e300;
+  for (const double budget : {0.5, 1.0, 2.0, 4.0}) {
+    AccuracyRequest request;
+    request.budget = budget;
+    auto plan = plan_accuracy(s, request);
+    ASSERT_TRUE(plan.ok());
+    EXPECT_TRUE(plan->met) << budget;
+    EXPECT_LE(plan->predicted_error, budget);
+    EXPECT_LE(plan->predicted_ms, last_ms) << budget;
+    last_ms = plan->predicted_ms;
+    // The applied scene predicts what the plan said.
+    Scene applied = s;
+    apply_accuracy(applied, plan.value());
+    auto again = predict_accuracy(applied);
+    ASSERT_TRUE(again.ok());
+    EXPECT_NEAR(again->predicted_error, plan->predicted_error, 1e-9);
+  }
+}
+
+TEST(AccuracyModel, FinerTessellationPredictsLessError) {
+  Scene s = default_scene();
+  s.width = s.height = 256;
+  double last = 1e300;
+  for (const int slices : {8, 16, 32, 64, 128}) {
+    std::get<SphereMesh>(s.objects[0].mesh) = SphereMesh{1.0, slices, slices / 2, false};
+    const double e = predict_accuracy(s).value().predicted_error;
+    EXPECT_LT(e, last) << slices;
+    last = e;
+  }
+}
+
+TEST(AccuracyModel, InlineMeshesAreLeftOutWithAWarning) {
+  Scene s = default_scene();
+  Object tri;
+  tri.name = "tri";
+  tri.mesh = InlineMesh{{0, 0, 0, 1, 0, 0, 0, 1, 0}, {}, {}};
+  s.objects.push_back(tri);
+  auto plan = plan_accuracy(s, AccuracyRequest{});
+  ASSERT_TRUE(plan.ok());
+  EXPECT_FALSE(plan->objects[1].modelled);
+  ASSERT_FALSE(plan->warnings.empty());
+  EXPECT_EQ(plan->warnings.back(),
+            "/objects/1: the accuracy model leaves this object out of its prediction (its mesh "
+            "is not a built-in primitive)");
+}
+
+TEST(AccuracyModel, ReferenceShadesPerFragmentWithFineTori) {
+  Scene s = two_object_scene();
+  s.shading = Shading::gouraud;
+  s.objects[0].shading = Shading::flat;
+  const Scene ref = accuracy_reference(s);
+  EXPECT_EQ(ref.shading, Shading::phong);
+  EXPECT_FALSE(ref.objects[0].shading.has_value());
+  EXPECT_EQ(std::get<TorusMesh>(ref.objects[1].mesh).slices, kReferenceTorusSlices);
+}
+
+TEST(AccuracyReply, StatsSayWhatWasChosen) {
+  AccuracyPlan plan;
+  plan.budget = 0.5;
+  plan.msaa = 4;
+  plan.msaa_chosen = true;
+  plan.predicted_error = 0.123456;
+  plan.predicted_ms = 1.23456;
+  AccuracyObjectChoice c;
+  c.object = 0;
+  c.name = "ball";
+  c.primitive = "sphere";
+  c.slices = 96;
+  c.stacks = 48;
+  c.chosen = {"slices", "stacks", "exact"};
+  c.predicted_error = 0.123456;
+  plan.objects.push_back(c);
+  EXPECT_EQ(accuracy_json(plan).dump(),
+            R"({"budget":0.5,"predicted_error":0.1235,"met":true,"msaa":4,"msaa_chosen":true,)"
+            R"("predicted_ms":1.235,"objects":[{"index":0,"name":"ball","primitive":"sphere",)"
+            R"("slices":96,"stacks":48,"exact":false,"chosen":["slices","stacks","exact"],)"
+            R"("modelled":true,"predicted_error":0.1235}]})");
+}
+
+}  // namespace
+}  // namespace shadepipe::server
