@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <shadepipe/accuracy.hpp>
 #include <shadepipe/compare.hpp>
 #include <shadepipe/image_codec.hpp>
 #include <shadepipe/renderer.hpp>
@@ -26,6 +27,8 @@ struct RenderResult {
   std::vector<std::string> warnings;  ///< RenderOutput::warnings
   /// RenderOutput::interfaces: the reply's "interface" (empty: built-in draws only).
   std::vector<std::string> interfaces;
+  /// What the accuracy model chose (a request with "accuracy"): the reply's stats.accuracy.
+  std::optional<AccuracyPlan> accuracy;
 };
 
 /// The outcome of "op": "compare".

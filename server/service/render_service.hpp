@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -77,6 +78,10 @@ class RenderService {
   /// (outputs_[0]) with it, in float when both are float, else in 8-bit levels.
   Result<CompareResult> compare_with_file(const CompareSpec& spec, const OutputOptions& output,
                                           CompareOutcome& out, Image& reference);
+  /// For a request with "accuracy": sets `planned` to its scene with the fields left free
+  /// chosen by the model, and the plan into the result; leaves `planned` empty without
+  /// "accuracy" or for the reference backend (a warning then says it was ignored).
+  Status plan(const Request& request, RenderResult& result, std::optional<Scene>& planned);
 
   ContextOptions options_;
   RendererOptions renderer_options_;

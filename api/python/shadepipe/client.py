@@ -396,13 +396,21 @@ class Client:
             self._pipeline([bytes(data)], got, replies, resend=False)
             return got
 
-    def render(self, scene: dict, blobs: Sequence[bytes] = ()) -> bytes:
+    def render(self, scene: dict, blobs: Sequence[bytes] = (), *,
+               accuracy: float | None = None) -> bytes:
         """Renders one request (api/REQUEST.md) and returns the image's bytes: PNG, or the
         EXR or TIFF its "output" asks for.
+
+        ``accuracy`` sets the request's ``"accuracy"`` budget (levels of mean absolute error
+        against the float64 reference, api/REQUEST.md "Accuracy"): the tessellation, msaa
+        and exact fields the scene leaves out are chosen to meet it; ``request()`` returns
+        the reply whose ``stats["accuracy"]`` says what was chosen.
 
         Raises the ShadepipeError subclass of the error code when the service refuses or
         fails (InvalidRequest, LimitExceeded, Timeout, WorkerCrashed, Overloaded, ...).
         """
+        if accuracy is not None:
+            scene = {**scene, "accuracy": accuracy}
         return self.request(scene, blobs).raise_for_error().image
 
     def render_many(self, scenes: Iterable, *, return_exceptions: bool = False) -> list:
