@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Installs, builds and runs every test (also what CI runs):
 #  1. the format check and the whole CTest suite (unit, gl, golden, stability, protocol,
-#     fault, grading, package, python) in build/ (gcc) on Mesa llvmpipe with every backend
-#     required;
+#     fault, grading, reliability, scaleout, accuracy, package, python) in build/ (gcc) on
+#     Mesa llvmpipe with every backend required; test code at -O1 (tests/CMakeLists.txt);
 #  2. build-asan/ (clang, ASan + UBSan with -fno-sanitize-recover, asserts on): the unit,
 #     protocol (grading included, but for its platform bundles and browser report: label
-#     grading only) and stability tiers, the replay of the fuzzers' seeds and regression
+#     grading only; scaleout and accuracy are left to step 1) and stability tiers, the replay of the fuzzers' seeds and regression
 #     inputs (label fuzz), then every libFuzzer target for $SHADEPIPE_FUZZ_SECONDS seconds
-#     each (default 30), all five at once, so the fuzzing costs about 35 s of wall time and
+#     each (default 30), all six at once, so the fuzzing costs about 35 s of wall time and
 #     the whole script about 22 minutes on 2 cores from a clean clone, nothing cached
 #     (scripts/fuzz.sh, fuzz/README.md; CI's bound is 25).
 #     Leak checking is on for the unit tier and the fuzzers, and off where a GL driver is
@@ -39,9 +39,9 @@ CC=clang CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWit
   -DSHADEPIPE_SANITIZE=ON -DSHADEPIPE_FUZZ=ON -DSHADEPIPE_BUILD_BENCH=OFF >/dev/null
 cmake --build build-asan --target shadepipe shadepipe_json_unit_tests shadepipe_render_unit_tests \
   shadepipe_server_unit_tests shadepipe_stability_tests \
-  fuzz_make_seeds fuzz_framing fuzz_request fuzz_gltf fuzz_png fuzz_compare
+  fuzz_make_seeds fuzz_framing fuzz_request fuzz_gltf fuzz_png fuzz_compare fuzz_images
 export UBSAN_OPTIONS=print_stacktrace=1
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -L 'unit|fuzz'
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 \
   -L 'protocol|stability'
-SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-5}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-30}"
+SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-6}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-30}"
