@@ -15,13 +15,13 @@ constexpr const char* kUsage =
     R"(shadepipe - a headless OpenGL rendering service (Gouraud / Phong shading)
 
 Usage:
-  shadepipe render [REQUEST.json|-] [-o OUT.png|-] [options]   render one request to a PNG
+  shadepipe render [REQUEST.json|-] [-o OUT.png|-] [options]   render one request (PNG, EXR, TIFF)
   shadepipe render MODEL.glb|MODEL.gltf [-o OUT.png|-] [options]
                                                                a glTF model, framed and lit
   shadepipe info [options]                                     backend, GL renderer, limits
   shadepipe serve [--listen unix:PATH|tcp:HOST:PORT]... [options]
                                                                the service (api/PROTOCOL.md)
-  shadepipe compare A.png B.png | REQUEST.json [options]      compare images, idiff-style
+  shadepipe compare A B | REQUEST.json [options]               compare images, idiff-style
   shadepipe grade ASSIGNMENT.json SUBMISSIONS_DIR [options]    grade shader submissions
   shadepipe client unix:PATH|tcp:HOST:PORT [options]           stdin requests to a running
                                                                service, replies to stdout,
