@@ -15,7 +15,12 @@ target_link_libraries(fuzz_make_seeds PRIVATE shadepipe_server_core shadepipe_wa
                                               shadepipe_sanitizers)
 add_test(NAME fuzz_make_seeds
   COMMAND fuzz_make_seeds ${shadepipe_fuzz_seeds} ${PROJECT_SOURCE_DIR})
-set_tests_properties(fuzz_make_seeds PROPERTIES LABELS "fuzz" FIXTURES_SETUP fuzz_seeds)
+# The seed generator runs without leak checking: it loads the OpenImageIO module to write the
+# EXR/TIFF/JPEG seeds, and LeakSanitizer's tracer then dies at exit with SIGSEGV among the
+# module's 261 libraries (no leak is reported; the tracer itself fails). The replays below and
+# the fuzzers, which decode through the same module, keep leak checking on.
+set_tests_properties(fuzz_make_seeds PROPERTIES LABELS "fuzz" FIXTURES_SETUP fuzz_seeds
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
 
 foreach(name IN LISTS shadepipe_fuzzers)
   add_executable(fuzz_${name} fuzz_${name}.cpp)

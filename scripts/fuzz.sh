@@ -22,8 +22,10 @@ build="${SHADEPIPE_ASAN_DIR:-build-asan}"
 jobs="${SHADEPIPE_FUZZ_JOBS:-2}"
 
 # Longest input per target: a framed stream or a request with a blob, a glTF asset, a PNG
-# (the encoder's inputs are small; the decoder's are files), two small images.
-declare -A max_len=([framing]=4096 [request]=65536 [gltf]=65536 [png]=16384 [compare]=16384)
+# (the encoder's inputs are small; the decoder's are files), two small images, an EXR, TIFF,
+# JPEG or PNG file.
+declare -A max_len=([framing]=4096 [request]=65536 [gltf]=65536 [png]=16384 [compare]=16384
+  [images]=65536)
 
 if [ ! -f "$build/CMakeCache.txt" ]; then
   CC=clang CXX=clang++ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
@@ -40,7 +42,8 @@ artifacts="$build/fuzz-artifacts"
 logs="$build/fuzz-logs"
 rm -rf "$corpus/seeds"
 mkdir -p "$artifacts" "$logs"
-"$build/fuzz/fuzz_make_seeds" "$corpus/seeds" "$PWD" >/dev/null
+# Without leak checking: fuzz/CMakeLists.txt says why (the fuzzers below keep it).
+ASAN_OPTIONS=detect_leaks=0 "$build/fuzz/fuzz_make_seeds" "$corpus/seeds" "$PWD" >/dev/null
 
 # Leak checking stays on (the targets touch no GL); UBSan findings abort (the build also has
 # -fno-sanitize-recover), with a stack trace.

@@ -13,7 +13,8 @@
 #     Leak checking is on for the unit tier and the fuzzers, and off where a GL driver is
 #     loaded (protocol, stability): Mesa's drivers leak a few allocations per context, from
 #     a module that is unloaded before LeakSanitizer can name it, so no suppression can
-#     match them. No other sanitizer report is suppressed.
+#     match them. The seed generator runs without leak checking (fuzz/CMakeLists.txt: the
+#     tracer dies among OpenImageIO's libraries). No other sanitizer report is suppressed.
 # SHADEPIPE_SKIP_SANITIZE=1 stops after step 1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
