@@ -13,11 +13,24 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <string>
 
+#include <shadepipe/image.hpp>
 #include <shadepipe/scene.hpp>
 
 namespace shadepipe::bench {
+
+/// The accuracy budget's measure (api/REQUEST.md, "Accuracy"): the mean absolute difference
+/// of two images of one size, in 8-bit levels over every pixel and the three colour channels.
+inline double mean_abs_levels(const Image& a, const Image& b) {
+  const std::size_t pixels = std::size_t(a.width) * std::size_t(a.height);
+  std::uint64_t sum = 0;
+  for (std::size_t p = 0; p < pixels; ++p)
+    for (std::size_t c = 0; c < 3; ++c)
+      sum += std::uint64_t(std::abs(int(a.rgba[p * 4 + c]) - int(b.rgba[p * 4 + c])));
+  return double(sum) / (double(pixels) * 3.0);
+}
 
 /// A deterministic stream of doubles in [0, 1).
 class SceneRandom {

@@ -76,15 +76,6 @@ struct Options {
   int threads = 0;
 };
 
-double mean_abs(const Image& a, const Image& b) {
-  const std::size_t pixels = std::size_t(a.width) * std::size_t(a.height);
-  std::uint64_t sum = 0;
-  for (std::size_t p = 0; p < pixels; ++p)
-    for (std::size_t c = 0; c < 3; ++c)
-      sum += std::uint64_t(std::abs(int(a.rgba[p * 4 + c]) - int(b.rgba[p * 4 + c])));
-  return double(sum) / (double(pixels) * 3.0);
-}
-
 /// One configuration to render: a grid cell or a model's choice.
 struct Config {
   std::string label;  ///< "64", "exact+64", or "model@0.5"
@@ -277,7 +268,7 @@ int run(const Options& options) {
                        out.error().message.c_str());
           return 1;
         }
-        c->measured = mean_abs(out.value().image, truth);
+        c->measured = mean_abs_levels(out.value().image, truth);
       }
       // Each configuration's renders back to back, after a warm-up of its own: a render
       // after another configuration pays for the switch (caches, state), and the first

@@ -17,15 +17,6 @@
 namespace shadepipe {
 namespace {
 
-double mean_abs(const Image& a, const Image& b) {
-  const std::size_t pixels = std::size_t(a.width) * std::size_t(a.height);
-  std::uint64_t sum = 0;
-  for (std::size_t p = 0; p < pixels; ++p)
-    for (std::size_t c = 0; c < 3; ++c)
-      sum += std::uint64_t(std::abs(int(a.rgba[p * 4 + c]) - int(b.rgba[p * 4 + c])));
-  return double(sum) / (double(pixels) * 3.0);
-}
-
 class AccuracyBudget : public ::testing::TestWithParam<int> {};
 
 TEST_P(AccuracyBudget, ModelChoiceRendersWithinTheBudget) {
@@ -48,7 +39,7 @@ TEST_P(AccuracyBudget, ModelChoiceRendersWithinTheBudget) {
     apply_accuracy(chosen, plan.value());
     auto out = renderer.render(chosen);
     ASSERT_TRUE(out) << out.error().message;
-    const double error = mean_abs(out->image, expected);
+    const double error = bench::mean_abs_levels(out->image, expected);
     EXPECT_LE(error, budget) << "scene " << GetParam() << ", budget " << budget << ": predicted "
                              << plan->predicted_error << ", msaa " << plan->msaa;
     if (error > budget)
