@@ -1,6 +1,7 @@
 // libFuzzer target: the OpenImageIO decode path (render/src/oiio/oiio_codec.cpp behind
 // shadepipe::ImageCodec::decode), what `op: compare` with a stored reference image and
-// `shadepipe compare A B` read: EXR, TIFF and JPEG (and PNG, which the module reads too).
+// `shadepipe compare A B` read: EXR, TIFF and JPEG (PNG, which ImageCodec::decode hands to
+// the library's own decode_png, is reached too).
 //
 // Input: the whole input is an image file, decoded with limits of 2^20 pixels and 64 MiB of
 // floats (so a header declaring a huge image must be refused before decoding). A failure is

@@ -6,6 +6,7 @@
 // opened RTLD_NODELETE: OpenImageIO keeps threads and static state that must not be
 // unmapped under them, and a process that needed it once is likely to again.
 #include <shadepipe/image_codec.hpp>
+#include <shadepipe/png.hpp>
 
 #include <dlfcn.h>
 #include <unistd.h>
@@ -32,6 +33,47 @@ std::string folder_of_this_binary() {
   return (slash == std::string::npos ? std::string(".") : path.substr(0, slash)) + "/shadepipe";
 }
 #endif
+
+/// A PNG through the library's own decoder (decode_png), not OpenImageIO's PNG reader: that
+/// one leaks on some corrupt files (libpng's longjmp skips its destructors), and the service
+/// reads PNG this way everywhere else. The IHDR's size is checked against `limits` first.
+Result<DecodedImage> decode_png_file(std::span<const std::uint8_t> bytes,
+                                     const DecodeLimits& limits) {
+  constexpr std::size_t kIhdrEnd = 8 + 8 + 13;  // signature, chunk length and type, IHDR data
+  if (bytes.size() < kIhdrEnd ||
+      std::string_view(reinterpret_cast<const char*>(&bytes[12]), 4) != std::string_view("IHDR"))
+    return make_error(ErrorCode::image_decode, "png: the file does not start with an IHDR chunk");
+  const auto be32 = [&](std::size_t at) {
+    return std::uint32_t(bytes[at]) << 24 | std::uint32_t(bytes[at + 1]) << 16 |
+           std::uint32_t(bytes[at + 2]) << 8 | std::uint32_t(bytes[at + 3]);
+  };
+  const std::uint64_t width = be32(16), height = be32(20);
+  const int depth = bytes[24], colour_type = bytes[25];
+  const std::uint64_t pixels = width * height;
+  if (pixels > limits.max_pixels)
+    return make_error(ErrorCode::limit_exceeded,
+                      "png: the image declares " + std::to_string(width) + "x" +
+                          std::to_string(height) + " pixels, over the limit of " +
+                          std::to_string(limits.max_pixels));
+  if (pixels * 4 * sizeof(float) > limits.max_bytes)
+    return make_error(ErrorCode::limit_exceeded, "png: decoding the image takes " +
+                                                     std::to_string(pixels * 4 * sizeof(float)) +
+                                                     " bytes, over the limit of " +
+                                                     std::to_string(limits.max_bytes));
+  auto image = decode_png(bytes);
+  if (!image) return image.error();
+  DecodedImage out;
+  out.width = image->width;
+  out.height = image->height;
+  out.format = ImageFormat::png;
+  // Colour types 0 grey, 2 RGB, 3 palette, 4 grey + alpha, 6 RGBA.
+  out.channels = colour_type == 0 ? 1 : colour_type == 4 ? 2 : colour_type == 6 ? 4 : 3;
+  out.bits = depth;
+  out.rgba.resize(image->rgba.size());
+  std::transform(image->rgba.begin(), image->rgba.end(), out.rgba.begin(),
+                 [](std::uint8_t v) { return static_cast<float>(v) / 255.0f; });
+  return out;
+}
 
 Error unsupported(ImageFormat format, const std::string& why) {
   return make_error(ErrorCode::unsupported_format,
@@ -175,6 +217,7 @@ Result<DecodedImage> ImageCodec::decode(std::span<const std::uint8_t> bytes,
   if (!format)
     return make_error(ErrorCode::image_decode,
                       "not a PNG, EXR, TIFF or JPEG file (unknown signature)");
+  if (*format == ImageFormat::png) return decode_png_file(bytes, limits);
   detail::CodecImage image;
   if (auto o = module_->codec->decode(bytes, limits.max_pixels, limits.max_bytes, image); !o.ok())
     return make_error(o.failure == detail::CodecFailure::limit ? ErrorCode::limit_exceeded

@@ -1,11 +1,11 @@
-// libshadepipe_oiio.so: EXR and TIFF writing and PNG/EXR/TIFF/JPEG reading through
+// libshadepipe_oiio.so: EXR and TIFF writing and EXR/TIFF/JPEG reading through
 // OpenImageIO, entirely in memory (IOVecOutput / IOMemReader handed over as the
 // "oiio:ioproxy"), behind the plain interface of image/codec_module.hpp. It is a module of
 // its own because OpenImageIO maps some 260 shared libraries: only the processes and the
 // requests that need one of these formats load it (image_codec.cpp).
 //
 // Reading is for untrusted bytes (a student's or an instructor's reference): the format is
-// chosen from the file's signature among the four allowed (no other OpenImageIO plugin is
+// chosen from the file's signature among the three allowed (no other OpenImageIO plugin is
 // ever reached), the header is read and checked against the caller's limits before a pixel
 // is decoded, volumes and absurd channel counts are refused, and alpha stays unassociated
 // ("oiio:UnassociatedAlpha"), as the PNG decoder and the renderer keep it. OpenImageIO's own
@@ -29,13 +29,16 @@ namespace oiio = OIIO;
 /// The most channels a file may declare (RGBA, Z and a few others are what images carry).
 constexpr int kMaxChannels = 64;
 
+/// The data window a header-only read accepts (2^28 pixels, 16384 squared: more than any
+/// limit a caller sets, few enough that OpenEXR's offset table stays within reason).
+constexpr std::uint64_t kHeaderOnlyPixels = std::uint64_t{1} << 28;
+
 /// The file name whose extension tells OpenImageIO which reader to use, from the signature;
 /// empty for anything else.
 std::string reader_name(std::span<const std::uint8_t> b) {
   const auto starts = [&](std::initializer_list<std::uint8_t> magic) {
     return b.size() >= magic.size() && std::equal(magic.begin(), magic.end(), b.begin());
   };
-  if (starts({0x89, 'P', 'N', 'G', 0x0d, 0x0a, 0x1a, 0x0a})) return "in.png";
   if (starts({0x76, 0x2f, 0x31, 0x01})) return "in.exr";
   if (starts({'I', 'I', 42, 0}) || starts({'M', 'M', 0, 42})) return "in.tif";
   if (starts({0xff, 0xd8, 0xff})) return "in.jpg";
@@ -44,6 +47,85 @@ std::string reader_name(std::span<const std::uint8_t> b) {
 
 CodecOutcome failed(CodecFailure f, std::string message) {
   return CodecOutcome{f, std::move(message)};
+}
+
+/// What scan_exr_header found: the first part's data window in pixels (0 when absent).
+struct ExrExtent {
+  std::uint64_t pixels = 0;
+};
+
+std::uint32_t le32(const std::uint8_t* p) {
+  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
+         std::uint32_t(p[3]) << 24;
+}
+
+/// `s` quoted when it is printable ASCII (it goes into a JSON reply), else a placeholder.
+std::string printable(const std::string& s) {
+  const bool ok = std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
+  return ok ? "\"" + s + "\"" : std::string("(a name that is not printable ASCII)");
+}
+
+/// Walks an EXR file's header(s) before OpenEXR sees them. OpenEXR allocates each attribute's
+/// declared size before reading it, and the offset table from the data window, so a file of
+/// a few hundred bytes could make it allocate gigabytes. An attribute larger than what is
+/// left of the file, a name without its terminator, an inverted data window or a header that
+/// runs past the end is refused here; the data window's pixel count comes back so that the
+/// caller's limit is checked before the offset table is read.
+CodecOutcome scan_exr_header(std::span<const std::uint8_t> b, ExrExtent& extent) {
+  constexpr std::uint32_t kMultipart = 0x1000;
+  constexpr std::size_t kMaxName = 256;  // 255 characters with long names, and the NUL
+  constexpr int kMaxParts = 1024;
+  if (b.size() < 8) return failed(CodecFailure::decode, "the file ends inside its EXR header");
+  const bool multipart = (le32(b.data() + 4) & kMultipart) != 0;
+  std::size_t at = 8;
+  const auto truncated = [] {
+    return failed(CodecFailure::decode, "the file ends inside its EXR header");
+  };
+  const auto read_string = [&](std::string& s) {
+    const std::size_t end = std::min(b.size(), at + kMaxName);
+    for (std::size_t i = at; i < end; ++i)
+      if (b[i] == 0) {
+        s.assign(reinterpret_cast<const char*>(b.data() + at), i - at);
+        at = i + 1;
+        return true;
+      }
+    return false;
+  };
+  for (int part = 0; part < kMaxParts; ++part) {
+    if (at >= b.size()) return truncated();
+    if (part > 0 && b[at] == 0) return {};  // the empty header that ends a multipart list
+    for (;;) {
+      if (at >= b.size()) return truncated();
+      if (b[at] == 0) {
+        ++at;
+        break;
+      }
+      std::string name, type;
+      if (!read_string(name) || !read_string(type) || b.size() - at < 4)
+        return failed(CodecFailure::decode,
+                      "an EXR attribute's name or type is unterminated or runs past the end");
+      const std::uint32_t size = le32(b.data() + at);
+      at += 4;
+      if (size > b.size() - at)
+        return failed(CodecFailure::decode, "EXR attribute " + printable(name) + " declares " +
+                                                std::to_string(size) + " bytes, but only " +
+                                                std::to_string(b.size() - at) +
+                                                " are left in the file");
+      if (part == 0 && name == "dataWindow" && type == "box2i" && size == 16) {
+        const auto v = [&](int i) {
+          return static_cast<std::int64_t>(static_cast<std::int32_t>(le32(b.data() + at + 4 * i)));
+        };
+        const std::int64_t w = v(2) - v(0) + 1, h = v(3) - v(1) + 1;
+        if (w < 1 || h < 1)
+          return failed(CodecFailure::decode, "the EXR data window is empty or inverted");
+        extent.pixels = static_cast<std::uint64_t>(w) * static_cast<std::uint64_t>(h);
+      }
+      at += size;
+    }
+    if (!multipart) return {};
+  }
+  return failed(CodecFailure::decode,
+                "more than " + std::to_string(kMaxParts) + " parts in one EXR file");
 }
 
 /// OpenImageIO's pending global error text, if any (consumed).
@@ -111,7 +193,7 @@ class OiioCodec final : public CodecModule {
                       std::uint64_t max_bytes, CodecImage& out) const override {
     std::unique_ptr<oiio::ImageInput> reader;
     oiio::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
-    if (auto o = open(bytes, proxy, reader, out.header); !o.ok()) return o;
+    if (auto o = open(bytes, proxy, reader, out.header, max_pixels); !o.ok()) return o;
     const CodecHeader& h = out.header;
     const std::uint64_t pixels = std::uint64_t(h.width) * std::uint64_t(h.height);
     if (pixels > max_pixels)
@@ -150,12 +232,25 @@ class OiioCodec final : public CodecModule {
  private:
   /// Opens the reader over `proxy` and fills the header; refuses what the callers must
   /// never see (an unknown signature, volumes, a huge channel count, an empty image).
+  /// An EXR's header is walked first (scan_exr_header); a data window over `max_pixels` is
+  /// refused before OpenEXR reads the offset table it sizes.
   static CodecOutcome open(std::span<const std::uint8_t> bytes,
                            oiio::Filesystem::IOMemReader& proxy,
-                           std::unique_ptr<oiio::ImageInput>& reader, CodecHeader& out) {
+                           std::unique_ptr<oiio::ImageInput>& reader, CodecHeader& out,
+                           std::uint64_t max_pixels = kHeaderOnlyPixels) {
     const std::string name = reader_name(bytes);
     if (name.empty())
-      return failed(CodecFailure::decode, "not a PNG, EXR, TIFF or JPEG file (unknown signature)");
+      return failed(
+          CodecFailure::decode,
+          "not an EXR, TIFF or JPEG file (unknown signature; PNG is read by the library itself)");
+    if (name == "in.exr") {
+      ExrExtent extent;
+      if (auto o = scan_exr_header(bytes, extent); !o.ok()) return o;
+      if (extent.pixels > max_pixels)
+        return failed(CodecFailure::limit,
+                      "the image's data window holds " + std::to_string(extent.pixels) +
+                          " pixels, over the limit of " + std::to_string(max_pixels));
+    }
     oiio::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
     oiio::Filesystem::IOProxy* p = &proxy;

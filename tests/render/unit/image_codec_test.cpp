@@ -174,12 +174,37 @@ TEST(ImageCodec, HostileFilesFailWithTypedErrors) {
     ASSERT_FALSE(r) << "half a file decoded";
     EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
   }
-  // EXR headers declaring 2^20 x 2^20 and 2^30 x 2^30 pixels: OpenEXR itself stops at
-  // the line offset table the file does not have; nothing is allocated for the pixels.
+  // EXR headers declaring 2^20 x 2^20 and 2^30 x 2^30 pixels: the data window is checked
+  // against the caller's limit before OpenEXR sizes its offset table from it.
   for (const std::int32_t side : {1 << 20, 1 << 30}) {
     auto huge = codec->decode(with_data_window(exr, side - 1, side - 1));
     ASSERT_FALSE(huge);
-    EXPECT_EQ(huge.error().code, ErrorCode::image_decode) << huge.error().message;
+    EXPECT_EQ(huge.error().code, ErrorCode::limit_exceeded) << huge.error().message;
+    EXPECT_NE(huge.error().message.find("data window"), std::string::npos) << huge.error().message;
+  }
+  // An attribute declaring 1.7 GB in a file of a few hundred bytes (a fuzzer's find: OpenEXR
+  // allocates the declared size before reading it). Refused before OpenEXR sees the file.
+  {
+    std::vector<std::uint8_t> big = exr;
+    const std::string key("compression\0compression\0", 24);
+    const std::string text(big.begin(), big.end());
+    const std::size_t at = text.find(key);
+    ASSERT_NE(at, std::string::npos);
+    const std::uint32_t size = 1768685825;
+    std::memcpy(&big[at + key.size()], &size, 4);
+    auto r = codec->decode(big);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
+    EXPECT_NE(r.error().message.find("EXR attribute \"compression\" declares 1768685825 bytes"),
+              std::string::npos)
+        << r.error().message;
+  }
+  // A header that stops in the middle of an attribute's name.
+  {
+    const std::vector<std::uint8_t> cut(exr.begin(), exr.begin() + 14);
+    auto r = codec->decode(cut);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
   }
   // A TIFF declaring 2^31 - 1 columns: OpenImageIO's own size limit refuses it at open.
   auto absurd = codec->decode(with_tiff_width(tiff, 0x7fffffff));
