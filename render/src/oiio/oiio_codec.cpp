@@ -1,5 +1,5 @@
 // libshadepipe_oiio.so: EXR and TIFF writing and EXR/TIFF/JPEG reading through
-// OpenImageIO, entirely in memory (IOVecOutput / IOMemReader handed over as the
+// OpenImageIO, entirely in memory (IOVecOutput / a bounded IOMemReader handed over as the
 // "oiio:ioproxy"), behind the plain interface of image/codec_module.hpp. It is a module of
 // its own because OpenImageIO maps some 260 shared libraries: only the processes and the
 // requests that need one of these formats load it (image_codec.cpp).
@@ -14,9 +14,13 @@
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <memory>
+#include <span>
 #include <string>
+#include <string_view>
+#include <utility>
 
 #include "image/codec_module.hpp"
 
@@ -59,17 +63,111 @@ std::uint32_t le32(const std::uint8_t* p) {
          std::uint32_t(p[3]) << 24;
 }
 
+/// OpenImageIO 2.4's IOMemReader with its reads bounds-checked. Its own pread trusts the
+/// offset: a negative one (an EXR's line offset table comes from the file) passes its size
+/// check by unsigned wrap-around and copies from before the buffer (a fuzzer's find). Reads
+/// outside the buffer return nothing, which the format readers report as a short file.
+class BoundedMemReader final : public oiio::Filesystem::IOMemReader {
+ public:
+  using IOMemReader::IOMemReader;
+
+  std::size_t read(void* buf, std::size_t size) override {
+    const std::size_t n = pread(buf, size, m_pos);
+    m_pos += static_cast<std::int64_t>(n);
+    return n;
+  }
+
+  std::size_t pread(void* buf, std::size_t size, std::int64_t offset) override {
+    const std::size_t total = m_buf.size();
+    if (offset < 0 || static_cast<std::uint64_t>(offset) >= total || size == 0) return 0;
+    const std::size_t n = std::min(size, total - static_cast<std::size_t>(offset));
+    std::memcpy(buf, m_buf.data() + offset, n);
+    return n;
+  }
+};
+
 /// `s` quoted when it is printable ASCII (it goes into a JSON reply), else a placeholder.
 std::string printable(const std::string& s) {
   const bool ok = std::all_of(s.begin(), s.end(), [](char c) { return c >= 0x20 && c < 0x7f; });
   return ok ? "\"" + s + "\"" : std::string("(a name that is not printable ASCII)");
 }
 
+/// Why OpenEXR 3.1 would read an attribute value of `type` other than as exactly the
+/// `value` bytes its header declares, or allocate more than them; empty when it reads it
+/// by its size. Most known types have a fixed size that OpenEXR reads whatever the header
+/// says (a mismatch puts the rest of the header out of step, and a misread size further on
+/// can then be anything); a channel list, a string vector and a preview image are read by
+/// their content; an ID manifest is refused (it sizes its own decompression). Unknown types
+/// are kept as opaque bytes of the declared size.
+std::string exr_value_problem(const std::string& type, std::span<const std::uint8_t> value) {
+  static constexpr std::pair<std::string_view, std::size_t> kFixed[] = {{"box2i", 16},
+                                                                        {"box2f", 16},
+                                                                        {"chromaticities", 32},
+                                                                        {"compression", 1},
+                                                                        {"deepImageState", 1},
+                                                                        {"double", 8},
+                                                                        {"envmap", 1},
+                                                                        {"float", 4},
+                                                                        {"int", 4},
+                                                                        {"keycode", 28},
+                                                                        {"lineOrder", 1},
+                                                                        {"m33f", 36},
+                                                                        {"m33d", 72},
+                                                                        {"m44f", 64},
+                                                                        {"m44d", 128},
+                                                                        {"rational", 8},
+                                                                        {"tiledesc", 9},
+                                                                        {"timecode", 8},
+                                                                        {"v2i", 8},
+                                                                        {"v2f", 8},
+                                                                        {"v2d", 16},
+                                                                        {"v3i", 12},
+                                                                        {"v3f", 12},
+                                                                        {"v3d", 24}};
+  const std::size_t n = value.size();
+  for (const auto& [name, bytes] : kFixed)
+    if (type == name)
+      return n == bytes ? std::string()
+                        : "is " + std::to_string(n) + " bytes, but a " + type + " is " +
+                              std::to_string(bytes);
+  if (type == "chlist") {
+    std::size_t at = 0;
+    for (;;) {
+      const auto end = std::find(value.begin() + static_cast<std::ptrdiff_t>(at), value.end(), 0);
+      if (end == value.end()) return "has a channel name that runs past its end";
+      const std::size_t length = static_cast<std::size_t>(end - value.begin()) - at;
+      at += length + 1;
+      if (length == 0) break;
+      if (n - at < 16) return "ends inside a channel's description";
+      at += 16;
+    }
+    return at == n ? std::string() : "holds " + std::to_string(n - at) + " bytes past its list";
+  }
+  if (type == "stringvector") {
+    for (std::size_t at = 0; at < n;) {
+      if (n - at < 4) return "ends inside a string's length";
+      const std::uint32_t length = le32(value.data() + at);
+      at += 4;
+      if (length > n - at) return "holds a string longer than itself";
+      at += length;
+    }
+    return {};
+  }
+  if (type == "preview") {
+    if (n < 8) return "is shorter than a preview's size";
+    const std::uint64_t pixels = std::uint64_t{le32(value.data())} * le32(value.data() + 4);
+    return 8 + 4 * pixels == n ? std::string() : "does not hold the preview it declares";
+  }
+  if (type == "idmanifest") return "is an ID manifest, which shadepipe does not read";
+  return {};
+}
+
 /// Walks an EXR file's header(s) before OpenEXR sees them. OpenEXR allocates each attribute's
 /// declared size before reading it, and the offset table from the data window, so a file of
 /// a few hundred bytes could make it allocate gigabytes. An attribute larger than what is
-/// left of the file, a name without its terminator, an inverted data window or a header that
-/// runs past the end is refused here; the data window's pixel count comes back so that the
+/// left of the file or one OpenEXR would read other than by its size (exr_value_problem), a
+/// name without its terminator, an inverted data window or a header that runs past the end
+/// is refused here; the data window's pixel count comes back so that the
 /// caller's limit is checked before the offset table is read.
 CodecOutcome scan_exr_header(std::span<const std::uint8_t> b, ExrExtent& extent) {
   constexpr std::uint32_t kMultipart = 0x1000;
@@ -111,7 +209,9 @@ CodecOutcome scan_exr_header(std::span<const std::uint8_t> b, ExrExtent& extent)
                                                 std::to_string(size) + " bytes, but only " +
                                                 std::to_string(b.size() - at) +
                                                 " are left in the file");
-      if (part == 0 && name == "dataWindow" && type == "box2i" && size == 16) {
+      if (const std::string why = exr_value_problem(type, b.subspan(at, size)); !why.empty())
+        return failed(CodecFailure::decode, "EXR attribute " + printable(name) + " " + why);
+      if (part == 0 && name == "dataWindow" && type == "box2i") {
         const auto v = [&](int i) {
           return static_cast<std::int64_t>(static_cast<std::int32_t>(le32(b.data() + at + 4 * i)));
         };
@@ -185,14 +285,14 @@ class OiioCodec final : public CodecModule {
 
   CodecOutcome header(std::span<const std::uint8_t> bytes, CodecHeader& out) const override {
     std::unique_ptr<oiio::ImageInput> reader;
-    oiio::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+    BoundedMemReader proxy(bytes.data(), bytes.size());
     return open(bytes, proxy, reader, out);
   }
 
   CodecOutcome decode(std::span<const std::uint8_t> bytes, std::uint64_t max_pixels,
                       std::uint64_t max_bytes, CodecImage& out) const override {
     std::unique_ptr<oiio::ImageInput> reader;
-    oiio::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+    BoundedMemReader proxy(bytes.data(), bytes.size());
     if (auto o = open(bytes, proxy, reader, out.header, max_pixels); !o.ok()) return o;
     const CodecHeader& h = out.header;
     const std::uint64_t pixels = std::uint64_t(h.width) * std::uint64_t(h.height);
@@ -234,8 +334,7 @@ class OiioCodec final : public CodecModule {
   /// never see (an unknown signature, volumes, a huge channel count, an empty image).
   /// An EXR's header is walked first (scan_exr_header); a data window over `max_pixels` is
   /// refused before OpenEXR reads the offset table it sizes.
-  static CodecOutcome open(std::span<const std::uint8_t> bytes,
-                           oiio::Filesystem::IOMemReader& proxy,
+  static CodecOutcome open(std::span<const std::uint8_t> bytes, BoundedMemReader& proxy,
                            std::unique_ptr<oiio::ImageInput>& reader, CodecHeader& out,
                            std::uint64_t max_pixels = kHeaderOnlyPixels) {
     const std::string name = reader_name(bytes);

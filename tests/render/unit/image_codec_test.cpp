@@ -199,6 +199,42 @@ TEST(ImageCodec, HostileFilesFailWithTypedErrors) {
               std::string::npos)
         << r.error().message;
   }
+  // A float attribute declaring 8 bytes: OpenEXR would read 4 and parse the rest of the
+  // header out of step, so the walk refuses it.
+  {
+    std::vector<std::uint8_t> odd = exr;
+    const std::string key("pixelAspectRatio\0float\0", 23);
+    const std::string text(odd.begin(), odd.end());
+    const std::size_t at = text.find(key);
+    ASSERT_NE(at, std::string::npos);
+    const std::uint32_t size = 8;
+    std::memcpy(&odd[at + key.size()], &size, 4);
+    auto r = codec->decode(odd);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
+    EXPECT_NE(r.error().message.find("\"pixelAspectRatio\" is 8 bytes, but a float is 4"),
+              std::string::npos)
+        << r.error().message;
+  }
+  // A line offset table pointing before the file (a fuzzer's find: OpenImageIO's memory
+  // reader copied from before its buffer; the sanitizer build's unit tier catches a regression).
+  // The sample image is one zip block, so the table is one offset: the byte after itself.
+  {
+    std::vector<std::uint8_t> bad = exr;
+    bool patched = false;
+    for (std::size_t at = 8; at + 8 <= bad.size() && !patched; ++at) {
+      std::uint64_t v = 0;
+      std::memcpy(&v, &bad[at], 8);
+      if (v != at + 8) continue;
+      const std::int64_t before = -2;  // the chunk header's 4-byte reads then start 2 before
+      std::memcpy(&bad[at], &before, 8);
+      patched = true;
+    }
+    ASSERT_TRUE(patched) << "no offset table found in our own EXR";
+    auto r = codec->decode(bad);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
+  }
   // A header that stops in the middle of an attribute's name.
   {
     const std::vector<std::uint8_t> cut(exr.begin(), exr.begin() + 14);
