@@ -57,11 +57,16 @@ def send_signal(pid, sig):
         pass
 
 
-def new_child(supervisor, old, deadline_s=GAP_S):
-    """The worker started after `old` died: waits on the process table, not a clock."""
+def new_child(supervisor, old, before, deadline_s=GAP_S):
+    """The worker started after `old` died: a child of the supervisor that is not among
+    `before`, its children when the fault was sent. Waits on the process table, not a clock.
+    (Not merely "not `old`": the supervisor starts a replacement without waiting for the
+    worker it killed to be reaped, and on a loaded machine the killed worker's last thread
+    can take 0.1 s and more to exit, so a worker killed one round earlier can still be
+    listed, a zombie, when the next round begins: CI's clean run failed that way.)"""
     end = time.monotonic() + deadline_s
     while time.monotonic() < end:
-        kids = [k for k in children_of(supervisor) if k != old]
+        kids = [k for k in children_of(supervisor) if k != old and k not in before]
         if kids:
             return kids[0]
         os.sched_yield()
@@ -124,8 +129,9 @@ def test_sigkill_and_sigstop_at_random_phases(serve):
             rd.fault(pid, sig)
             s.send(batch)
         elif phase == "starting":
+            before = children_of(sup)
             send_signal(pid, signal.SIGKILL)  # set-up: the fault lands on its successor
-            rd.fault(new_child(sup, pid), sig)
+            rd.fault(new_child(sup, pid, before), sig)
             s.send(batch)
         elif phase == "queued":
             s.send(batch)
@@ -193,8 +199,9 @@ def test_a_worker_stopped_while_idle_is_replaced_before_the_next_request(serve):
     assert s.call(request("warm")).ok
     for sig in (signal.SIGSTOP, signal.SIGSTOP):
         (pid,) = [w["pid"] for w in s.info()["workers"]]
+        before = children_of(s.proc.pid)
         os.kill(pid, sig)
-        new = new_child(s.proc.pid, pid)
+        new = new_child(s.proc.pid, pid, before)
         t0 = time.monotonic()
         r = s.call(request(f"after-{new}"))
         assert r.ok, r.header
