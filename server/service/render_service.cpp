@@ -159,16 +159,25 @@ Result<const Image*> RenderService::draw(const Scene& scene, const std::string& 
   return &out.image;
 }
 
-Status RenderService::encode(const Image& image, const OutputOptions& output,
-                             RenderResult& result) {
-  const auto t0 = Clock::now();
+PngOptions RenderService::png_options_for(const OutputOptions& output) const {
   PngOptions options = png_options(output);
   options.parallel = parallel_encode_;
-  auto png = encoder_.encode(image, options);
+  return options;
+}
+
+Status RenderService::encode_png_into(PngEncoder& encoder, const Image& image,
+                                      const PngOptions& options, RenderResult& result) {
+  const auto t0 = Clock::now();
+  auto png = encoder.encode(image, options);
   if (!png) return png.error();
   result.encode_ms = ms_since(t0);
   result.png = std::move(png.value());
   return Ok{};
+}
+
+Status RenderService::encode(const Image& image, const OutputOptions& output,
+                             RenderResult& result) {
+  return encode_png_into(encoder_, image, png_options_for(output), result);
 }
 
 Result<const ImageCodec*> RenderService::codec(ImageFormat format, const std::string& path) {
@@ -266,8 +275,7 @@ Status RenderService::plan(const Request& request, RenderResult& result,
   return Ok{};
 }
 
-Result<RenderResult> RenderService::render(const Request& request) {
-  RenderResult result;
+Result<const Image*> RenderService::draw_request(const Request& request, RenderResult& result) {
   std::optional<Scene> planned;
   if (auto s = plan(request, result, planned); !s) return s.error();
   std::vector<std::string> planning = std::move(result.warnings);
@@ -278,13 +286,29 @@ Result<RenderResult> RenderService::render(const Request& request) {
   if (!image) return image.error();
   result.warnings.insert(result.warnings.begin(), planning.begin(), planning.end());
   result.warnings.insert(result.warnings.begin(), request.warnings.begin(), request.warnings.end());
+  result.width = image.value()->width;
+  result.height = image.value()->height;
+  return image;
+}
+
+Result<RenderResult> RenderService::render(const Request& request) {
+  RenderResult result;
+  auto image = draw_request(request, result);
+  if (!image) return image.error();
   if (auto s = request.output.format == ImageFormat::png
                    ? encode(*image.value(), request.output, result)
                    : encode_float(0, request.output, result);
       !s)
     return s.error();
-  result.width = image.value()->width;
-  result.height = image.value()->height;
+  return result;
+}
+
+Result<RenderResult> RenderService::draw_only(const Request& request) {
+  if (request.output.format != ImageFormat::png)
+    return make_error(ErrorCode::internal, "draw_only() encodes PNG only", "/output/format");
+  RenderResult result;
+  auto image = draw_request(request, result);
+  if (!image) return image.error();
   return result;
 }
 

@@ -13,6 +13,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <shadepipe/compare.hpp>
@@ -39,6 +40,20 @@ class RenderService {
   RenderService& operator=(const RenderService&) = delete;
 
   Result<RenderResult> render(const Request& request);
+  /// render() up to its image, without the encoding, for a caller that encodes on another
+  /// thread (the worker's encode stage, while the next request draws): the result less its
+  /// png and encode_ms. The image stays in the service until take_image(). Only for PNG
+  /// output (request.output.format == ImageFormat::png).
+  Result<RenderResult> draw_only(const Request& request);
+  /// Swaps the image of the last render with `spare`: the caller has the image, the service
+  /// keeps spare's storage for the next draw to read back into (no copy, no allocation).
+  void take_image(Image& spare) { std::swap(spare, outputs_[0].image); }
+  /// The PNG options this service encodes `output` with (png_options, and whether the
+  /// encoder may use its helper thread: set_parallel_encode).
+  PngOptions png_options_for(const OutputOptions& output) const;
+  /// Encodes `image` as a PNG into result.png, timing it into result.encode_ms.
+  static Status encode_png_into(PngEncoder& encoder, const Image& image, const PngOptions& options,
+                                RenderResult& result);
   /// Renders request.scene and request.compare->reference and compares them. Fails as
   /// render does (the reference's errors with paths under "/reference"), and when the two
   /// configurations render images of different sizes.
@@ -65,6 +80,9 @@ class RenderService {
   /// the depth read back when it asks for it.
   Result<const Image*> draw(const Scene& scene, const std::string& backend,
                             const OutputOptions& output, RenderResult& result, int slot);
+  /// What render() and draw_only() share: the request's scene (as "accuracy" plans it) drawn
+  /// into outputs_[0], the warnings and the size in the result.
+  Result<const Image*> draw_request(const Request& request, RenderResult& result);
   /// The renderer for a scene's profile, made current; creates the compatibility one lazily.
   Result<Renderer*> renderer_for(const Scene& scene, std::string& profile);
   Status encode(const Image& image, const OutputOptions& output, RenderResult& result);

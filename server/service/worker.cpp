@@ -17,64 +17,28 @@
 
 #include "protocol/compare_report.hpp"
 #include "protocol/reply.hpp"
+#include "service/encode_stage.hpp"
 #include "service/exit_codes.hpp"
 #include "service/mesa_disk_cache.hpp"
 #include "service/render_service.hpp"
+#include "service/worker_channel.hpp"
 
 namespace shadepipe::server {
 
 namespace {
 
 using nlohmann::json;
-using ojson = ReplyJson;
 using Clock = std::chrono::steady_clock;
 
-bool write_all(int fd, std::string_view bytes) {
-  while (!bytes.empty()) {
-    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    bytes.remove_prefix(static_cast<std::size_t>(n));
-  }
-  return true;
-}
-
-bool send(int fd, const ojson& header, const std::vector<ReplyImage>& images = {}) {
-  std::string line = dump_line(header);
-  line.push_back('\n');
-  if (!write_all(fd, line)) return false;
-  for (const ReplyImage& image : images)
-    if (!write_all(fd, image.png)) return false;
-  return true;
-}
-
-/// A result message: the reply body's fields, the stats, and the images (sent as blobs).
-std::pair<ojson, std::vector<ReplyImage>> result_message(ReplyBody body, ojson stats) {
-  ojson names = ojson::array(), lengths = ojson::array(), types = ojson::array();
-  for (const ReplyImage& image : body.images) {
-    names.push_back(image.name);
-    lengths.push_back(image.png.size());
-    types.push_back(image.type);
-  }
-  ojson out = {{"kind", "result"},          {"ok", true},      {"fields", std::move(body.fields)},
-               {"stats", std::move(stats)}, {"images", names}, {"blobs", lengths}};
-  out["types"] = std::move(types);
-  return {std::move(out), std::move(body.images)};
-}
-
-/// Serves one forwarded request: the result header and the images that follow it.
-std::pair<ojson, std::vector<ReplyImage>> serve_one(RenderService& service,
-                                                    const WorkerConfig& config,
-                                                    GltfCache& gltf_cache, const Result<json>& doc,
-                                                    double parse_ms,
-                                                    const std::vector<std::string>& blobs) {
+/// Serves one forwarded request. A render to PNG is drawn here and handed to the encode
+/// stage, which encodes it and sends its result while this thread goes on to the next
+/// request; anything else (an error, a compare, a float format) is answered here once the
+/// stage is idle, so results keep the order of the requests. False when the channel broke.
+bool serve_one(RenderService& service, const WorkerConfig& config, GltfCache& gltf_cache,
+               const Result<json>& doc, double parse_ms, const std::vector<std::string>& blobs,
+               WorkerChannel& channel, EncodeStage& stage, Image& spare) {
   const auto t0 = Clock::now();
-  auto fail = [](const Error& e) {
-    return std::pair<ojson, std::vector<ReplyImage>>{
-        {{"kind", "result"}, {"ok", false}, {"error", to_json(reply_error(e))}}, {}};
-  };
+  auto fail = [&](const Error& e) { return stage.wait_idle(spare) && channel.send_error(e); };
   const long pid = static_cast<long>(::getpid());
   if (!doc) return fail(doc.error());
   auto request = parse_request(doc.value(), config.limits, blob_views(blobs),
@@ -86,13 +50,27 @@ std::pair<ojson, std::vector<ReplyImage>> serve_one(RenderService& service,
     auto outcome = service.compare(request.value());
     if (!outcome) return fail(outcome.error());
     const CompareOutcome& out = outcome.value();
-    return result_message(compare_reply_body(out, request->compare->tolerance),
-                          worker_stats_json({&out.candidate, &out.reference}, parse_ms, pid));
+    return stage.wait_idle(spare) &&
+           channel.send_result(compare_reply_body(out, request->compare->tolerance),
+                               worker_stats_json({&out.candidate, &out.reference}, parse_ms, pid));
   }
-  auto result = service.render(request.value());
-  if (!result) return fail(result.error());
-  return result_message(render_reply_body(result.value()),
-                        worker_stats_json({&result.value()}, parse_ms, pid));
+  if (request->output.format != ImageFormat::png) {
+    auto result = service.render(request.value());
+    if (!result) return fail(result.error());
+    return stage.wait_idle(spare) &&
+           channel.send_result(render_reply_body(result.value()),
+                               worker_stats_json({&result.value()}, parse_ms, pid));
+  }
+  auto drawn = service.draw_only(request.value());
+  if (!drawn) return fail(drawn.error());
+  if (!stage.wait_idle(spare)) return false;
+  service.take_image(spare);
+  // "ready" before the stage can send this request's result: the supervisor may now send
+  // the next request, and reads this one's result after it.
+  if (!channel.send({{"kind", "ready"}})) return false;
+  stage.start({std::move(drawn.value()), std::move(spare), service.png_options_for(request->output),
+               parse_ms});
+  return true;
 }
 
 /// The address space this process maps now, in bytes (the first field of /proc/self/statm).
@@ -116,11 +94,12 @@ void cap_address_space(std::uint64_t bytes) {
 }  // namespace
 
 int run_worker(int fd, const WorkerConfig& config) {
-  auto refuse = [fd](const Error& e) {
-    (void)send(fd, {{"kind", "hello"},
-                    {"ok", false},
-                    {"pid", ::getpid()},
-                    {"error", to_json(reply_error(e))}});
+  WorkerChannel channel(fd);
+  auto refuse = [&channel](const Error& e) {
+    (void)channel.send({{"kind", "hello"},
+                        {"ok", false},
+                        {"pid", ::getpid()},
+                        {"error", to_json(reply_error(e))}});
     return kExitBackend;
   };
   // The sandbox's first step binds the threads made after it: before the context starts
@@ -149,21 +128,23 @@ int run_worker(int fd, const WorkerConfig& config) {
   }
   if (config.sandbox_probe != nullptr) config.sandbox_probe(sandbox);
   Context& c = *service.value()->context();
-  if (!send(fd, {{"kind", "hello"},
-                 {"ok", true},
-                 {"pid", ::getpid()},
-                 {"backend", std::string(to_string(c.backend()))},
-                 {"gl_vendor", c.gl_vendor()},
-                 {"gl_renderer", c.gl_renderer()},
-                 {"gl_version", c.gl_version()},
-                 {"glsl_version", c.glsl_version()},
-                 {"max_samples", c.max_samples()},
-                 {"max_image_size", c.max_image_size()},
-                 {"sandbox", to_json(config.sandbox, sandbox)}})) {
+  if (!channel.send({{"kind", "hello"},
+                     {"ok", true},
+                     {"pid", ::getpid()},
+                     {"backend", std::string(to_string(c.backend()))},
+                     {"gl_vendor", c.gl_vendor()},
+                     {"gl_renderer", c.gl_renderer()},
+                     {"gl_version", c.gl_version()},
+                     {"glsl_version", c.glsl_version()},
+                     {"max_samples", c.max_samples()},
+                     {"max_image_size", c.max_image_size()},
+                     {"sandbox", to_json(config.sandbox, sandbox)}})) {
     return kExitIo;
   }
 
   GltfCache gltf_cache;  // one model sent for many requests is parsed once per worker
+  EncodeStage stage(channel, static_cast<long>(::getpid()));
+  Image spare;  // the storage the stage gives back, for the next draw to read back into
   FrameReader reader(config.frame);
   Result<json> doc = json();
   double parse_ms = 0;
@@ -179,15 +160,15 @@ int run_worker(int fd, const WorkerConfig& config) {
         reader.expect_blobs(doc ? declared_blob_lengths(doc.value())
                                 : std::vector<std::uint64_t>{});
       } else if (auto* m = std::get_if<FrameReader::Message>(&*event)) {
-        if (!send(fd, {{"kind", "started"}})) return kExitIo;
-        auto [result, images] =
-            serve_one(*service.value(), config, gltf_cache, doc, parse_ms, m->blobs);
-        if (!send(fd, result, images)) return kExitIo;
+        if (!channel.send({{"kind", "started"}})) return kExitIo;
+        if (!serve_one(*service.value(), config, gltf_cache, doc, parse_ms, m->blobs, channel,
+                       stage, spare))
+          return kExitIo;
       } else {
         return kExitIo;  // the supervisor never sends a broken frame
       }
     }
-    if (reader.done()) return kExitOk;
+    if (reader.done()) return stage.wait_idle(spare) ? kExitOk : kExitIo;
     const ssize_t n = ::read(fd, buffer.data(), buffer.size());
     if (n < 0) {
       if (errno == EINTR) continue;

@@ -9,21 +9,24 @@
 //   worker -> supervisor  {"kind": "hello", "ok": true, "pid", "backend", "gl_vendor", ...}
 //                         once the context is up, or "ok": false with an "error" (and exit);
 //                         {"kind": "started"} as soon as a request has been read whole;
+//                         {"kind": "ready"} when a render to PNG is drawn and its encode
+//                         handed to the encode stage (encode_stage.hpp): the worker can
+//                         take the next request now, and this one's result follows;
 //                         {"kind": "result", "ok": true, "fields": {width, height,
 //                         backend, ...}, "stats", "images": ["image", ...], "blobs": [N,
 //                         ...]} and the images' PNG bytes, or
 //                         {"kind": "result", "ok": false, "error": {...}}.
 // "started" lets the supervisor tell a request that was running when the worker died (it
 // gets worker_crashed and is not retried) from one that the worker never saw (it is sent to
-// the next worker).
+// the next worker). After "ready" the supervisor may send one more request, so a worker
+// holds at most two: one whose PNG is being encoded and sent, and one being drawn (the
+// GL context stays on the worker's main thread). Results come in request order.
 #pragma once
 
 #include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
-
-#include <cstdint>
 
 #include <shadepipe/context.hpp>
 #include <shadepipe/json/json_text.hpp>

@@ -82,7 +82,7 @@ void WorkerPool::drop(std::uint64_t conn) {
 
 std::size_t WorkerPool::in_flight() const {
   std::size_t n = queue_.size();
-  for (const auto& [worker_pid, w] : workers_) n += w.job ? 1 : 0;
+  for (const auto& [worker_pid, w] : workers_) n += w.jobs.size();
   return n;
 }
 
@@ -90,7 +90,9 @@ ReplyJson WorkerPool::describe_workers() const {
   ReplyJson list = ReplyJson::array();
   for (const auto& [worker_pid, w] : workers_) {
     if (w.phase == Worker::Phase::stopping) continue;
-    list.push_back({{"pid", worker_pid}, {"state", phase_name(w.phase)}, {"requests", w.served}});
+    // A worker still encoding a PNG is busy, though it may take the next request.
+    const auto state = w.jobs.empty() ? phase_name(w.phase) : phase_name(Worker::Phase::busy);
+    list.push_back({{"pid", worker_pid}, {"state", state}, {"requests", w.served}});
   }
   return list;
 }
@@ -129,8 +131,10 @@ void WorkerPool::spawn_workers(Clock::time_point now, bool needed) {
 std::optional<Clock::time_point> WorkerPool::wake_time(bool draining) const {
   std::optional<Clock::time_point> wake;
   auto earliest = [&](Clock::time_point t) { wake = wake ? std::min(*wake, t) : t; };
-  for (const auto& [worker_pid, w] : workers_)
-    if (w.job || w.phase == Worker::Phase::starting) earliest(w.deadline);
+  for (const auto& [worker_pid, w] : workers_) {
+    if (w.phase == Worker::Phase::starting) earliest(w.deadline);
+    if (!w.jobs.empty()) earliest(w.jobs.front().deadline);  // the first sent times out first
+  }
   const bool want_spawn = (!draining || !queue_.empty()) && live_workers() < options_.workers;
   if (want_spawn) earliest(next_spawn_);
   return wake;
@@ -268,18 +272,23 @@ void WorkerPool::on_worker_message(Worker& w, ReplyJson header, std::vector<std:
     }
     return;
   }
-  if (kind == "started") {
-    w.started = true;
+  if (kind == "started" && !w.jobs.empty() && !w.jobs.back().started) {
+    w.jobs.back().started = true;
     return;
   }
-  if (kind != "result" || !w.job) {
+  if (kind == "ready" && !w.jobs.empty() && w.jobs.back().started && !w.jobs.back().drawn) {
+    w.jobs.back().drawn = true;  // its result follows; the next Job may go now
+    if (w.phase == Worker::Phase::busy) w.phase = Worker::Phase::idle;
+    return;
+  }
+  if (kind != "result" || w.jobs.empty()) {
     protocol_violation(w, "a message the supervisor did not expect");
     return;
   }
-  Job job = std::move(*w.job);
-  w.job.reset();
-  w.started = false;
-  if (w.phase == Worker::Phase::busy) w.phase = Worker::Phase::idle;
+  Job job = std::move(w.jobs.front().job);
+  w.jobs.pop_front();
+  if (w.phase == Worker::Phase::busy && (w.jobs.empty() || w.jobs.back().drawn))
+    w.phase = Worker::Phase::idle;
   ++w.served;
   crash_streak_ = 0;
   const auto now = Clock::now();
@@ -302,7 +311,7 @@ void WorkerPool::on_worker_message(Worker& w, ReplyJson header, std::vector<std:
     reply = error_reply(job.id, reply_error_from_json(header.value("error", ReplyJson())));
   }
   events_.reply(job.conn, job.seq, std::move(reply));
-  if (options_.max_requests > 0 && w.served >= options_.max_requests &&
+  if (options_.max_requests > 0 && w.served >= options_.max_requests && w.jobs.empty() &&
       w.phase == Worker::Phase::idle) {
     log_("recycling render worker %d after %d requests", static_cast<int>(w.pid), w.served);
     w.phase = Worker::Phase::stopping;
@@ -336,15 +345,17 @@ std::optional<Job> WorkerPool::next_job() {
 void WorkerPool::dispatch() {
   const auto now = Clock::now();  // after the requests being dispatched were read
   for (auto& [worker_pid, w] : workers_) {
-    if (w.phase != Worker::Phase::idle || !w.channel) continue;
+    if (w.phase != Worker::Phase::idle || !w.channel || w.jobs.size() >= 2) continue;
+    // A worker due for recycling takes no more than --max-requests in all.
+    if (options_.max_requests > 0 &&
+        w.served + static_cast<int>(w.jobs.size()) >= options_.max_requests)
+      continue;
     std::optional<Job> job = next_job();
     if (!job) return;
     w.out.push(job->header + "\n");
     for (const std::string& blob : job->blobs) w.out.push(blob);  // kept for a retry
     job->dispatched = now;
-    w.deadline = now + std::chrono::milliseconds(options_.timeout_ms);
-    w.job = std::move(job);
-    w.started = false;
+    w.jobs.push_back({std::move(*job), now + std::chrono::milliseconds(options_.timeout_ms)});
     w.phase = Worker::Phase::busy;
     flush(w);
   }
@@ -360,14 +371,21 @@ void WorkerPool::check_deadlines(Clock::time_point now) {
       w.phase = Worker::Phase::stopping;
       continue;
     }
-    if (!w.job || now < w.deadline) continue;
+    if (w.jobs.empty() || now < w.jobs.front().deadline) continue;
     ::kill(worker_pid, SIGKILL);
-    Job job = std::move(*w.job);
-    w.job.reset();
+    Job job = std::move(w.jobs.front().job);
+    w.jobs.pop_front();
     w.phase = Worker::Phase::stopping;
     w.stopped_by_us = true;
     log_("request %s ran past --timeout-ms %d; killed render worker %d", job.id.dump().c_str(),
          options_.timeout_ms, static_cast<int>(worker_pid));
+    // The request sent after it (it was being drawn, or not read yet) did not cause the kill:
+    // it goes to the next worker, from the front of the queue.
+    for (auto it = w.jobs.rbegin(); it != w.jobs.rend(); ++it) {
+      log_("request %s goes to another worker", it->job.id.dump().c_str());
+      queue_.push_front(std::move(it->job));
+    }
+    w.jobs.clear();
     events_.reply(
         job.conn, job.seq,
         error_reply(job.id, reply_error(ServiceError::timeout,
@@ -402,7 +420,9 @@ void WorkerPool::reap() {
 /// does not wait out --timeout-ms on it (a request it had not read yet goes to the next
 /// worker). One in the middle of a render keeps its deadline: the render may go on.
 void WorkerPool::on_worker_stop(Worker& w, int sig) {
-  if (w.phase == Worker::Phase::stopping || (w.job && w.started)) return;
+  const bool rendering =
+      std::any_of(w.jobs.begin(), w.jobs.end(), [](const Held& h) { return h.started; });
+  if (w.phase == Worker::Phase::stopping || rendering) return;
   log_("render worker %d was stopped by %s while %s; killed it, a new one starts",
        static_cast<int>(w.pid), signal_name(sig).c_str(),
        w.phase == Worker::Phase::starting ? "starting" : "idle");
@@ -414,12 +434,13 @@ void WorkerPool::on_worker_stop(Worker& w, int sig) {
 void WorkerPool::on_worker_exit(Worker& w, int status) {
   read_worker(w);  // whatever it wrote before it died (it cannot block: the peer is gone)
   const std::string how = describe_exit(status);
-  if (w.job) {
-    Job job = std::move(*w.job);
-    w.job.reset();
-    if (!w.started) {
-      // The worker never read this request, so the request cannot have caused the
-      // crash: it goes to the next worker.
+  std::deque<Held> held = std::move(w.jobs);
+  w.jobs.clear();
+  for (Held& h : held) {
+    Job& job = h.job;
+    if (!h.started) {
+      // The worker never read this request (the last it was sent), so the request cannot
+      // have caused the crash: it goes to the next worker.
       log_("render worker %d %s before reading request %s; it goes to another worker",
            static_cast<int>(w.pid), how.c_str(), job.id.dump().c_str());
       queue_.push_front(std::move(job));
@@ -435,9 +456,9 @@ void WorkerPool::on_worker_exit(Worker& w, int status) {
                                       "started a new worker, and this request was not "
                                       "retried")));
     }
-  } else if (!w.stopped_by_us && !force_stop_) {
-    log_("render worker %d %s", static_cast<int>(w.pid), how.c_str());
   }
+  if (held.empty() && !w.stopped_by_us && !force_stop_)
+    log_("render worker %d %s", static_cast<int>(w.pid), how.c_str());
   if (!w.stopped_by_us) {
     ++crash_streak_;
     next_spawn_ = Clock::now() + std::chrono::milliseconds(backoff_ms(crash_streak_));
@@ -446,7 +467,7 @@ void WorkerPool::on_worker_exit(Worker& w, int status) {
 
 void WorkerPool::teardown() {
   for (auto& [worker_pid, w] : workers_) {
-    if (w.phase != Worker::Phase::idle) ::kill(worker_pid, SIGKILL);
+    if (w.phase != Worker::Phase::idle || !w.jobs.empty()) ::kill(worker_pid, SIGKILL);
     w.channel.reset();  // an idle worker reads EOF and exits cleanly
   }
   for (auto& [worker_pid, w] : workers_) {

@@ -2,12 +2,13 @@
 // lives.
 //
 // The pool forks each worker (worker.hpp) before anything GL has happened in the supervisor,
-// hands it one Job at a time over its socketpair, and turns what comes back into the Job's
-// Reply. It kills a worker with SIGKILL when its render passes --timeout-ms (or its hello
-// is that late), recycles one after --max-requests, and reaps the dead: a request a dead
-// worker had not read yet goes to the next worker, one it was rendering gets worker_crashed.
-// A crash or a failed start makes the next spawn wait, longer each time crashes repeat
-// (backoff_ms).
+// hands it a Job over its socketpair, and turns what comes back into the Job's Reply. A
+// worker that says "ready" (its draw is done, its PNG is being encoded) gets the next
+// queued Job at once, so it draws one request while it encodes the one before. It kills a worker
+// with SIGKILL when its render passes --timeout-ms (or its hello is that late), recycles one after
+// --max-requests, and reaps the dead: a request a dead worker had not read yet goes to the next
+// worker, one it was rendering gets worker_crashed. A crash or a failed start makes the next spawn
+// wait, longer each time crashes repeat (backoff_ms).
 //
 // It knows nothing of client streams: Jobs come in through submit(), replies leave through
 // Events with the Job's (conn, seq). Like the streams, it does no polling itself.
@@ -112,16 +113,24 @@ class WorkerPool {
   static int backoff_ms(int streak);
 
  private:
+  /// A Job sent to a worker.
+  struct Held {
+    Job job;
+    Clock::time_point deadline;  ///< when it times out: --timeout-ms after it was sent
+    bool started = false;        ///< the worker said it has read it
+    bool drawn = false;          ///< the worker said "ready": its encode and result are left
+  };
   struct Worker {
+    /// idle: it can take a Job (it may still be encoding one); busy: it is drawing one.
     enum class Phase { starting, idle, busy, stopping };
     pid_t pid = -1;
     UniqueFd channel;
     FrameReader reader;
     OutQueue out;
     Phase phase = Phase::starting;
-    std::optional<Job> job;
-    bool started = false;        ///< the worker said it has read `job`
-    Clock::time_point deadline;  ///< when `job` times out; while starting, when its hello is due
+    /// Oldest first, as their results come: at most two, all drawn but the last.
+    std::deque<Held> jobs;
+    Clock::time_point deadline;  ///< while starting, when its hello is due
     int served = 0;
     bool stopped_by_us = false;       ///< killed for a timeout, or retired: no crash
     std::optional<ReplyJson> header;  ///< a message header whose blobs are still arriving

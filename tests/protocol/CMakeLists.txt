@@ -30,6 +30,7 @@ shadepipe_pytest(protocol_access_control protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_access_control.py)
 shadepipe_pytest(protocol_output_formats protocol
   ${CMAKE_CURRENT_SOURCE_DIR}/test_output_formats.py)
+shadepipe_pytest(protocol_pipelining protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_pipelining.py)
 # systemd-socket-activate and systemd-analyze (Debian's systemd); its tests skip without.
 shadepipe_pytest(protocol_systemd protocol ${CMAKE_CURRENT_SOURCE_DIR}/test_systemd.py)
 shadepipe_pytest(protocol_python_client protocol ${PROJECT_SOURCE_DIR}/api/python/tests)
