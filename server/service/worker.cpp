@@ -118,6 +118,8 @@ int run_worker(int fd, const WorkerConfig& config) {
   auto service = RenderService::create(config.context, true, config.renderer);
   if (!service) return refuse(service.error());
   service.value()->set_parallel_encode(config.parallel_encode);
+  // Its thread (and stack) exists before the address-space cap, like the contexts.
+  EncodeStage stage(channel, static_cast<long>(::getpid()));
   if (config.memory_limit > 0) {
     // Under the cap a compatibility context might not fit any more: make it first.
     (void)service.value()->prepare(GlProfile::compatibility);
@@ -143,8 +145,7 @@ int run_worker(int fd, const WorkerConfig& config) {
   }
 
   GltfCache gltf_cache;  // one model sent for many requests is parsed once per worker
-  EncodeStage stage(channel, static_cast<long>(::getpid()));
-  Image spare;  // the storage the stage gives back, for the next draw to read back into
+  Image spare;           // the storage the stage gives back, for the next draw to read back into
   FrameReader reader(config.frame);
   Result<json> doc = json();
   double parse_ms = 0;
