@@ -205,6 +205,8 @@ TEST_F(SandboxedWorker, DeniesWhatRenderingDoesNotNeedAndStillRenders) {
   ASSERT_EQ(::write(channel[0], request.data(), request.size()),
             static_cast<ssize_t>(request.size()));
   EXPECT_EQ(nlohmann::json::parse(read_line(channel[0]))["kind"], "started");
+  // Drawn; the encode stage sends the result (worker.hpp).
+  EXPECT_EQ(nlohmann::json::parse(read_line(channel[0]))["kind"], "ready");
   const auto result = nlohmann::json::parse(read_line(channel[0]));
   ASSERT_EQ(result["ok"], true) << result.dump();
   ASSERT_EQ(result["blobs"].size(), 1u);
