@@ -14,6 +14,11 @@ On a machine that other work also loads, absolute times drift during a run, so t
 and shadepipe are measured in interleaved rounds and every ratio compares figures taken
 side by side. Nothing here is a test: it prints and writes Markdown and JSON, it asserts
 nothing.
+
+Two narrower modes print one table and write nothing: --pipeline-against BIN (S1 pipelined
+through one worker, --bin against another build, in interleaved rounds: the encode
+overlapped with the next draw) and --split (S1's phases one request at a time, the default
+service and --inline-lighting always, against the floor).
 """
 
 from __future__ import annotations
@@ -258,8 +263,9 @@ def warm_requests(svc, request, n):
     return lat, stats, size
 
 
-def pipelined(stream, request, n):
-    """Requests/s of n requests sent back to back on one stream, replies read as they come."""
+def pipelined(stream, request, n, stats=None):
+    """Requests/s of n requests sent back to back on one stream, replies read as they come
+    (their stats appended to `stats` when it is a list)."""
     t0 = time.perf_counter()
     sender = threading.Thread(target=lambda: [stream.send(request) for _ in range(n)])
     sender.start()
@@ -267,6 +273,8 @@ def pipelined(stream, request, n):
         h, _ = stream.recv()
         if not h.get("ok"):
             raise RuntimeError(f"request failed: {h}")
+        if stats is not None:
+            stats.append(h.get("stats", {}))
     sender.join()
     return n / (time.perf_counter() - t0)
 
@@ -467,6 +475,101 @@ def measure_scene(a, scene, tmp, peers):
             "peak_rss_mib": max(p["peak_rss_mib"] for p in peer_runs),
         }
     return out
+
+
+# ---- the encode overlapped with the next draw (issue 17, item 4) ------------------------------
+
+def pipeline_against(a):
+    """S1 pipelined through one worker of this build (--bin) and of another (--pipeline-against,
+    e.g. one built before the encode stage), in interleaved rounds that alternate which goes
+    first: images/s pipelined and one at a time, and the stats' medians. A worker that draws
+    one request while it encodes the one before approaches 1 / max(GL thread, encode)
+    rather than 1 / (GL thread + encode), the GL thread's part being parse, scene, upload,
+    draw and readback."""
+    request = json.loads((Path(a.scenes) / "s1.json").read_text())
+    request["id"] = "s1"
+    builds = {"this build": a.bin, "against": a.pipeline_against}
+    services = {name: Service(path, extra=a.serve_arg) for name, path in builds.items()}
+    piped = {name: [] for name in builds}
+    alone = {name: [] for name in builds}
+    stats = {name: [] for name in builds}
+    n = 10 if a.quick else 40
+    rounds = 2 if a.quick else a.rounds
+    try:
+        for svc in services.values():
+            warm_requests(svc, request, 5)
+        for r in range(rounds):
+            order = list(builds) if r % 2 == 0 else list(reversed(builds))
+            for name in order:
+                piped[name].append(pipelined(services[name].stream, request, n, stats[name]))
+            for name in order:
+                alone[name].append(sequential(services[name].stream, request, n // 2))
+    finally:
+        for svc in services.values():
+            svc.close()
+    gl_keys = ("parse_ms", "scene_ms", "compile_ms", "upload_ms", "draw_ms", "readback_ms")
+    lines = [f"S1 pipelined through one worker, {rounds} interleaved rounds of {n} requests, "
+             f"serve {' '.join(a.serve_arg) or 'with its defaults'} (load {load1()} at the end)",
+             "",
+             "| build | pipelined img/s, median (best) | one at a time img/s, median (best) "
+             "| draw_ms | readback_ms | GL thread ms | encode_ms | 1/(GL+encode) | 1/max(GL, encode) |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for name, path in builds.items():
+        st = stats[name]
+        gl = median([sum(x.get(k, 0) for k in gl_keys) for x in st])
+        enc = median([x.get("encode_ms") for x in st])
+        lines.append(
+            f"| {name} ({path}) | {median(piped[name]):.1f} ({max(piped[name]):.1f}) "
+            f"| {median(alone[name]):.1f} ({max(alone[name]):.1f}) "
+            f"| {median([x.get('draw_ms') for x in st]):.2f} "
+            f"| {median([x.get('readback_ms') for x in st]):.2f} | {gl:.2f} | {enc:.2f} "
+            f"| {1000 / (gl + enc):.1f} | {1000 / max(gl, enc):.1f} |")
+    print("\n".join(lines))
+
+
+def split_s1(a):
+    """Where S1's time goes, one request at a time, against the floor: the default service and
+    one with --inline-lighting always, in interleaved rounds with the floor's frames. Each
+    reply's stats give the phases; what the client waits beyond the supervisor's total_ms is
+    the transport (both pipes, the Python client's framing included)."""
+    scene = "s1"
+    request = json.loads((Path(a.scenes) / "s1.json").read_text())
+    request["id"] = scene
+    services = {"default": Service(a.bin),
+                "--inline-lighting always": Service(a.bin, extra=("--inline-lighting", "always"))}
+    lat = {k: [] for k in services}
+    stats = {k: [] for k in services}
+    floor_runs = []
+    rounds = 2 if a.quick else a.rounds
+    try:
+        for svc in services.values():
+            warm_requests(svc, request, 5)
+        for _ in range(rounds):
+            floor_runs.append(floor_warm(a, scene, 20))
+            for _ in range(20):
+                for name, svc in services.items():
+                    l, st, _ = warm_requests(svc, request, 1)
+                    lat[name] += l
+                    stats[name] += st
+    finally:
+        for svc in services.values():
+            svc.close()
+    cull = median([f["warm_render_readback_cull_ms"] for f in floor_runs])
+    nocull = median([f["warm_render_readback_nocull_ms"] for f in floor_runs])
+    floor = min(cull, nocull)
+    lines = [f"S1 one request at a time, {rounds} interleaved rounds (load {load1()} at the end); "
+             f"the floor's render + readback {floor:.2f} ms (culling on {cull:.2f}, off "
+             f"{nocull:.2f}), its libpng encode {median([f['warm_encode_ms'] for f in floor_runs]):.2f} ms",
+             "", "| service | end to end ms | / floor | " +
+             " | ".join(PHASES) + " | transport |",
+             "| --- | ---: | ---: | " + " | ".join("---:" for _ in PHASES) + " | ---: |"]
+    for name in services:
+        split = phase_split(stats[name])
+        e2e = median(lat[name])
+        transport = median([l - st.get("total_ms", 0) for l, st in zip(lat[name], stats[name])])
+        lines.append(f"| {name} | {e2e:.2f} | {e2e / floor:.2f} | " +
+                     " | ".join(f"{split[k]:.2f}" for k in PHASES) + f" | {transport:.2f} |")
+    print("\n".join(lines))
 
 
 # ---- scaling --------------------------------------------------------------------------------
@@ -772,13 +875,35 @@ def load1():
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bin", required=True, help="the shadepipe executable")
-    ap.add_argument("--floor", required=True, help="the shadepipe_floor executable")
+    ap.add_argument("--floor", help="the shadepipe_floor executable (needed but for "
+                    "--pipeline-against)")
     ap.add_argument("--scenes", required=True, help="folder with s1.json and s2.json")
-    ap.add_argument("--out", required=True, help="folder for results.json, results.md, scaling.png")
+    ap.add_argument("--out", help="folder for results.json, results.md, scaling.png (needed "
+                    "but for --pipeline-against and --split)")
+    ap.add_argument("--pipeline-against", metavar="BIN",
+                    help="only S1 pipelined through one worker, --bin against this other "
+                    "shadepipe executable in interleaved rounds (printed, nothing written)")
+    ap.add_argument("--serve-arg", action="append", default=[], metavar="ARG",
+                    help="an argument for both services of --pipeline-against (repeatable)")
+    ap.add_argument("--split", action="store_true",
+                    help="only S1's phases one request at a time, the default service and "
+                    "--inline-lighting always against the floor (printed, nothing written)")
+    ap.add_argument("--rounds", type=int, default=7,
+                    help="rounds of --pipeline-against and --split")
     ap.add_argument("--quick", action="store_true", help="fewer rounds and repetitions")
     ap.add_argument("--no-scaling", action="store_true", help="leave out the scaling tables")
     ap.add_argument("--command", default=" ".join(sys.argv), help="shown in the report")
     a = ap.parse_args()
+    if a.pipeline_against:
+        pipeline_against(a)
+        return
+    if not a.floor:
+        ap.error("--floor is needed (but for --pipeline-against)")
+    if a.split:
+        split_s1(a)
+        return
+    if not a.out:
+        ap.error("--out is needed (but for --pipeline-against and --split)")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
