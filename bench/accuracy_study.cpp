@@ -13,7 +13,9 @@
 // budget, the cheapest grid cell whose error is within the budget is found by exhaustive search and
 // compared with the model's choice.
 //
-// Output: --cells FILE (every grid cell: measured and predicted error, time), --csv FILE
+// Output: --cells FILE (every grid cell: measured and predicted error, time, and the
+// prediction by term for bench/fit_accuracy.py; with --model-only, the prediction alone,
+// no reference or render), --csv FILE
 // (every scene and budget: the model's choice, predicted and measured error, its time, the
 // best grid cell and its time), a summary on stdout, progress on stderr.
 // bench/plot_accuracy.py draws predicted against measured error from both.
@@ -62,6 +64,8 @@ Options:
   --cells FILE      write every grid cell as CSV
   --csv FILE        write every scene and budget as CSV
   --threads N       reference renderer threads (default: all cores)
+  --model-only      no reference, no renders: --cells gets the predictions alone (for
+                    bench/fit_accuracy.py, with the measurements of an earlier run)
   -h, --help        this text
 )";
 
@@ -74,6 +78,7 @@ struct Options {
   int reps = 5;
   std::string cells_file, csv_file;
   int threads = 0;
+  bool model_only = false;
 };
 
 /// One configuration to render: a grid cell or a model's choice.
@@ -82,6 +87,7 @@ struct Config {
   Scene scene;
   int msaa = 1;
   double measured = 0, predicted = 0, predicted_ms = 0, ms = 0;
+  AccuracyTerms terms;  ///< the prediction by term, summed over the objects
   std::vector<double> times;
 };
 
@@ -121,6 +127,10 @@ bool parse_args(int argc, char** argv, Options& o, int& exit_code) {
       std::fputs(kHelp, stdout);
       exit_code = 0;
       return false;
+    }
+    if (a == "--model-only") {
+      o.model_only = true;
+      continue;
     }
     if (i + 1 >= argc) {
       std::fprintf(stderr, "shadepipe_accuracy_study: %s needs a value\n", argv[i]);
@@ -162,6 +172,72 @@ std::string fmt(double v, int digits = 4) {
   return buf;
 }
 
+/// The prediction for a configuration as it stands: total, by term (summed over the
+/// objects), and time.
+void predict(Config& c) {
+  auto p = predict_accuracy(c.scene);
+  c.predicted = p ? p.value().predicted_error : -1.0;
+  c.predicted_ms = p ? p.value().predicted_ms : -1.0;
+  if (!p) return;
+  for (const AccuracyObjectChoice& o : p.value().objects) {
+    c.terms.edge += o.terms.edge;
+    c.terms.edge_exact += o.terms.edge_exact;
+    c.terms.chord += o.terms.chord;
+    c.terms.band += o.terms.band;
+    c.terms.highlight += o.terms.highlight;
+    c.terms.lambert += o.terms.lambert;
+    c.terms.flat += o.terms.flat;
+    c.terms.planar += o.terms.planar;
+    c.terms.spot += o.terms.spot;
+    c.terms.sampling += o.terms.sampling;
+  }
+}
+
+std::string terms_csv(const AccuracyTerms& t) {
+  std::string out;
+  for (const double v : {t.edge, t.edge_exact, t.chord, t.band, t.highlight, t.lambert, t.flat,
+                         t.planar, t.spot, t.sampling})
+    out += (out.empty() ? "" : ",") + fmt(v);
+  return out;
+}
+
+/// The grid cells of a scene as the study names them.
+std::vector<Config> grid_configs(const Scene& base, const std::vector<int>& msaa_list) {
+  bool has_sphere = false, has_torus = false;
+  for (const Object& o : base.objects) {
+    has_sphere = has_sphere || std::holds_alternative<SphereMesh>(o.mesh);
+    has_torus = has_torus || std::holds_alternative<TorusMesh>(o.mesh);
+  }
+  std::vector<Config> configs;
+  for (const int msaa : msaa_list)
+    for (const bool exact : {false, true}) {
+      if (exact && !has_sphere) continue;
+      for (const int slices : {8, 16, 32, 64, 128, 256, 512}) {
+        // With exact spheres and no torus, the tessellation changes nothing.
+        if (exact && !has_torus && slices != 8) continue;
+        Config c;
+        c.label = exact ? (has_torus ? "exact+" + std::to_string(slices) : "exact")
+                        : std::to_string(slices);
+        c.scene = base;
+        c.msaa = msaa;
+        set_grid(c.scene, slices, exact, msaa);
+        configs.push_back(std::move(c));
+      }
+    }
+  return configs;
+}
+
+/// --model-only: a scene's grid cells with their predictions and nothing measured.
+void write_model_cells(std::ofstream& out, int index, const Scene& base,
+                       const std::vector<int>& msaa_list) {
+  const char* shading = base.shading == Shading::gouraud ? "gouraud" : "phong";
+  for (Config& c : grid_configs(base, msaa_list)) {
+    predict(c);
+    out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ",," << fmt(c.predicted)
+        << ",," << fmt(c.predicted_ms) << ',' << terms_csv(c.terms) << '\n';
+  }
+}
+
 int run(const Options& options) {
   const auto started = Clock::now();
   auto context = Context::create({});
@@ -177,7 +253,8 @@ int run(const Options& options) {
   std::ofstream cells_out, csv_out;
   if (!options.cells_file.empty()) {
     cells_out.open(options.cells_file);
-    cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms\n";
+    cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms,edge,"
+                 "edge_exact,chord,band,highlight,lambert,flat,planar,spot,sampling\n";
   }
   if (!options.csv_file.empty()) {
     csv_out.open(options.csv_file);
@@ -195,6 +272,10 @@ int run(const Options& options) {
 
   for (int index = options.first; index < options.first + options.scenes; ++index) {
     const Scene base = accuracy_scene(options.seed, index, options.width, options.height);
+    if (options.model_only) {
+      if (cells_out) write_model_cells(cells_out, index, base, msaa_list);
+      continue;
+    }
     ReferenceOptions ref_options;
     ref_options.supersample = 4;
     ref_options.threads = options.threads;
@@ -207,28 +288,7 @@ int run(const Options& options) {
     const Image truth = quantize(truth_float.value());
     const double ref_ms =
         std::chrono::duration<double, std::milli>(Clock::now() - ref_start).count();
-    bool has_sphere = false, has_torus = false;
-    for (const Object& o : base.objects) {
-      has_sphere = has_sphere || std::holds_alternative<SphereMesh>(o.mesh);
-      has_torus = has_torus || std::holds_alternative<TorusMesh>(o.mesh);
-    }
-
-    std::vector<Config> configs;
-    for (const int msaa : msaa_list)
-      for (const bool exact : {false, true}) {
-        if (exact && !has_sphere) continue;
-        for (const int slices : {8, 16, 32, 64, 128, 256, 512}) {
-          // With exact spheres and no torus, the tessellation changes nothing.
-          if (exact && !has_torus && slices != 8) continue;
-          Config c;
-          c.label = exact ? (has_torus ? "exact+" + std::to_string(slices) : "exact")
-                          : std::to_string(slices);
-          c.scene = base;
-          c.msaa = msaa;
-          set_grid(c.scene, slices, exact, msaa);
-          configs.push_back(std::move(c));
-        }
-      }
+    std::vector<Config> configs = grid_configs(base, msaa_list);
     const std::size_t grid_cells = configs.size();
     std::vector<AccuracyPlan> plans;
     for (const double budget : options.budgets) {
@@ -250,11 +310,7 @@ int run(const Options& options) {
       plans.push_back(plan.value());
       configs.push_back(std::move(c));
     }
-    for (std::size_t i = 0; i < grid_cells; ++i) {
-      auto p = predict_accuracy(configs[i].scene);
-      configs[i].predicted = p ? p.value().predicted_error : -1.0;
-      configs[i].predicted_ms = p ? p.value().predicted_ms : -1.0;
-    }
+    for (std::size_t i = 0; i < grid_cells; ++i) predict(configs[i]);
 
     // Render and time, one msaa at a time (they share the framebuffer), interleaved.
     for (const int msaa : msaa_list) {
@@ -291,7 +347,7 @@ int run(const Options& options) {
       if (cells_out)
         cells_out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ','
                   << fmt(c.measured) << ',' << fmt(c.predicted) << ',' << fmt(c.ms) << ','
-                  << fmt(c.predicted_ms) << '\n';
+                  << fmt(c.predicted_ms) << ',' << terms_csv(c.terms) << '\n';
     }
     std::string line = "scene " + std::to_string(index) + " (" + shading + ", " +
                        std::to_string(base.objects.size()) + " objects, reference " +

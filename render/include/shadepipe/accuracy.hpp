@@ -9,9 +9,9 @@
 // a closed-form model (accuracy_model.cpp), not from trial renders: silhouette chord error
 // and edge aliasing from each object's projected size, interpolation error at the
 // highlights and spotlight edges for the shading in use, and a linear cost model per
-// triangle, fragment and sample. The model is conservative by construction (it sums error
-// terms that overlap and takes upper bounds of the colours); bench/accuracy_study.cpp
-// measures how often it still misses.
+// triangle, fragment and sample. Its constants are fitted to the validation study
+// (bench/fit_accuracy.py) so that the prediction stays above the measured error in about
+// 99.5 % of the study's grid cells; bench/accuracy_study.cpp measures how often it misses.
 #pragma once
 
 #include <cstdint>
@@ -42,6 +42,27 @@ struct AccuracyRequest {
   int max_samples = 4;
 };
 
+/// One object's predicted error split by the model's terms, each in levels over the whole
+/// image (api/REQUEST.md, "Accuracy"): what bench/fit_accuracy.py fits the model's
+/// constants to, against the study's measurements.
+struct AccuracyTerms {
+  double edge = 0;        ///< silhouette aliasing of a mesh, cube or plane
+  double edge_exact = 0;  ///< silhouette aliasing of an exact sphere
+  double chord = 0;       ///< a tessellated silhouette inside the true one
+  double band = 0;        ///< the outer ring of facets, seen obliquely
+  double highlight = 0;   ///< Gouraud at the highlights
+  double lambert = 0;     ///< Gouraud over the Lambert term
+  double flat = 0;        ///< flat shading
+  double planar = 0;      ///< per-vertex lighting over a cube's or plane's faces
+  double spot = 0;        ///< spotlight cone edges crossing the object
+  double sampling = 0;    ///< a highlight sampled per pixel instead of 16 times
+
+  /// The object's predicted error: the sum of the terms.
+  [[nodiscard]] double total() const {
+    return edge + edge_exact + chord + band + highlight + lambert + flat + planar + spot + sampling;
+  }
+};
+
 /// The model's choice for one object (its configuration after the plan is applied).
 struct AccuracyObjectChoice {
   std::size_t object = 0;      ///< index in Scene::objects
@@ -52,6 +73,7 @@ struct AccuracyObjectChoice {
   bool modelled = true;             ///< false: left out of the prediction (see warnings)
   std::vector<std::string> chosen;  ///< the fields the model set ("slices", "stacks", "exact")
   double predicted_error = 0;       ///< this object's share of the image's error, in levels
+  AccuracyTerms terms;              ///< predicted_error by term
   double predicted_ms = 0;          ///< this object's share of the predicted render time
 };
 
@@ -75,8 +97,9 @@ struct AccuracyPlan {
 Result<AccuracyPlan> predict_accuracy(const Scene& scene);
 
 /// Chooses the free fields of `request` for the scene at the least predicted cost whose
-/// predicted error is within the budget (or, when none is, the least predicted error, with
-/// a warning). The scene is not changed; apply_accuracy does that.
+/// predicted error is within the budget (or, when none is, the cheapest predicted within
+/// 10 % of the least error it can reach, with a warning). The scene is not changed;
+/// apply_accuracy does that.
 Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& request);
 
 /// Sets the scene's msaa and its objects' tessellation and exact flags as the plan says.

@@ -3,8 +3,10 @@
 // Why a closed form and not trial renders: a request must be planned in microseconds, on
 // the CPU, before the GL renderer sees it, and a trial render would need the float64
 // reference to judge it. So each object's share of the image's mean absolute error is a
-// sum of terms, each an upper estimate of one way the GL image departs from the
-// reference (4 x 4 supersampled, per-fragment shading, exact surfaces):
+// sum of terms, each an estimate of one way the GL image departs from the reference (4 x 4
+// supersampled, per-fragment shading, exact surfaces), scaled by a constant fitted to the
+// validation study (bench/fit_accuracy.py) to bound the measured error in about 99.5 % of
+// its grid cells:
 //   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
 //   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
@@ -18,12 +20,20 @@
 //   - spotlight cone edges crossing the object: smeared over a facet under Gouraud,
 //     aliased like a silhouette otherwise (MSAA shades meshes once per pixel, so it does
 //     not help them there; exact spheres shade per sample);
-//   - per-pixel sampling of a highlight against the reference's 16 samples.
+//   - per-pixel sampling of a highlight against the reference's 16 samples;
+//   - a cube under Gouraud: its faces' corner colours interpolated against the lighting
+//     per point, computed at 5 x 5 points of each face.
+// Objects hidden behind a nearer sphere or cube, and silhouettes hidden that way, add
+// nothing (occlude); objects outside the frame add only their share inside it.
 // Contrasts come from the lighting itself, evaluated at sample points of the surface
 // (lighting_intensity, the reference's own function), so lit and unlit silhouettes weigh
 // what they show. The terms overlap (the chord error and the aliasing at one edge, the
-// highlight and its sampling) and are added: that, and taking each light's full strength
-// wherever the object can be reached by it, is where the model is conservative.
+// highlight and its sampling) and are added, and each light counts at its full strength
+// wherever the object can be reached by it.
+//
+// When no plan meets the budget, the cheapest within kUnreachableMargin of the least
+// predicted error is taken, not the least itself, which can cost hundreds of times more
+// for a difference the model does not resolve.
 //
 // The cost model is linear in triangles, shaded fragments and samples, with constants
 // fitted to the study's timings on llvmpipe (bench/accuracy_study.cpp, BENCHMARKS.md).
@@ -54,25 +64,51 @@ using detail::Frame;
 using detail::LightKind;
 
 constexpr double kPi = std::numbers::pi;
-/// The rim band's error per pixel, as a share of the object's colour spread (calibrated).
-constexpr double kBand = 0.12;
-/// The chord error's mean offset along a chord, as a share of its sagitta: 2/3 for a
-/// circular arc, lowered to what the study measures (the pixels the offset crosses are
-/// partly covered anyway).
-constexpr double kChord = 0.5;
+// The error constants below are fitted to the study's 4000 grid cells (bench/fit_accuracy.py,
+// BENCHMARKS.md "Issue 21"): one multiplier per term, by a quantile regression that keeps
+// the prediction above the measured error in about 99.5 % of the cells. The first pass's
+// constants, hand-set upper estimates, are what the multipliers scaled; kHighlight and
+// kLambert keep theirs.
+/// The rim band's error per pixel, as a share of the object's colour spread.
+constexpr double kBand = 0.19;
+/// Gouraud at a highlight: the share of the interpolation error's estimate that shows
+/// (hand-set, not fitted: too few cells of the study are dominated by it, see
+/// bench/fit_accuracy.py; so is kLambert).
+constexpr double kHighlight = 0.3;
+/// Gouraud over the Lambert term: per unit of diffuse strength, facet angle^2 and pixel.
+constexpr double kLambert = 1.0 / 8.0;
+/// A spot cone's edge smeared over a facet under Gouraud: per unit of contrast x edge
+/// length and of the facet's size in pixels.
+constexpr double kSpotSmear = 0.065;
+/// A spot cone's edge shaded per fragment: the share of an edge's aliasing it shows.
+constexpr double kSpotEdge = 0.11;
+/// A highlight sampled per pixel: the share of its peak, in pixels, lost against 16 samples.
+constexpr double kSampling = 0.8;
+/// Cubes and planes under per-vertex lighting: the error per pixel of a face, per unit of
+/// diffuse and of specular strength.
+constexpr double kPlanarDiffuse = 0.022;
+constexpr double kPlanarSpecular = 0.088;
+/// A cube under Gouraud: its faces' computed interpolation error (bilinear, at 25 points) to
+/// what the study measures, about twice it (each face is two triangles, whose linear
+/// interpolation misses a highlight's peak worse than the bilinear estimate).
+constexpr double kFaces = 2.3;
+/// The chord error's mean offset along a chord, as a share of its sagitta (2/3 for a
+/// circular arc against a straight chord; less where the pixels it crosses are partly
+/// covered anyway).
+constexpr double kChord = 0.56;
 
 /// Mean error of a pixel an edge crosses, as a share of the contrast across the edge, per
-/// sample count (1, 2, 4, 8, 16), calibrated on the study's scenes (BENCHMARKS.md): about
-/// 1.27 pixels per unit of edge length times the mean coverage error of s samples against
-/// the reference's 16. A mesh under MSAA is shaded once per pixel, at the pixel's centre
+/// sample count (1, 2, 4, 8, 16): about 1.3 pixels per unit of edge length times the mean
+/// coverage error of s samples against the reference's 16 (fitted at 1 and 4 samples, the
+/// others scaled alike). A mesh under MSAA is shaded once per pixel, at the pixel's centre
 /// even where that lies outside the triangle (attributes extrapolated), so its silhouette
 /// pixels keep much of their error; an exact sphere is shaded per sample.
 double edge_factor(int samples, bool per_sample = false) {
-  if (samples >= 16) return per_sample ? 0.05 : 0.17;
-  if (samples >= 8) return per_sample ? 0.08 : 0.19;
-  if (samples >= 4) return per_sample ? 0.13 : 0.22;
-  if (samples >= 2) return per_sample ? 0.2 : 0.27;
-  return 0.34;
+  if (samples >= 16) return per_sample ? 0.045 : 0.185;
+  if (samples >= 8) return per_sample ? 0.072 : 0.21;
+  if (samples >= 4) return per_sample ? 0.117 : 0.24;
+  if (samples >= 2) return per_sample ? 0.19 : 0.29;
+  return per_sample ? 0.34 : 0.355;
 }
 
 /// Cost constants, in ms (llvmpipe on the study's machine, BENCHMARKS.md). llvmpipe
@@ -90,6 +126,14 @@ struct CostModel {
   double exact_draw = 0.06;             ///< per exact sphere (its program and proxy box)
 };
 constexpr CostModel kCost{};
+
+/// A step down an object's hull that buys less than this share of the budget is not taken,
+/// so a budget out of reach does not drive every object to its most expensive option.
+constexpr double kMinStep = 0.005;
+/// When no plan is predicted to meet the budget, the cheapest plan predicted within this
+/// share above the least predicted error is taken: differences that small are below what
+/// the model resolves (BENCHMARKS.md, Issue 21: measured / predicted spreads far wider).
+constexpr double kUnreachableMargin = 0.1;
 
 /// The sample counts the model may choose from, when msaa is free.
 constexpr std::array kSampleChoices{1, 4, 16};
@@ -119,6 +163,12 @@ struct Footprint {
   double diffuse = 0;            ///< summed diffuse strength, levels
   double spot_edges = 0;         ///< sum over crossing spot cones: contrast x edge length
   double curved = 0;             ///< cube/plane: the planar faces' area, px
+  double faces = 0;              ///< cube under Gouraud: its faces' interpolation error, level-px
+  double x = 0, y = 0;           ///< the centre on screen, window coordinates
+  double depth = 0;              ///< the centre's distance along the view direction
+  double solid = 0;              ///< radius of a disc its image surely covers, px (0: none)
+  double rim_seen = 1;           ///< the share of its silhouette no nearer object hides
+  double area_seen = 1;          ///< the share of its area no nearer object hides
   Config given;
 };
 
@@ -244,6 +294,54 @@ Reach reach(const EyeLight& light, const glm::dvec3& c, double radius) {
   return r;
 }
 
+/// A cube's Gouraud error, level-pixels: over each face turned to the camera, the mean
+/// difference between its corners' colours interpolated and the colour lit per point (at
+/// 5 x 5 points), times the face's projected area: what the GL image does against the
+/// reference, but bilinear where GL splits each face in two triangles (kFaces scales it).
+double cube_face_error(const Frame& frame, const Scene& scene, const EyeObject& eye, double size,
+                       double px_per_unit) {
+  const Material& m = eye.material ? *eye.material : Material{};
+  const auto colour = [&](const glm::dvec3& p, const glm::dvec3& n) {
+    return clamp01(
+        detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient, scene.reflection));
+  };
+  const auto shown = [&](const glm::dvec3& c) {
+    return glm::min(c * scene.exposure, glm::dvec3(1.0));
+  };
+  constexpr int kGrid = 5;
+  const double h = size / 2.0;
+  const double face_px = size * size * px_per_unit * px_per_unit;
+  double e = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign = -1; sign <= 1; sign += 2) {
+      glm::dvec3 n_obj(0.0);
+      n_obj[axis] = sign;
+      const glm::dvec3 n = glm::normalize(eye.normal_matrix * n_obj);
+      const auto point = [&](double a, double b) {
+        glm::dvec3 p(0.0);
+        p[axis] = sign * h;
+        p[(axis + 1) % 3] = a * h;
+        p[(axis + 2) % 3] = b * h;
+        return glm::dvec3(eye.model_view * glm::dvec4(p, 1.0));
+      };
+      const double facing = glm::dot(n, -glm::normalize(point(0.0, 0.0)));
+      if (facing <= 0) continue;
+      const glm::dvec3 c00 = colour(point(-1, -1), n), c10 = colour(point(1, -1), n);
+      const glm::dvec3 c01 = colour(point(-1, 1), n), c11 = colour(point(1, 1), n);
+      double sum = 0;
+      for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j) {
+          const double u = (i + 0.5) / kGrid, v = (j + 0.5) / kGrid;
+          const glm::dvec3 lerp =
+              (1 - u) * (1 - v) * c00 + u * (1 - v) * c10 + (1 - u) * v * c01 + u * v * c11;
+          const glm::dvec3 truth = colour(point(2 * u - 1, 2 * v - 1), n);
+          sum += 255.0 * mean3(glm::abs(shown(lerp) - shown(truth)));
+        }
+      e += sum / (kGrid * kGrid) * face_px * facing;
+    }
+  return e;
+}
+
 /// Everything configuration-independent about one object.
 Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye) {
   Footprint f;
@@ -291,8 +389,12 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   const double frame_px = double(scene.width) * double(scene.height);
   const double unit = r / std::max(bound, 1e-300);  // px per eye unit, at the object
   f.r = r;
+  f.x = ss.x;
+  f.y = ss.y;
+  f.depth = -centre.z;
   switch (f.kind) {
     case Footprint::Kind::sphere:
+      f.solid = r;
       f.area = kPi * r * r * share;
       f.perimeter = 2.0 * kPi * r * share;
       break;
@@ -307,6 +409,7 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     }
     case Footprint::Kind::cube: {
       const double edge = std::get<CubeMesh>(o.mesh).size * scale * unit;
+      f.solid = edge / 2.0;
       f.area = std::min(kPi * r * r, 1.75 * edge * edge) * share;
       f.perimeter = 5.0 * edge * share;
       f.curved = f.area;
@@ -379,6 +482,9 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   else
     f.contrast = rim_count > 0 ? rim_sum / rim_count : visible_max;
   f.shade_range = 255.0 * mean3(glm::max(hi - lo, glm::dvec3(0.0)));
+  if (f.kind == Footprint::Kind::cube && f.shading == Shading::gouraud)
+    f.faces =
+        cube_face_error(frame, scene, eye, std::get<CubeMesh>(o.mesh).size, scale * unit) * share;
   return f;
 }
 
@@ -387,70 +493,72 @@ double sagitta(double r, double angle) {
   return r * (1.0 - std::cos(std::min(angle, kPi) / 2.0));
 }
 
-/// Gouraud's error at the highlights and over the Lambert term, in level-pixels, for facets
-/// spanning angles da x db on a surface of curvature radii ra x rb px (count: highlights).
-double gouraud_error(const Footprint& f, double da, double db, double ra, double rb, double count) {
+/// Gouraud's error at the highlights, over the Lambert term and at spot cone edges, in
+/// level-pixels, for facets spanning angles da x db on a surface of curvature radii ra x rb
+/// px (count: highlights).
+void add_gouraud_error(const Footprint& f, double da, double db, double ra, double rb, double count,
+                       AccuracyTerms& t) {
   const double s = f.shininess;
   const double facet = da * ra * db * rb;
-  double e = 0;
   for (const double spec : f.specular) {
     if (spec <= 0) continue;
     const double lobe = std::min(f.area, count * 2.0 * kPi * ra * rb / (s + 2.0));
     const double fine = count * 1.16 * da * db * ra * rb * s / (s + 2.0);
-    e += 0.3 * spec * std::min(fine, lobe + count * facet / 3.0);
+    t.highlight += kHighlight * spec * std::min(fine, lobe + count * facet / 3.0);
   }
-  e += f.diffuse * std::max(da, db) * std::max(da, db) / 8.0 * f.area;
+  t.lambert += kLambert * f.diffuse * std::max(da, db) * std::max(da, db) * f.area;
   // A spot cone's edge smeared over one facet on either side.
-  e += f.spot_edges * std::sqrt(facet) / 4.0;
-  return e;
+  t.spot += kSpotSmear * f.spot_edges * std::sqrt(facet);
 }
 
-/// One object's predicted error (levels over the whole image) under a configuration.
-double object_error(const Footprint& f, const Config& c, int samples, double frame_px) {
-  if (f.kind == Footprint::Kind::unmodelled) return 0;
+/// One object's predicted error (levels over the whole image) under a configuration, by term.
+AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, double frame_px) {
+  AccuracyTerms t;
+  if (f.kind == Footprint::Kind::unmodelled) return t;
   const double edge = edge_factor(samples, c.exact);
-  double e = edge * f.contrast * f.perimeter;  // level-pixels
+  (c.exact ? t.edge_exact : t.edge) = edge * f.contrast * f.perimeter;  // level-pixels
   const double spec_total = [&] {
-    double t = 0;
-    for (const double s : f.specular) t += s;
-    return t;
+    double sum = 0;
+    for (const double s : f.specular) sum += s;
+    return sum;
   }();
   // A highlight sampled at pixel centres instead of 16 samples (about 8 pi / e / 24 px of
   // its peak), never more than the lobe itself.
-  const double sampling = 0.4 * spec_total * (c.exact ? 4.0 / std::max(samples, 4) : 1.0);
+  const double sampling = kSampling * spec_total * (c.exact ? 4.0 / std::max(samples, 4) : 1.0);
   switch (f.kind) {
     case Footprint::Kind::sphere: {
       const bool per_fragment = c.exact || f.shading == Shading::phong;
       if (!c.exact) {
         const double da = 2.0 * kPi / std::max(c.slices, 3);
         const double db = kPi / std::max(c.stacks, 2);
-        e += kChord * f.contrast * f.perimeter * std::max(sagitta(f.r, da), sagitta(f.r, db));
+        const double sag = std::max(sagitta(f.r, da), sagitta(f.r, db));
+        t.chord += kChord * f.contrast * f.perimeter * sag;
         // The outer ring of facets, seen obliquely: its pixels take the normals of other
         // points of the sphere than the ones they show.
-        e += kBand * f.shade_range * f.perimeter * 2.0 *
-             std::max(sagitta(f.r, da), sagitta(f.r, db));
-        if (f.shading == Shading::gouraud) e += gouraud_error(f, da, db, f.r, f.r, 1.0);
+        t.band += kBand * f.shade_range * f.perimeter * 2.0 * sag;
+        if (f.shading == Shading::gouraud) add_gouraud_error(f, da, db, f.r, f.r, 1.0, t);
         if (f.shading == Shading::flat)
-          e += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
+          t.flat += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
       }
       if (per_fragment) {
         const double spot_edge = c.exact ? edge : edge_factor(1);
-        e += spot_edge * f.spot_edges / 2.0;
+        t.spot += kSpotEdge * spot_edge * f.spot_edges;
       }
-      e += sampling;
+      t.sampling += sampling;
       break;
     }
     case Footprint::Kind::torus: {
       const double da = 2.0 * kPi / std::max(c.slices, 3);
       const double db = 2.0 * kPi / std::max(c.stacks, 3);
-      e += kChord * f.contrast * f.perimeter * (sagitta(f.r, da) + sagitta(f.tube, db));
-      e += kBand * f.shade_range * f.perimeter * 2.0 * (sagitta(f.r, da) + sagitta(f.tube, db));
+      const double sag = sagitta(f.r, da) + sagitta(f.tube, db);
+      t.chord += kChord * f.contrast * f.perimeter * sag;
+      t.band += kBand * f.shade_range * f.perimeter * 2.0 * sag;
       if (f.shading == Shading::gouraud)
-        e += gouraud_error(f, da, db, f.ring + f.tube, f.tube, 2.0);
+        add_gouraud_error(f, da, db, f.ring + f.tube, f.tube, 2.0, t);
       if (f.shading == Shading::flat)
-        e += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
-      if (f.shading == Shading::phong) e += edge_factor(1) * f.spot_edges / 2.0;
-      e += 2.0 * sampling;
+        t.flat += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
+      if (f.shading == Shading::phong) t.spot += kSpotEdge * edge_factor(1) * f.spot_edges;
+      t.sampling += 2.0 * sampling;
       break;
     }
     case Footprint::Kind::cube:
@@ -458,18 +566,26 @@ double object_error(const Footprint& f, const Config& c, int samples, double fra
       // Planar faces: per-vertex lighting over one quad (per subdivision) misses what the
       // changing light and view directions draw on it, the highlight above all.
       const double cells = f.kind == Footprint::Kind::plane ? double(std::max(c.slices, 1)) : 1.0;
-      if (f.shading != Shading::phong)
-        e += (0.02 * f.diffuse + (f.shininess > 0 ? 0.08 : 0.0) * spec_total) * f.curved /
-             (cells * cells);
+      if (f.kind == Footprint::Kind::cube && f.shading == Shading::gouraud)
+        t.planar += kFaces * f.faces;
+      else if (f.shading != Shading::phong)
+        t.planar +=
+            (kPlanarDiffuse * f.diffuse + (f.shininess > 0 ? kPlanarSpecular : 0.0) * spec_total) *
+            f.curved / (cells * cells);
       else
-        e += edge_factor(1) * f.spot_edges / 2.0;
-      e += sampling;
+        t.spot += kSpotEdge * edge_factor(1) * f.spot_edges;
+      t.sampling += sampling;
       break;
     }
     case Footprint::Kind::unmodelled:
       break;
   }
-  return e / frame_px;
+  // What nearer objects hide shows none of its error.
+  for (double* v : {&t.edge, &t.edge_exact, &t.chord, &t.band, &t.spot})
+    *v *= f.rim_seen / frame_px;
+  for (double* v : {&t.highlight, &t.lambert, &t.flat, &t.planar, &t.sampling})
+    *v *= f.area_seen / frame_px;
+  return t;
 }
 
 double object_cost(const Footprint& f, const Config& c, int samples) {
@@ -549,6 +665,7 @@ std::string primitive_name(Footprint::Kind k) {
 
 struct Option {
   Config config;
+  AccuracyTerms terms;
   double error = 0, cost = 0;
 };
 
@@ -583,14 +700,16 @@ std::vector<Option> lower_hull(std::vector<Option> options) {
   return hull;
 }
 
-SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double budget) {
+/// Walks each object down its hull, the step buying the most error per cost first, until the
+/// sum is within `target`; a step buying less than `min_step` is never taken.
+SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double target, double min_step) {
   SamplePlan p;
   p.pick.assign(hulls.size(), 0);
   for (std::size_t i = 0; i < hulls.size(); ++i) {
     p.error += hulls[i][0].error;
     p.cost += hulls[i][0].cost;
   }
-  while (p.error > budget) {
+  while (p.error > target) {
     std::optional<std::size_t> best;
     double best_ratio = 0;
     for (std::size_t i = 0; i < hulls.size(); ++i) {
@@ -599,7 +718,7 @@ SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double budget
       const Option& next = hulls[i][p.pick[i] + 1];
       // A step that buys almost nothing is not taken, so a budget out of reach does not
       // drive every object to its most expensive option.
-      if (now.error - next.error < 0.005 * budget) continue;
+      if (now.error - next.error < min_step) continue;
       const double ratio = (now.error - next.error) / std::max(next.cost - now.cost, 1e-9);
       if (!best || ratio > best_ratio) {
         best = i;
@@ -613,7 +732,7 @@ SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double budget
     p.cost += next.cost - now.cost;
     ++p.pick[*best];
   }
-  p.met = p.error <= budget;
+  p.met = p.error <= target;
   return p;
 }
 
@@ -623,12 +742,42 @@ std::string fixed2(double v) {
   return buf;
 }
 
+/// The shares of each object's silhouette and area that nearer objects hide: points on its
+/// outline and inside its disc, tested against the discs that nearer spheres and cubes
+/// surely cover (tori, planes and unmodelled meshes hide nothing, to stay on the safe side).
+void occlude(std::vector<Footprint>& fps) {
+  constexpr int kRing = 48, kRadial = 4;
+  for (Footprint& f : fps) {
+    if (f.kind == Footprint::Kind::unmodelled || f.r <= 0) continue;
+    const auto hidden = [&](double px, double py) {
+      return std::any_of(fps.begin(), fps.end(), [&](const Footprint& o) {
+        if (&o == &f || o.solid <= 0 || o.depth >= f.depth) return false;
+        const double dx = px - o.x, dy = py - o.y;
+        return dx * dx + dy * dy < o.solid * o.solid;
+      });
+    };
+    int rim = 0, inside = 0, inside_count = 0;
+    for (int i = 0; i < kRing; ++i) {
+      const double a = 2.0 * kPi * (i + 0.5) / kRing;
+      if (hidden(f.x + f.r * std::cos(a), f.y + f.r * std::sin(a))) ++rim;
+      for (int j = 0; j < kRadial; ++j) {
+        const double d = f.r * std::sqrt((j + 0.5) / kRadial);
+        inside += hidden(f.x + d * std::cos(a), f.y + d * std::sin(a)) ? 1 : 0;
+        ++inside_count;
+      }
+    }
+    f.rim_seen = 1.0 - double(rim) / kRing;
+    f.area_seen = 1.0 - double(inside) / inside_count;
+  }
+}
+
 Result<std::vector<Footprint>> footprints(const Scene& scene, const Frame& frame) {
   std::vector<Footprint> out(scene.objects.size());
   for (const EyeObject& eye : frame.objects) {
     Footprint f = footprint(frame, scene, eye);
     out[f.index] = std::move(f);
   }
+  occlude(out);
   return out;
 }
 
@@ -669,7 +818,8 @@ Result<AccuracyPlan> predict_accuracy(const Scene& scene) {
     c.stacks = f.given.stacks;
     c.exact = f.given.exact;
     any_exact = any_exact || c.exact;
-    c.predicted_error = object_error(f, f.given, scene.msaa, px);
+    c.terms = object_error(f, f.given, scene.msaa, px);
+    c.predicted_error = c.terms.total();
     c.predicted_ms = object_cost(f, f.given, scene.msaa);
     plan.predicted_error += c.predicted_error;
     plan.predicted_ms += c.predicted_ms;
@@ -697,18 +847,26 @@ Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& re
     sample_counts.push_back(scene.msaa);
   }
 
-  std::optional<AccuracyPlan> best, closest;
+  // Each sample count's options per object, on their lower hulls.
+  std::vector<std::vector<std::vector<Option>>> hulls_by_samples;
   for (const int samples : sample_counts) {
     std::vector<std::vector<Option>> hulls;
     for (const Footprint& f : fps) {
       const AccuracyFreedom free =
           f.index < request.objects.size() ? request.objects[f.index] : AccuracyFreedom{};
       std::vector<Option> options;
-      for (const Config& c : candidates(f, free))
-        options.push_back({c, object_error(f, c, samples, px), object_cost(f, c, samples)});
+      for (const Config& c : candidates(f, free)) {
+        const AccuracyTerms terms = object_error(f, c, samples, px);
+        options.push_back({c, terms, terms.total(), object_cost(f, c, samples)});
+      }
       hulls.push_back(lower_hull(std::move(options)));
     }
-    const SamplePlan sp = plan_for(hulls, request.budget);
+    hulls_by_samples.push_back(std::move(hulls));
+  }
+
+  const auto make_plan = [&](std::size_t k, const SamplePlan& sp) {
+    const int samples = sample_counts[k];
+    const auto& hulls = hulls_by_samples[k];
     AccuracyPlan plan;
     plan.budget = request.budget;
     plan.msaa = samples;
@@ -734,21 +892,42 @@ Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& re
         if (f.kind == Footprint::Kind::sphere && free.exact) c.chosen.push_back("exact");
       }
       c.predicted_error = o.error;
+      c.terms = o.terms;
       c.predicted_ms = o.cost;
       plan.objects.push_back(std::move(c));
     }
     plan.predicted_error = sp.error;
     plan.predicted_ms = sp.cost + frame_cost(scene, samples, any_exact);
-    plan.met = sp.met;
-    if (sp.met && (!best || plan.predicted_ms < best->predicted_ms)) best = plan;
-    if (!closest || plan.predicted_error < closest->predicted_error) closest = plan;
-  }
-  AccuracyPlan plan = best ? *best : *closest;
+    plan.met = sp.error <= request.budget;
+    return plan;
+  };
+
+  // The cheapest sample count whose plan meets `target`.
+  const auto cheapest_within = [&](double target) {
+    std::optional<AccuracyPlan> best;
+    double least = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < sample_counts.size(); ++k) {
+      const SamplePlan sp = plan_for(hulls_by_samples[k], target, kMinStep * request.budget);
+      least = std::min(least, sp.error);
+      if (!sp.met) continue;
+      AccuracyPlan plan = make_plan(k, sp);
+      if (!best || plan.predicted_ms < best->predicted_ms) best = std::move(plan);
+    }
+    return std::pair{best, least};
+  };
+
+  auto [best, least] = cheapest_within(request.budget);
+  // Out of reach: not the least predicted error whatever it costs, but the cheapest plan
+  // within kUnreachableMargin of it (the model cannot tell such plans apart).
+  if (!best) best = cheapest_within(least * (1.0 + kUnreachableMargin)).first;
+  AccuracyPlan plan = std::move(*best);
   if (!plan.met)
     plan.warnings.push_back("/accuracy: the budget of " + fixed2(request.budget) +
-                            " levels cannot be met with the fields left free; the closest "
-                            "choice is predicted at " +
-                            fixed2(plan.predicted_error) + " levels");
+                            " levels cannot be met with the fields left free; the choice is "
+                            "predicted at " +
+                            fixed2(plan.predicted_error) + " levels, within " +
+                            fixed2(100.0 * kUnreachableMargin) +
+                            " % of the least the model can reach");
   add_unmodelled_warnings(scene, fps, plan);
   return plan;
 }

@@ -137,6 +137,40 @@ TEST(AccuracyModel, FinerTessellationPredictsLessError) {
   }
 }
 
+TEST(AccuracyModel, AnUnreachableBudgetTakesTheCheapestPlanNearTheLeastError) {
+  Scene s = default_scene();
+  s.width = s.height = 128;
+  AccuracyRequest request;
+  request.budget = 1e-4;
+  auto plan = plan_accuracy(s, request);
+  ASSERT_TRUE(plan.ok());
+  EXPECT_FALSE(plan->met);
+  ASSERT_FALSE(plan->warnings.empty());
+  EXPECT_EQ(plan->warnings[0].rfind("/accuracy: the budget of 0.0001 levels cannot be met", 0), 0u)
+      << plan->warnings[0];
+  // The least predicted error the model can reach here: an exact sphere at msaa 4 (finer
+  // than any mesh). The plan is within 10 % of it, and no dearer than it.
+  Scene least = s;
+  least.msaa = 4;
+  std::get<SphereMesh>(least.objects[0].mesh).exact = true;
+  const AccuracyPlan floor = predict_accuracy(least).value();
+  EXPECT_LE(plan->predicted_error, 1.1 * floor.predicted_error);
+  EXPECT_LE(plan->predicted_ms, floor.predicted_ms);
+}
+
+TEST(AccuracyModel, AnObjectHiddenBehindASphereAddsNoError) {
+  Scene s = default_scene();
+  s.width = s.height = 128;
+  const double alone = predict_accuracy(s).value().predicted_error;
+  Object front = s.objects[0];
+  front.name = "front";
+  front.model = compose_transform({0.0, 0.0, 1.0}, {0, 1, 0}, 0.0, {0.9, 0.9, 0.9});
+  s.objects.push_back(front);
+  const AccuracyPlan both = predict_accuracy(s).value();
+  EXPECT_EQ(both.objects[0].predicted_error, 0.0);
+  EXPECT_GT(both.objects[1].predicted_error, alone);
+}
+
 TEST(AccuracyModel, InlineMeshesAreLeftOutWithAWarning) {
   Scene s = default_scene();
   Object tri;

@@ -1,0 +1,104 @@
+#!/usr/bin/env python3
+"""Fits the accuracy model's per-term constants to the study's measurements (BENCHMARKS.md,
+"Issue 21"; render/src/scene/accuracy_model.cpp).
+
+    bench/fit_accuracy.py TERMS_CSV [MEASURED_CSV] [--quantile Q]
+
+TERMS_CSV is a cells CSV of shadepipe_accuracy_study (--cells): every grid cell's predicted
+error split by term, under the model's current constants. MEASURED_CSV (default: TERMS_CSV
+itself) gives each cell's measured error; pass the cells CSV of an earlier full run with the
+terms of `shadepipe_accuracy_study --model-only` to refit without rendering again.
+
+The fit: one multiplier per term (the edge terms per sample count, meshes and exact spheres
+apart) such that the prediction stays above the measurement in about Q of the cells (default
+0.99): a quantile regression of the measured error on the terms, each cell weighted by
+1 / measured so that small errors count as much as large ones, solved as a linear program.
+Cells measured under 0.005 levels (quantisation noise) are left out. The terms named by
+--keep (default highlight,lambert,flat) are not fitted but kept as they are: they make a
+fifth of the prediction in too few cells (a dozen) for the fit to see them, and lowering
+them lets the planner pick exactly the configurations they under-predict (BENCHMARKS.md).
+It prints the
+multipliers (new constant = old constant x multiplier) and, before and after, the share of
+cells the prediction bounds and the spread of measured / predicted.
+"""
+import argparse
+import csv
+import sys
+
+import numpy as np
+from scipy.optimize import linprog
+
+TERMS = ["edge", "edge_exact", "chord", "band", "highlight", "lambert", "flat", "planar",
+         "spot", "sampling"]
+
+
+def features(row):
+    """The columns the fit scales: the edge terms split by sample count."""
+    t = {k: float(row[k]) for k in TERMS}
+    multi = row["msaa"] != "1"
+    return {
+        "edge msaa 1": 0.0 if multi else t["edge"],
+        "edge msaa 4": t["edge"] if multi else 0.0,
+        "edge_exact msaa 1": 0.0 if multi else t["edge_exact"],
+        "edge_exact msaa 4": t["edge_exact"] if multi else 0.0,
+        **{k: t[k] for k in TERMS[2:]},
+    }
+
+
+def load(terms_path, measured_path):
+    key = lambda r: (r["scene"], r["config"], r["msaa"])  # noqa: E731
+    with open(measured_path, newline="") as f:
+        measured = {key(r): float(r["measured"]) for r in csv.DictReader(f) if r["measured"]}
+    names, rows, m = None, [], []
+    with open(terms_path, newline="") as f:
+        for r in csv.DictReader(f):
+            value = measured.get(key(r))
+            if value is None or value <= 0.005:
+                continue
+            x = features(r)
+            names = list(x)
+            rows.append(list(x.values()))
+            m.append(value)
+    return names, np.array(rows), np.array(m)
+
+
+def fit(x, target, m, q):
+    """Weighted quantile regression of target on x, non-negative coefficients, weights
+    1 / m: min sum w pinball_q."""
+    n, p = x.shape
+    w = 1.0 / m
+    cost = np.concatenate([np.zeros(p), w * q, w * (1.0 - q)])
+    a_eq = np.hstack([x, np.eye(n), -np.eye(n)])
+    res = linprog(cost, A_eq=a_eq, b_eq=target, bounds=[(0, None)] * (p + 2 * n), method="highs")
+    if not res.success:
+        sys.exit(f"fit_accuracy: the linear program failed: {res.message}")
+    return res.x[:p]
+
+
+def report(label, predicted, m):
+    ratio = m / predicted
+    print(f"{label}: bounds {np.mean(predicted >= m) * 100:.1f} % of {len(m)} cells; "
+          f"measured / predicted median {np.median(ratio):.2f}, p90 {np.quantile(ratio, 0.9):.2f}, "
+          f"p99 {np.quantile(ratio, 0.99):.2f}, max {ratio.max():.2f}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("terms")
+    ap.add_argument("measured", nargs="?")
+    ap.add_argument("--quantile", type=float, default=0.99)
+    ap.add_argument("--keep", default="highlight,lambert,flat")
+    args = ap.parse_args()
+    names, x, m = load(args.terms, args.measured or args.terms)
+    kept = args.keep.split(",")
+    used = np.array([n not in kept and x[:, i].any() for i, n in enumerate(names)])
+    k = np.ones(len(names))
+    k[used] = fit(x[:, used], m - x[:, ~used].sum(axis=1), m, args.quantile)
+    report("current constants", x.sum(axis=1), m)
+    report("fitted", x @ k, m)
+    for name, value, u in zip(names, k, used):
+        print(f"  {name:18s} x {value:.3f}" + ("" if u else "  (kept)"))
+
+
+if __name__ == "__main__":
+    main()
