@@ -11,15 +11,14 @@ terms of `shadepipe_accuracy_study --model-only` to refit without rendering agai
 
 The fit: one multiplier per term (the edge terms per sample count, meshes and exact spheres
 apart) such that the prediction stays above the measurement in about Q of the cells (default
-0.99): a quantile regression of the measured error on the terms, each cell weighted by
+0.995): a quantile regression of the measured error on the terms, each cell weighted by
 1 / measured so that small errors count as much as large ones, solved as a linear program.
 Cells measured under 0.005 levels (quantisation noise) are left out. The terms named by
 --keep (default highlight,lambert,flat) are not fitted but kept as they are: they make a
 fifth of the prediction in too few cells (a dozen) for the fit to see them, and lowering
 them lets the planner pick exactly the configurations they under-predict (BENCHMARKS.md).
-It prints the
-multipliers (new constant = old constant x multiplier) and, before and after, the share of
-cells the prediction bounds and the spread of measured / predicted.
+It prints the multipliers (new constant = old constant x multiplier) and, before and after,
+the share of cells the prediction bounds and the spread of measured / predicted.
 """
 import argparse
 import csv
@@ -86,7 +85,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("terms")
     ap.add_argument("measured", nargs="?")
-    ap.add_argument("--quantile", type=float, default=0.99)
+    ap.add_argument("--quantile", type=float, default=0.995)
     ap.add_argument("--keep", default="highlight,lambert,flat")
     args = ap.parse_args()
     names, x, m = load(args.terms, args.measured or args.terms)

@@ -84,8 +84,8 @@ constexpr double kSpotSmear = 0.065;
 constexpr double kSpotEdge = 0.11;
 /// A highlight sampled per pixel: the share of its peak, in pixels, lost against 16 samples.
 constexpr double kSampling = 0.8;
-/// Cubes and planes under per-vertex lighting: the error per pixel of a face, per unit of
-/// diffuse and of specular strength.
+/// Planes under per-vertex lighting, and flat-shaded cubes: the error per pixel of a face,
+/// per unit of diffuse and of specular strength (the first fit's; the study has neither).
 constexpr double kPlanarDiffuse = 0.022;
 constexpr double kPlanarSpecular = 0.088;
 /// A cube under Gouraud: its faces' computed interpolation error (bilinear, at 25 points) to
