@@ -4,6 +4,9 @@
 
     bench/fit_accuracy.py TERMS_CSV [MEASURED_CSV] [--quantile Q]
 
+(It needs NumPy and SciPy, which the test dependencies leave out: on Debian 12,
+`apt-get install python3-numpy python3-scipy`, and run it with /usr/bin/python3.)
+
 TERMS_CSV is a cells CSV of shadepipe_accuracy_study (--cells): every grid cell's predicted
 error split by term, under the model's current constants. MEASURED_CSV (default: TERMS_CSV
 itself) gives each cell's measured error; pass the cells CSV of an earlier full run with the
