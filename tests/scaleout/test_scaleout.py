@@ -62,6 +62,15 @@ def wait_for(condition, what: str, deadline_s: float = 20):
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def children(pid: int) -> list:
+    """The live children of a process (its render workers), from /proc; none once it is gone."""
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as f:
+            return [int(x) for x in f.read().split()]
+    except FileNotFoundError:
+        return []
+
+
 def worker_pids(s) -> list:
     with s.connect() as c:
         r = c.call(wire.frame({"op": "info", "id": "i"}))
@@ -192,6 +201,18 @@ def test_haproxy_three_services_one_killed_one_stopped(serve, haproxy):
         wait_for(lambda s=s: ping(s.addresses[0])["free_workers"] == 1, "a worker up")
     pids = [set(worker_pids(s)) for s in services]
     lb = haproxy(services)
+    # Each service's workers, sampled while the test runs: a worker a service replaces (under
+    # a heavy load one can be) still counts as that service's.
+    sampling = threading.Event()
+
+    def sample_workers():
+        while not sampling.is_set():
+            for known, s in zip(pids, services):
+                known.update(children(s.proc.pid))
+            sampling.wait(0.01)  # a sampling interval, not a synchronisation
+
+    sampler = threading.Thread(target=sample_workers, daemon=True)
+    sampler.start()
 
     total, clients, batch = 600, 4, 10
     answered = [0]
@@ -238,6 +259,8 @@ def test_haproxy_three_services_one_killed_one_stopped(serve, haproxy):
     stopped.set()
     for t in threads:
         t.join(timeout=120)
+    sampling.set()
+    sampler.join()
     assert not errors, errors
     assert sum(reconnects) >= 1, reconnects  # at least the clients of the killed one
 
@@ -247,7 +270,8 @@ def test_haproxy_three_services_one_killed_one_stopped(serve, haproxy):
         assert r.image == pngs[i % 50], i
     served_by = [sum(r.header["stats"]["worker_pid"] in p for r in results.values())
                  for p in pids]
-    assert all(n > 0 for n in served_by), served_by  # each had its share before the end
+    # Each had its share before the end (HAProxy's log says where each connection went).
+    assert all(n > 0 for n in served_by), (served_by, lb.log_text()[-4000:])
     assert after_stop, "every client finished before the two services were gone"
     assert all(r.header["stats"]["worker_pid"] in pids[2] for r in after_stop)
 
