@@ -156,7 +156,9 @@ std::string exr_value_problem(const std::string& type, std::span<const std::uint
   if (type == "preview") {
     if (n < 8) return "is shorter than a preview's size";
     const std::uint64_t pixels = std::uint64_t{le32(value.data())} * le32(value.data() + 4);
-    return 8 + 4 * pixels == n ? std::string() : "does not hold the preview it declares";
+    // Compared by division first: 4 * pixels can wrap around 2^64.
+    return pixels <= (n - 8) / 4 && 8 + 4 * pixels == n ? std::string()
+                                                        : "does not hold the preview it declares";
   }
   if (type == "idmanifest") return "is an ID manifest, which shadepipe does not read";
   return {};
@@ -167,8 +169,8 @@ std::string exr_value_problem(const std::string& type, std::span<const std::uint
 /// a few hundred bytes could make it allocate gigabytes. An attribute larger than what is
 /// left of the file or one OpenEXR would read other than by its size (exr_value_problem), a
 /// name without its terminator, an inverted data window or a header that runs past the end
-/// is refused here; the data window's pixel count comes back so that the
-/// caller's limit is checked before the offset table is read.
+/// is refused here; the data window's pixel count comes back so that the caller's limit is
+/// checked before the offset table is read.
 CodecOutcome scan_exr_header(std::span<const std::uint8_t> b, ExrExtent& extent) {
   constexpr std::uint32_t kMultipart = 0x1000;
   constexpr std::size_t kMaxName = 256;  // 255 characters with long names, and the NUL
