@@ -76,7 +76,9 @@ class ImageCodec {
 
   /// Decodes a PNG, EXR, TIFF or JPEG file's first image. Fails with image_decode on other
   /// or broken data, limit_exceeded when the file or what its header declares is past
-  /// `limits` (checked before decoding).
+  /// `limits` (checked before decoding). PNG goes through decode_png (png.hpp), as
+  /// everywhere in the service: 8-bit levels, a 16-bit file reduced to 8 (`bits` still says
+  /// 16); the others through OpenImageIO.
   Result<DecodedImage> decode(std::span<const std::uint8_t> bytes,
                               const DecodeLimits& limits = {}) const;
 
