@@ -144,6 +144,18 @@ std::vector<std::uint8_t> with_data_window(std::vector<std::uint8_t> exr, std::i
   return exr;
 }
 
+/// The EXR with the attribute `key` (its name and type, each ended by its NUL) declaring a
+/// size of `size` bytes.
+std::vector<std::uint8_t> with_attribute_size(std::vector<std::uint8_t> exr, const std::string& key,
+                                              std::uint32_t size) {
+  const std::string text(exr.begin(), exr.end());
+  const std::size_t at = text.find(key);
+  EXPECT_NE(at, std::string::npos);
+  if (at == std::string::npos) return exr;
+  std::memcpy(&exr[at + key.size()], &size, 4);
+  return exr;
+}
+
 /// A little-endian TIFF with its ImageWidth tag set to `width` (as a LONG).
 std::vector<std::uint8_t> with_tiff_width(std::vector<std::uint8_t> tiff, std::uint32_t width) {
   const auto u16 = [&](std::size_t at) { return std::uint16_t(tiff[at] | tiff[at + 1] << 8); };
@@ -185,14 +197,8 @@ TEST(ImageCodec, HostileFilesFailWithTypedErrors) {
   // An attribute declaring 1.7 GB in a file of a few hundred bytes (a fuzzer's find: OpenEXR
   // allocates the declared size before reading it). Refused before OpenEXR sees the file.
   {
-    std::vector<std::uint8_t> big = exr;
-    const std::string key("compression\0compression\0", 24);
-    const std::string text(big.begin(), big.end());
-    const std::size_t at = text.find(key);
-    ASSERT_NE(at, std::string::npos);
-    const std::uint32_t size = 1768685825;
-    std::memcpy(&big[at + key.size()], &size, 4);
-    auto r = codec->decode(big);
+    auto r = codec->decode(
+        with_attribute_size(exr, std::string("compression\0compression\0", 24), 1768685825));
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
     EXPECT_NE(r.error().message.find("EXR attribute \"compression\" declares 1768685825 bytes"),
@@ -202,14 +208,8 @@ TEST(ImageCodec, HostileFilesFailWithTypedErrors) {
   // A float attribute declaring 8 bytes: OpenEXR would read 4 and parse the rest of the
   // header out of step, so the walk refuses it.
   {
-    std::vector<std::uint8_t> odd = exr;
-    const std::string key("pixelAspectRatio\0float\0", 23);
-    const std::string text(odd.begin(), odd.end());
-    const std::size_t at = text.find(key);
-    ASSERT_NE(at, std::string::npos);
-    const std::uint32_t size = 8;
-    std::memcpy(&odd[at + key.size()], &size, 4);
-    auto r = codec->decode(odd);
+    auto r =
+        codec->decode(with_attribute_size(exr, std::string("pixelAspectRatio\0float\0", 23), 8));
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::image_decode) << r.error().message;
     EXPECT_NE(r.error().message.find("\"pixelAspectRatio\" is 8 bytes, but a float is 4"),
