@@ -55,7 +55,7 @@ Result<DecodedImage> decode_png_file(std::span<const std::uint8_t> bytes,
                       "png: the image declares " + std::to_string(width) + "x" +
                           std::to_string(height) + " pixels, over the limit of " +
                           std::to_string(limits.max_pixels));
-  if (pixels * 4 * sizeof(float) > limits.max_bytes)
+  if (pixels > limits.max_bytes / (4 * sizeof(float)))  // divided: no wrap-around
     return make_error(ErrorCode::limit_exceeded, "png: decoding the image takes " +
                                                      std::to_string(pixels * 4 * sizeof(float)) +
                                                      " bytes, over the limit of " +
