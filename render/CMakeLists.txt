@@ -19,6 +19,7 @@ add_custom_command(OUTPUT ${embedded}
 file(GLOB_RECURSE render_sources CONFIGURE_DEPENDS src/*.cpp)
 list(FILTER render_sources EXCLUDE REGEX "osmesa_context\\.cpp$")
 list(FILTER render_sources EXCLUDE REGEX "/src/oiio/")
+list(FILTER render_sources EXCLUDE REGEX "fast_deflate_avx2\\.cpp$")
 
 # One object library: compiled once, linked into the installed library and into the tests
 # (which may also reach internal headers under src/). The glTF checks read JSON with
@@ -45,6 +46,16 @@ if(NOT TINYGLTF_INCLUDE_DIR)
   message(FATAL_ERROR "tiny_gltf.h not found: install libtinygltf-dev (tinygltf 2.7)")
 endif()
 target_include_directories(shadepipe_render_obj SYSTEM PRIVATE ${TINYGLTF_INCLUDE_DIR})
+# The fast PNG level's compressor for AVX2 (src/image/fast_deflate_impl.hpp): one file compiled
+# with AVX2, BMI1, BMI2 and POPCNT, used only where the CPU has them (checked at run time);
+# x86-64 only.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$" AND
+   CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_sources(shadepipe_render_obj PRIVATE src/image/fast_deflate_avx2.cpp)
+  set_source_files_properties(src/image/fast_deflate_avx2.cpp PROPERTIES COMPILE_OPTIONS
+                              "-mavx2;-mbmi;-mbmi2;-mpopcnt")
+  target_compile_definitions(shadepipe_render_obj PRIVATE SHADEPIPE_HAVE_AVX2_KERNELS=1)
+endif()
 if(OSMESA_FOUND)
   target_sources(shadepipe_render_obj PRIVATE src/context/osmesa_context.cpp)
   target_compile_definitions(shadepipe_render_obj PRIVATE SHADEPIPE_HAVE_OSMESA=1)

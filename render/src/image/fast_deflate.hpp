@@ -8,6 +8,8 @@
 
 namespace shadepipe::fast_deflate {
 
+struct Kernels;
+
 /// The filter of every row, or the per-row choice.
 enum class RowFilter {
   none,
@@ -22,6 +24,8 @@ struct Workspace {
   std::vector<std::uint8_t> filtered;  ///< the filtered scanlines, then sentinel bytes
   std::vector<std::uint8_t> rows;      ///< the zero row and two converted rows
   std::vector<std::uint32_t> runs;     ///< (start, length, distance index) of the matches
+  /// The compressor to use (tests compare the instruction sets); nullptr: best_kernels().
+  const Kernels* kernels = nullptr;
 };
 
 /// Largest number of bytes compress_image() writes for a zlib input (the filtered scanlines,
@@ -41,5 +45,28 @@ std::size_t compress_image(const std::uint8_t* rgba, std::size_t width, std::siz
 /// not only scanlines). n must be below 2^32.
 std::size_t compress(const std::uint8_t* in, std::size_t n, std::size_t pixel_bytes,
                      std::uint8_t* out, Workspace& work);
+
+/// The compressor compiled for one instruction set (image/fast_deflate_impl.hpp). Every one
+/// writes the same bytes.
+struct Kernels {
+  using CompressImage = decltype(&fast_deflate::compress_image);
+  using Compress = decltype(&fast_deflate::compress);
+  const char* name;
+  CompressImage compress_image;
+  Compress compress;
+};
+
+/// The compressor without vector instructions (the baseline where there is no SSE2).
+const Kernels& portable_kernels();
+
+/// The compressor every build has: SSE2 on x86-64, plain bytes elsewhere.
+const Kernels& baseline_kernels();
+
+/// The compressor for AVX2 (with BMI1, BMI2 and POPCNT), or nullptr where this build or this
+/// CPU has none.
+const Kernels* avx2_kernels();
+
+/// The fastest compressor this CPU runs: what compress_image() and compress() use.
+const Kernels& best_kernels();
 
 }  // namespace shadepipe::fast_deflate

@@ -34,6 +34,10 @@
 #include <string>
 #include <thread>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace shadepipe {
 namespace {
 
@@ -106,7 +110,24 @@ bool all_opaque(const std::uint8_t* rgba, std::size_t pixels) {
   const Word alpha = load(kAlphaBytes);
   const std::size_t words = pixels / 2;
   constexpr std::size_t kBlock = 2048;  // words per early-out check
-  for (std::size_t start = 0; start < words; start += kBlock) {
+  std::size_t start = 0;
+#if defined(__SSE2__)
+  // 64 bytes per step into four accumulators (the scalar loop below takes 8: 5% of a fast
+  // encode).
+  const __m128i alpha128 = _mm_set1_epi32(static_cast<int>(0xff000000u));
+  for (; start + kBlock <= words; start += kBlock) {
+    __m128i acc[4];
+    for (auto& a : acc) a = _mm_set1_epi8(-1);
+    for (std::size_t i = start; i < start + kBlock; i += 8)
+      for (std::size_t k = 0; k < 4; ++k)
+        acc[k] = _mm_and_si128(
+            acc[k], _mm_loadu_si128(reinterpret_cast<const __m128i*>(rgba + 8 * i + 16 * k)));
+    const __m128i all = _mm_and_si128(_mm_and_si128(acc[0], acc[1]), _mm_and_si128(acc[2], acc[3]));
+    if (_mm_movemask_epi8(_mm_cmpeq_epi32(_mm_and_si128(all, alpha128), alpha128)) != 0xffff)
+      return false;
+  }
+#endif
+  for (; start < words; start += kBlock) {
     const std::size_t end = std::min(words, start + kBlock);
     Word acc = ~Word{0};
     for (std::size_t i = start; i < end; ++i) acc &= load(rgba + 8 * i);

@@ -359,5 +359,45 @@ TEST(FastDeflate, TinyAndSkewedInputs) {
   expect_round_trip(skewed, "skewed");
 }
 
+TEST(FastDeflate, EveryInstructionSetWritesTheSameBytes) {
+  // A file must not depend on the CPU that wrote it: plain bytes, SSE2 and (where this CPU has
+  // it) AVX2 give the same stream for every filter, as RGB and RGBA, at widths around each
+  // register's size and on renders, whose residuals are mostly 0, 1 and 255.
+  using fast_deflate::Kernels;
+  std::vector<const Kernels*> sets = {&fast_deflate::portable_kernels(),
+                                      &fast_deflate::baseline_kernels()};
+  if (const Kernels* avx2 = fast_deflate::avx2_kernels()) sets.push_back(avx2);
+  std::vector<Named> all = images();
+  for (int w = 1; w <= 40; ++w)
+    all.push_back({"noise " + std::to_string(w) + "x3", noise(w, 3, 100 + w, true)});
+  all.push_back({"render 200", render(200, false)});
+  for (const auto& [name, image] : all) {
+    const auto w = static_cast<std::size_t>(image.width),
+               h = static_cast<std::size_t>(image.height);
+    for (const std::size_t bpp : {std::size_t{3}, std::size_t{4}})
+      for (const auto filter : {fast_deflate::RowFilter::none, fast_deflate::RowFilter::up,
+                                fast_deflate::RowFilter::paeth, fast_deflate::RowFilter::choose}) {
+        const std::size_t scanlines = h * (w * bpp + 1);
+        Bytes first;
+        for (const Kernels* set : sets) {
+          fast_deflate::Workspace work;
+          work.kernels = set;
+          Bytes out(fast_deflate::bound(scanlines));
+          out.resize(
+              fast_deflate::compress_image(image.rgba.data(), w, h, bpp, filter, out.data(), work));
+          const std::string what = name + ", " + std::to_string(bpp) + " bytes a pixel, filter " +
+                                   std::to_string(static_cast<int>(filter)) + ", " + set->name;
+          if (set == sets.front()) {
+            EXPECT_EQ(inflate_all(out.data(), out.size(), scanlines).size(), scanlines) << what;
+            first = out;
+          } else {
+            EXPECT_EQ(out, first) << what;
+          }
+        }
+      }
+  }
+  EXPECT_EQ(&fast_deflate::best_kernels(), sets.back());
+}
+
 }  // namespace
 }  // namespace shadepipe
