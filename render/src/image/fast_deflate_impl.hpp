@@ -24,7 +24,7 @@
 //     background, the shading), literal/length codes of at most 12 bits, so that four
 //     literals fit the 64-bit bit buffer between flushes. Most literals are the residuals 0,
 //     +1 and -1: 64-byte masks of those three count them (one POPCNT each where the CPU has
-//     it) and write four of them with one table look-up; the other values go one at a time.
+//     it); the other values are counted one at a time.
 //
 // The output is an ordinary zlib stream that every inflater reads; BENCHMARKS.md (issue 17)
 // has its speed and sizes against libdeflate and zlib.
@@ -504,7 +504,7 @@ void for_each_match(std::size_t length, F&& f) {
 }
 
 /// Where the 64 bytes from p hold the residuals a render's literals mostly are: 0, +1 and -1
-/// (66%, 19% and 10% of S1's literals), and every other value: a bit per byte.
+/// (66%, 19% and 10% of S1's literals), and every other value: a bit per byte (for the counts).
 struct Classes {
   std::uint64_t zero, one, minus_one, other;
 };
@@ -531,64 +531,25 @@ template <class V>
   return c;
 }
 
-/// The codes of four literals that are each 0, 1 or 255, indexed by the mask of the 1s (low
-/// nibble) and of the 255s (high nibble): bits | count << 56 (at most 48 bits).
-using QuadCodes = std::array<std::uint64_t, 256>;
-
-inline QuadCodes quad_codes(const std::array<std::uint32_t, kLitLenSymbols>& table) {
-  QuadCodes quads{};
-  for (unsigned index = 0; index < 256; ++index) {
-    const unsigned ones = index & 15, minus_ones = index >> 4;
-    if ((ones & minus_ones) != 0) continue;  // a byte is not both
-    std::uint64_t bits = 0;
-    unsigned count = 0;
-    for (unsigned j = 0; j < 4; ++j) {
-      const std::size_t symbol = (ones >> j & 1) != 0 ? 1 : (minus_ones >> j & 1) != 0 ? 255 : 0;
-      bits |= std::uint64_t{table[symbol] & 0xffff} << count;
-      count += table[symbol] >> 16;
-    }
-    quads[index] = bits | std::uint64_t{count} << 56;
-  }
-  return quads;
-}
-
-/// The codes of the four literals at bit j of the window `c` classifies (in: their bytes): one
-/// entry of `quads` when all four are 0, 1 or 255, else join4(). Sets `count`.
-[[gnu::always_inline]] inline std::uint64_t quad(
-    const std::uint8_t* in, const Classes& c, std::size_t j,
-    const std::array<std::uint32_t, kLitLenSymbols>& table, const QuadCodes& quads,
-    unsigned& count) {
-  if ((c.other >> j & 15) != 0) return join4(in, table, count);
-  const std::uint64_t e = quads[(c.one >> j & 15) | (c.minus_one >> j & 15) << 4];
-  count = static_cast<unsigned>(e >> 56);
-  return e & ((std::uint64_t{1} << 56) - 1);
-}
-
-/// Writes literals in[a, b) (in has kSlack readable bytes past b): eight codes per flush where
-/// they fit the 56 bits a flush leaves room for (the short codes of a render's residuals nearly
-/// always do), else four; four literals that are each 0, 1 or 255 take one look-up in `quads`.
-/// `table` holds code | length << 16.
-template <class V>
+/// Writes literals in[a, b): eight codes per flush where they fit the 56 bits a flush leaves
+/// room for (the short codes of a render's residuals nearly always do), else four. `table`
+/// holds code | length << 16. (Four literals of 0, +1 and -1 looked up at once from their
+/// classes64 masks were tried: no faster.)
 void put_literals(BitWriter& w, const std::uint8_t* in, std::size_t a, std::size_t b,
-                  const std::array<std::uint32_t, kLitLenSymbols>& table, const QuadCodes& quads) {
+                  const std::array<std::uint32_t, kLitLenSymbols>& table) {
   std::size_t i = a;
-  while (i + 8 <= b) {
-    const Classes c = classes64<V>(in + i);
-    const std::size_t stop = std::min<std::size_t>(64, (b - i) & ~std::size_t{7});
-    for (std::size_t j = 0; j < stop; j += 8) {
-      unsigned n0 = 0, n1 = 0;
-      const std::uint64_t q0 = quad(in + i + j, c, j, table, quads, n0);
-      const std::uint64_t q1 = quad(in + i + j + 4, c, j + 4, table, quads, n1);
-      if (n0 + n1 <= 56) {
-        w.put(q0 | q1 << n0, n0 + n1);
-      } else {
-        w.put(q0, n0);
-        w.flush();
-        w.put(q1, n1);
-      }
+  for (; i + 8 <= b; i += 8) {
+    unsigned n0 = 0, n1 = 0;
+    const std::uint64_t q0 = join4(in + i, table, n0);
+    const std::uint64_t q1 = join4(in + i + 4, table, n1);
+    if (n0 + n1 <= 56) {
+      w.put(q0 | q1 << n0, n0 + n1);
+    } else {
+      w.put(q0, n0);
       w.flush();
+      w.put(q1, n1);
     }
-    i += stop;
+    w.flush();
   }
   if (i + 4 <= b) {
     unsigned n = 0;
@@ -755,7 +716,6 @@ std::size_t deflate_runs(const std::uint8_t* in, std::size_t n,
     std::array<std::uint32_t, kLitLenSymbols> table{};
     for (std::size_t s = 0; s < kLitLenSymbols; ++s)
       table[s] = codes[s] | static_cast<std::uint32_t>(litlen[s]) << 16;
-    const QuadCodes quads = quad_codes(table);
     // Each distance: its code and extra bits.
     std::array<std::uint32_t, 3> dist_bits{};
     std::array<std::uint8_t, 3> dist_count{};
@@ -769,7 +729,7 @@ std::size_t deflate_runs(const std::uint8_t* in, std::size_t n,
     put_block_header(w, block_end == n, litlen, dist_lengths);
     lit = at;
     for (std::size_t q = r; q < r_end; q += 3) {
-      put_literals<V>(w, in, lit, runs[q], table, quads);
+      put_literals(w, in, lit, runs[q], table);
       const std::size_t k = runs[q + 2];
       for_each_match(runs[q + 1], [&](unsigned len) {
         const LengthCode c = length_code(len);
@@ -780,7 +740,7 @@ std::size_t deflate_runs(const std::uint8_t* in, std::size_t n,
       });
       lit = std::size_t{runs[q]} + runs[q + 1];
     }
-    put_literals<V>(w, in, lit, block_end, table, quads);
+    put_literals(w, in, lit, block_end, table);
     w.put(table[kEndOfBlock] & 0xffff, table[kEndOfBlock] >> 16);
     w.flush();
     at = block_end;
