@@ -61,7 +61,7 @@ void fuzz_encode(FuzzedDataProvider& p) {
   const bool big = p.ConsumeIntegralInRange(0, 31) == 0;
   const int max_pixels = big ? 65536 : 4096;
   image.height = std::min(image.height, std::max(1, max_pixels / image.width));
-  options.filter = static_cast<PngFilter>(p.ConsumeIntegralInRange(0, 3));
+  options.filter = static_cast<PngFilter>(p.ConsumeIntegralInRange(0, 4));
   options.allow_rgb = p.ConsumeBool();
   options.parallel = p.ConsumeBool();
   const int broken = p.ConsumeIntegralInRange(0, 15);

@@ -26,10 +26,11 @@ namespace shadepipe::server {
 struct OutputOptions {
   /// "format": png (today's encoder), exr or tiff (OpenImageIO, from a float colour buffer).
   ImageFormat format = ImageFormat::png;
-  bool exr_float = false;  ///< "precision": "float" (exr; default "half")
-  bool depth = false;      ///< "depth": true (exr): a Z channel of eye-space distances
-  int compression = 1;     ///< a libdeflate level 0..12, or "fast" (kPngFast)
-  PngFilter filter = PngFilter::up;
+  bool exr_float = false;      ///< "precision": "float" (exr; default "half")
+  bool depth = false;          ///< "depth": true (exr): a Z channel of eye-space distances
+  int compression = kPngFast;  ///< "fast" (kPngFast, the default) or a libdeflate level 0..12
+  /// "filter"; automatic when not given: adaptive at the fast level, up at a libdeflate level
+  PngFilter filter = PngFilter::automatic;
   enum class Encoding {
     binary,  ///< a blob after the reply header
     base64,  ///< a base64 string inside the reply header

@@ -1,5 +1,5 @@
-// PNG encode and decode. Encoding is our own writer, over libdeflate at a level (level 1 by
-// default) or our own fast deflate (kPngFast) (the hot path of every render: see BENCHMARKS.md);
+// PNG encode and decode. Encoding is our own writer, over our own fast deflate (kPngFast, the
+// default) or libdeflate at a level (the hot path of every render: see BENCHMARKS.md);
 // alpha is stored unassociated, exactly as in the Image, and an image whose alpha is all 255
 // is written as RGB. Decoding uses libpng.
 #pragma once
@@ -15,28 +15,30 @@
 namespace shadepipe {
 
 enum class PngFilter {
-  none,      ///< fastest, largest files
-  up,        ///< one subtraction per byte; close to adaptive on rendered images
-  paeth,     ///< best single filter for photographic content, slower
-  adaptive,  ///< per row: the smallest sum of absolute values (libpng's way); at kPngFast the most
-             ///< zeros
+  none,       ///< fastest, largest files
+  up,         ///< one subtraction per byte; close to adaptive on rendered images
+  paeth,      ///< best single filter for photographic content, slower
+  adaptive,   ///< per row: the smallest sum of absolute values (libpng's way); at kPngFast the most
+              ///< zeros
+  automatic,  ///< the level's own: adaptive at kPngFast, up at a libdeflate level (the default)
 };
 
-/// PngOptions::compression of the fast level (issue 17): shadepipe's own filter and deflate
-/// (image/fast_deflate.cpp), written for throughput: with PngFilter::adaptive it picks each
-/// row's filter (None, Sub, Up, Average or Paeth: the most zero bytes), finds matches at two
-/// distances only (the byte and the pixel before) and writes a Huffman code per band of rows
-/// from the band's own counts. On the canonical S1 render about 3x (quiet) to 7x (loaded)
-/// faster than libdeflate's level 1 on one core, its file 1.16x level 1's and 1.48x that of
-/// libpng with zlib level 6 and all filters; BENCHMARKS.md has the table. With PngFilter::none, up
-/// or paeth every row gets that filter (larger files). Never uses a second thread. Images of 4 GiB
-/// of scanlines or more are compressed at level 1 instead.
+/// PngOptions::compression of the fast level, the default (issue 17): shadepipe's own filter and
+/// deflate (image/fast_deflate.cpp), written for throughput: with its own filter (PngFilter::
+/// automatic or adaptive) it picks each row's filter (None, Sub, Up, Average or Paeth: the most
+/// zero bytes), finds matches at two distances only (the byte and the pixel before) and writes a
+/// Huffman code per band of rows from the band's own counts. Compiled for SSE2 and AVX2 (chosen
+/// at run time; the same bytes). On the canonical S1 render about 0.56 ms on one core, 4-5x less
+/// than libdeflate's level 1, its file 1.16x level 1's and 1.48x that of libpng with zlib level
+/// 6 and all filters; BENCHMARKS.md has the table. With PngFilter::none, up or paeth every row
+/// gets that filter (larger files). Never uses a second thread. Images of 4 GiB of scanlines or
+/// more are compressed at level 1 instead.
 inline constexpr int kPngFast = -1;
 
 struct PngOptions {
-  /// A libdeflate level 0 (stored) .. 12 (smallest), or kPngFast.
-  int compression = 1;
-  PngFilter filter = PngFilter::up;
+  /// kPngFast (the default), or a libdeflate level 0 (stored) .. 12 (smallest).
+  int compression = kPngFast;
+  PngFilter filter = PngFilter::automatic;
   bool allow_rgb = true;  ///< write colour type RGB when every alpha is 255
   /// At libdeflate's fast levels (1 to 3), for images of 256 KiB of scanlines or more, and with a
   /// second core: filter and compress the top 2/5 of the rows on a helper thread (zlib at

@@ -1,4 +1,4 @@
-// The fast PNG level (PngOptions::compression == kPngFast; the default stays level 1): the
+// The fast PNG level (PngOptions::compression == kPngFast, the default): the
 // scanlines filtered and compressed in one encoder written for throughput on rendered images.
 #pragma once
 

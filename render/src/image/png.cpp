@@ -3,10 +3,10 @@
 // Why our own writer: every render ends in a PNG encode, and libpng's writer (zlib, one
 // filter choice per row through callbacks) costs several times what the render itself does
 // on small scenes. The format needed here is tiny: signature, IHDR, one IDAT holding the
-// filtered scanlines compressed as one zlib stream, IEND. The stream comes from libdeflate
-// at a level (1 by default) or from our own filter and deflate at the fast level
-// (image/fast_deflate.cpp: a per-row filter choice, matches at two distances, a Huffman
-// code per band of rows). For the libdeflate levels the scanlines
+// filtered scanlines compressed as one zlib stream, IEND. The stream comes from our own
+// filter and deflate at the fast level, the default (image/fast_deflate.cpp: a per-row filter
+// choice, matches at two distances, a Huffman code per band of rows), or from libdeflate at a
+// level. For the libdeflate levels the scanlines
 // are filtered into one buffer (no per-row allocations), the filters work on eight bytes at a time
 // without data-dependent branches, and the output vector is allocated once at its exact size. Fresh
 // multi-megabyte buffers cost about as much in page faults as the compression itself, so PngEncoder
@@ -202,6 +202,7 @@ void filter_row(PngFilter filter, const std::uint8_t* cur, const std::uint8_t* p
       std::memcpy(out + 1, cur, n);
       return;
     case PngFilter::up:
+    case PngFilter::automatic:  // resolved by PngEncoder::encode: up at these levels
       out[0] = kUp;
       filter_up(cur, prev, n, out + 1);
       return;
@@ -402,6 +403,7 @@ fast_deflate::RowFilter fast_filter(PngFilter filter) {
     case PngFilter::paeth:
       return fast_deflate::RowFilter::paeth;
     case PngFilter::adaptive:
+    case PngFilter::automatic:
       break;
   }
   return fast_deflate::RowFilter::choose;
@@ -448,15 +450,18 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
   const std::size_t row_bytes = pixels_per_row * bpp;
   const std::size_t stride = row_bytes + 1;
   const std::size_t filtered_size = stride * rows;
-  const RowFilter filter{&image, options.filter, rgb, row_bytes, bpp};
+  // The fast level's match list holds 32-bit offsets: a larger image goes to libdeflate.
+  const bool fast = options.compression == kPngFast && filtered_size < (std::size_t{1} << 32);
+  const PngFilter row_filter = options.filter != PngFilter::automatic ? options.filter
+                               : fast                                 ? PngFilter::adaptive
+                                                                      : PngFilter::up;
+  const RowFilter filter{&image, row_filter, rgb, row_bytes, bpp};
   // Zero row, two RGB rows, four adaptive candidates.
   const auto scratch_rows = [&](std::vector<std::uint8_t>& v) {
     v.assign(row_bytes * 7, 0);
     return v.data();
   };
 
-  // The fast level's match list holds 32-bit offsets: a larger image goes to libdeflate.
-  const bool fast = options.compression == kPngFast && filtered_size < (std::size_t{1} << 32);
   const int level = options.compression == kPngFast ? 1 : options.compression;
   if (!fast && (!s.compressor || s.level != level)) {
     s.compressor.reset(libdeflate_alloc_compressor(level));
@@ -473,7 +478,7 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
   if (fast) {
     zlib = s.zlib.get(fast_deflate::bound(filtered_size));
     zlen = fast_deflate::compress_image(image.rgba.data(), pixels_per_row, rows, bpp,
-                                        fast_filter(options.filter), zlib, s.fast);
+                                        fast_filter(row_filter), zlib, s.fast);
   } else if (!parallel) {
     filter.run(0, rows, filtered, scratch_rows(s.rows));
     const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);

@@ -602,10 +602,7 @@ OutputOptions parse_output(const Field& f) {
   if (auto v = in["compression"])
     out.compression =
         v->is_string() ? choice(v, "compression", kCompressions) : integer_in(v, 0, 12);
-  if (auto v = in["filter"])
-    out.filter = choice(v, "filter", kFilters);
-  else if (out.compression == kPngFast)
-    out.filter = PngFilter::adaptive;  // the fast level's own per-row choice
+  if (auto v = in["filter"]) out.filter = choice(v, "filter", kFilters);
   if (auto v = in["encoding"]) out.encoding = choice(v, "encoding", kEncodings);
   return out;
 }

@@ -261,13 +261,21 @@ TEST(PngLevels, FastLevelChoosesFiltersPerRow) {
   EXPECT_EQ(types.count(0), 1u) << "the black rows stay None";
 }
 
-TEST(PngLevels, LevelOneStaysTheDefault) {
-  // The fast level misses the byte bound a default is held to (BENCHMARKS.md, issue 17).
-  EXPECT_EQ(PngOptions{}.compression, 1);
-  const Image image = gradient(40, 30, true);
-  PngOptions one;
+TEST(PngLevels, FastIsTheDefault) {
+  // Issue 17: the fast level with its own per-row filter is the default; a libdeflate level
+  // without a filter keeps the Up filter it always had.
+  EXPECT_EQ(PngOptions{}.compression, kPngFast);
+  EXPECT_EQ(PngOptions{}.filter, PngFilter::automatic);
+  const Image image = render(96, false);
+  PngOptions fast, one, one_up;
+  fast.compression = kPngFast;
+  fast.filter = PngFilter::adaptive;
   one.compression = 1;
-  EXPECT_EQ(*encode_png(image), *encode_png(image, one));
+  one_up.compression = 1;
+  one_up.filter = PngFilter::up;
+  EXPECT_EQ(*encode_png(image), *encode_png(image, fast));
+  EXPECT_EQ(*encode_png(image, one), *encode_png(image, one_up));
+  EXPECT_NE(*encode_png(image), *encode_png(image, one));
 }
 
 TEST(PngLevels, FastLevelIsSmallerThanStoredOnRenders) {

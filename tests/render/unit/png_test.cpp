@@ -61,6 +61,8 @@ const char* filter_name(PngFilter f) {
       return "paeth";
     case PngFilter::adaptive:
       return "adaptive";
+    case PngFilter::automatic:
+      return "automatic";
   }
   return "?";
 }
@@ -95,8 +97,8 @@ TEST_P(PngRoundTrip, StructuredImagesAreByteExact) {
 
 INSTANTIATE_TEST_SUITE_P(FiltersAndLevels, PngRoundTrip,
                          ::testing::Combine(::testing::Values(PngFilter::none, PngFilter::up,
-                                                              PngFilter::paeth,
-                                                              PngFilter::adaptive),
+                                                              PngFilter::paeth, PngFilter::adaptive,
+                                                              PngFilter::automatic),
                                             ::testing::Values(kPngFast, 0, 1, 6, 12)),
                          [](const auto& param_info) {
                            const int level = std::get<1>(param_info.param);

@@ -73,8 +73,8 @@ TEST(Request, EmptyObjectIsTheDefaultScene) {
   EXPECT_EQ(r.op, Op::render);
   EXPECT_EQ(r.backend, "");
   EXPECT_EQ(r.output.format, ImageFormat::png);
-  EXPECT_EQ(r.output.compression, 1);
-  EXPECT_EQ(r.output.filter, PngFilter::up);
+  EXPECT_EQ(r.output.compression, kPngFast);
+  EXPECT_EQ(r.output.filter, PngFilter::automatic);
   EXPECT_EQ(r.output.encoding, OutputOptions::Encoding::binary);
 
   EXPECT_EQ(s.width, expected.width);
@@ -771,11 +771,12 @@ TEST(Request, OutputRanges) {
   EXPECT_INVALID(R"({"output": []})", "/output");
   EXPECT_EQ(parse_ok(R"({"output": {"compression": 1}})").output.compression, 1);
   EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast"}})").output.compression, kPngFast);
-  // The fast level's filter is its own per-row choice unless the request names one.
-  EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast"}})").output.filter, PngFilter::adaptive);
+  // The filter is the level's own (automatic: the fast level's per-row choice, up at a
+  // libdeflate level) unless the request names one.
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast"}})").output.filter, PngFilter::automatic);
   EXPECT_EQ(parse_ok(R"({"output": {"compression": "fast", "filter": "up"}})").output.filter,
             PngFilter::up);
-  EXPECT_EQ(parse_ok(R"({"output": {"compression": 1}})").output.filter, PngFilter::up);
+  EXPECT_EQ(parse_ok(R"({"output": {"compression": 1}})").output.filter, PngFilter::automatic);
   const Error e = parse_fail(R"({"output": {"compression": "fastest"}})");
   EXPECT_EQ(e.code, ErrorCode::invalid_request);
   EXPECT_EQ(e.path, "/output/compression");
