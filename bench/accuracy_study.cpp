@@ -13,6 +13,15 @@
 // budget, the cheapest grid cell whose error is within the budget is found by exhaustive search and
 // compared with the model's choice.
 //
+// Why a second, head-to-head timing: most cheapest cells take 0.02-0.3 ms, where one pass of
+// back-to-back renders per configuration is at the mercy of what the machine did meanwhile,
+// and the cheapest of some 28 such timings is biased low (the luckiest of many). So the
+// model's choices and every grid cell that meets a budget within --window x the first pass's
+// cheapest are timed again together, in --rounds interleaved rounds (each visit a warm-up
+// render, which also absorbs the switch of framebuffer between sample counts, then --reps
+// timed renders; the fastest over all rounds counts); the cheapest grid cell is then chosen
+// again among those from the new times. Both timings go to the CSV and the summary.
+//
 // Output: --cells FILE (every grid cell: measured and predicted error, time, and the
 // prediction by term for bench/fit_accuracy.py; with --model-only, the prediction alone,
 // no reference or render), --csv FILE
@@ -61,6 +70,8 @@ Options:
   --size WxH        image size (default 128x128)
   --budgets LIST    comma-separated budgets in levels (default 2,0.5,0.1)
   --reps N          timed renders per configuration (default 5); the fastest is reported
+  --rounds N        interleaved rounds of the head-to-head timing (default 10; 0: none)
+  --window X        grid cells within X times the first pass's cheapest join it (default 3)
   --cells FILE      write every grid cell as CSV
   --csv FILE        write every scene and budget as CSV
   --threads N       reference renderer threads (default: all cores)
@@ -76,6 +87,8 @@ struct Options {
   int width = 128, height = 128;
   std::vector<double> budgets{2.0, 0.5, 0.1};
   int reps = 5;
+  int rounds = 10;
+  double window = 3.0;
   std::string cells_file, csv_file;
   int threads = 0;
   bool model_only = false;
@@ -87,6 +100,7 @@ struct Config {
   Scene scene;
   int msaa = 1;
   double measured = 0, predicted = 0, predicted_ms = 0, ms = 0;
+  double ms2 = -1;      ///< the head-to-head timing's fastest (< 0: not timed again)
   AccuracyTerms terms;  ///< the prediction by term, summed over the objects
   std::vector<double> times;
 };
@@ -103,6 +117,21 @@ void set_grid(Scene& s, int slices, bool exact, int msaa) {
       t->stacks = std::max(slices / 2, 3);
     }
   }
+}
+
+/// A configuration as the study names it, per object: "exact", the slices, or "-".
+std::string scene_label(const Scene& scene) {
+  std::string text;
+  for (const Object& o : scene.objects) {
+    if (!text.empty()) text += ' ';
+    if (const auto* sp = std::get_if<SphereMesh>(&o.mesh))
+      text += sp->exact ? "exact" : std::to_string(sp->slices) + "/" + std::to_string(sp->stacks);
+    else if (const auto* t = std::get_if<TorusMesh>(&o.mesh))
+      text += std::to_string(t->slices) + "/" + std::to_string(t->stacks);
+    else
+      text += "-";
+  }
+  return text;
 }
 
 std::string plan_label(const AccuracyPlan& plan) {
@@ -152,6 +181,10 @@ bool parse_args(int argc, char** argv, Options& o, int& exit_code) {
       while (std::getline(in, part, ',')) o.budgets.push_back(std::atof(part.c_str()));
     } else if (a == "--reps") {
       o.reps = std::max(1, std::atoi(v.c_str()));
+    } else if (a == "--rounds") {
+      o.rounds = std::max(0, std::atoi(v.c_str()));
+    } else if (a == "--window") {
+      o.window = std::max(1.0, std::atof(v.c_str()));
     } else if (a == "--cells") {
       o.cells_file = v;
     } else if (a == "--csv") {
@@ -234,7 +267,7 @@ void write_model_cells(std::ofstream& out, int index, const Scene& base,
   for (Config& c : grid_configs(base, msaa_list)) {
     predict(c);
     out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ",," << fmt(c.predicted)
-        << ",," << fmt(c.predicted_ms) << ',' << terms_csv(c.terms) << '\n';
+        << ",," << fmt(c.predicted_ms) << ',' << terms_csv(c.terms) << ",\n";
   }
 }
 
@@ -254,19 +287,22 @@ int run(const Options& options) {
   if (!options.cells_file.empty()) {
     cells_out.open(options.cells_file);
     cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms,edge,"
-                 "edge_exact,chord,band,highlight,lambert,flat,planar,spot,sampling\n";
+                 "edge_exact,chord,band,highlight,lambert,flat,planar,spot,sampling,retimed_ms\n";
   }
   if (!options.csv_file.empty()) {
     csv_out.open(options.csv_file);
     csv_out
         << "scene,shading,objects,budget,model_config,model_msaa,predicted,measured,"
            "within,model_ms,model_predicted_ms,best_grid_config,best_grid_msaa,best_grid_measured,"
-           "best_grid_ms,time_ratio\n";
+           "best_grid_ms,time_ratio,model_retimed_ms,retimed_best_grid_config,"
+           "retimed_best_grid_msaa,retimed_best_grid_ms,retimed_time_ratio,same_config\n";
   }
 
   struct Tally {
-    int cases = 0, within = 0, feasible = 0, time_ok = 0, feasible_within = 0;
-    std::vector<double> ratios;
+    int cases = 0, within = 0, feasible = 0, time_ok = 0, feasible_within = 0, time_ok2 = 0;
+    std::vector<double> ratios, ratios2;
+    std::vector<double> same,
+        same2;  ///< the ratios where the model chose the best cell's configuration
   };
   std::map<double, Tally> tallies;
 
@@ -341,13 +377,47 @@ int run(const Options& options) {
       }
     }
 
+    // The head-to-head timing: the model's choices and the grid cells near each budget's
+    // cheapest, interleaved.
+    const auto first_best = [&](double budget) {
+      const Config* best = nullptr;
+      for (std::size_t i = 0; i < grid_cells; ++i)
+        if (configs[i].measured <= budget && (!best || configs[i].ms < best->ms))
+          best = &configs[i];
+      return best;
+    };
+    if (options.rounds > 0) {
+      std::vector<Config*> again;
+      for (std::size_t i = 0; i < grid_cells; ++i)
+        for (const double budget : options.budgets) {
+          const Config* best = first_best(budget);
+          if (best && configs[i].measured <= budget && configs[i].ms <= options.window * best->ms) {
+            again.push_back(&configs[i]);
+            break;
+          }
+        }
+      for (std::size_t b = 0; b < options.budgets.size(); ++b)
+        again.push_back(&configs[grid_cells + b]);
+      for (int round = 0; round < options.rounds; ++round)
+        for (Config* c : again) {
+          (void)renderer.render(c->scene);
+          for (int rep = 0; rep < options.reps; ++rep) {
+            const auto t0 = Clock::now();
+            (void)renderer.render(c->scene);
+            const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+            c->ms2 = c->ms2 < 0 ? ms : std::min(c->ms2, ms);
+          }
+        }
+    }
+
     const char* shading = base.shading == Shading::gouraud ? "gouraud" : "phong";
     for (std::size_t i = 0; i < grid_cells; ++i) {
       const Config& c = configs[i];
       if (cells_out)
         cells_out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ','
                   << fmt(c.measured) << ',' << fmt(c.predicted) << ',' << fmt(c.ms) << ','
-                  << fmt(c.predicted_ms) << ',' << terms_csv(c.terms) << '\n';
+                  << fmt(c.predicted_ms) << ',' << terms_csv(c.terms) << ','
+                  << (c.ms2 < 0 ? "" : fmt(c.ms2)) << '\n';
     }
     std::string line = "scene " + std::to_string(index) + " (" + shading + ", " +
                        std::to_string(base.objects.size()) + " objects, reference " +
@@ -355,10 +425,12 @@ int run(const Options& options) {
     for (std::size_t b = 0; b < options.budgets.size(); ++b) {
       const double budget = options.budgets[b];
       const Config& model = configs[grid_cells + b];
-      const Config* best = nullptr;
+      const Config* best = first_best(budget);
+      const Config* best2 = nullptr;
       for (std::size_t i = 0; i < grid_cells; ++i)
-        if (configs[i].measured <= budget && (!best || configs[i].ms < best->ms))
-          best = &configs[i];
+        if (configs[i].measured <= budget && configs[i].ms2 >= 0 &&
+            (!best2 || configs[i].ms2 < best2->ms2))
+          best2 = &configs[i];
       Tally& t = tallies[budget];
       ++t.cases;
       const bool within = model.measured <= budget;
@@ -371,13 +443,28 @@ int run(const Options& options) {
         t.ratios.push_back(ratio);
         if (ratio <= 1.25) ++t.time_ok;
       }
+      double ratio2 = 0;
+      if (best2 && model.ms2 > 0) {
+        ratio2 = model.ms2 / best2->ms2;
+        t.ratios2.push_back(ratio2);
+        if (ratio2 <= 1.25) ++t.time_ok2;
+      }
+      const bool same = best2 && model.msaa == best2->msaa &&
+                        scene_label(model.scene) == scene_label(best2->scene);
+      if (same) {
+        t.same.push_back(model.ms / best2->ms);
+        t.same2.push_back(ratio2);
+      }
       if (csv_out)
         csv_out << index << ',' << shading << ',' << base.objects.size() << ',' << fmt(budget)
                 << ',' << plan_label(plans[b]) << ',' << model.msaa << ',' << fmt(model.predicted)
                 << ',' << fmt(model.measured) << ',' << (within ? 1 : 0) << ',' << fmt(model.ms)
                 << ',' << fmt(model.predicted_ms) << ',' << (best ? best->label : "none") << ','
                 << (best ? best->msaa : 0) << ',' << (best ? fmt(best->measured) : "") << ','
-                << (best ? fmt(best->ms) : "") << ',' << (best ? fmt(ratio, 3) : "") << '\n';
+                << (best ? fmt(best->ms) : "") << ',' << (best ? fmt(ratio, 3) : "") << ','
+                << (model.ms2 < 0 ? "" : fmt(model.ms2)) << ',' << (best2 ? best2->label : "none")
+                << ',' << (best2 ? best2->msaa : 0) << ',' << (best2 ? fmt(best2->ms2) : "") << ','
+                << (best2 ? fmt(ratio2, 3) : "") << ',' << (same ? 1 : 0) << '\n';
       line +=
           " [" + fmt(budget) + ": model " + plan_label(plans[b]) + " msaa " +
           std::to_string(model.msaa) + " pred " + fmt(model.predicted, 3) + " meas " +
@@ -385,6 +472,9 @@ int run(const Options& options) {
           " ms; grid " +
           (best ? best->label + "/" + std::to_string(best->msaa) + " " + fmt(best->ms, 3) + " ms"
                 : std::string("none")) +
+          (best2 ? "; again " + fmt(model.ms2, 3) + " ms against " + best2->label + "/" +
+                       std::to_string(best2->msaa) + " " + fmt(best2->ms2, 3) + " ms"
+                 : std::string()) +
           "]";
     }
     std::fprintf(stderr, "%s\n", line.c_str());
@@ -396,19 +486,46 @@ int run(const Options& options) {
               options.scenes, options.first, static_cast<unsigned long long>(options.seed),
               options.width, options.height, options.reps, context.value()->gl_renderer().c_str(),
               std::chrono::duration<double>(Clock::now() - started).count());
-  for (const auto& [budget, t] : tallies) {
-    std::vector<double> r = t.ratios;
+  const auto spread = [](std::vector<double> r) {
     std::sort(r.begin(), r.end());
-    const double med = r.empty() ? 0 : r[r.size() / 2];
-    const double p90 = r.empty() ? 0 : r[std::min(r.size() - 1, r.size() * 9 / 10)];
+    if (r.empty()) return std::string("-");
+    return "median " + fmt(r[r.size() / 2], 3) + ", p90 " +
+           fmt(r[std::min(r.size() - 1, r.size() * 9 / 10)], 3) + ", max " + fmt(r.back(), 3);
+  };
+  Tally all;
+  for (const auto& [budget, t] : tallies) {
     std::printf(
         "budget %s: within %d/%d (%.1f%%); grid meets it in %d, model within there %d; "
-        "time within 1.25x of the best grid cell %d/%d (%.1f%%), ratio median %.2f, p90 "
-        "%.2f, max %.2f\n",
+        "time within 1.25x of the best grid cell %d/%d (%.1f%%), ratio %s; timed again "
+        "head-to-head %d/%zu (%.1f%%), ratio %s\n",
         fmt(budget).c_str(), t.within, t.cases, 100.0 * t.within / t.cases, t.feasible,
         t.feasible_within, t.time_ok, t.feasible, t.feasible ? 100.0 * t.time_ok / t.feasible : 0.0,
-        med, p90, r.empty() ? 0 : r.back());
+        spread(t.ratios).c_str(), t.time_ok2, t.ratios2.size(),
+        t.ratios2.empty() ? 0.0 : 100.0 * t.time_ok2 / double(t.ratios2.size()),
+        spread(t.ratios2).c_str());
+    all.feasible += t.feasible;
+    all.feasible_within += t.feasible_within;
+    all.time_ok += t.time_ok;
+    all.time_ok2 += t.time_ok2;
+    for (auto [to, from] : {std::pair{&all.ratios, &t.ratios},
+                            {&all.ratios2, &t.ratios2},
+                            {&all.same, &t.same},
+                            {&all.same2, &t.same2}})
+      to->insert(to->end(), from->begin(), from->end());
   }
+  std::printf(
+      "all: grid meets it in %d, model within there %d (%.1f%%); time within 1.25x %d (%.1f%%), "
+      "ratio %s; timed again %d/%zu (%.1f%%), ratio %s\n",
+      all.feasible, all.feasible_within,
+      all.feasible ? 100.0 * all.feasible_within / all.feasible : 0.0, all.time_ok,
+      all.feasible ? 100.0 * all.time_ok / all.feasible : 0.0, spread(all.ratios).c_str(),
+      all.time_ok2, all.ratios2.size(),
+      all.ratios2.empty() ? 0.0 : 100.0 * all.time_ok2 / double(all.ratios2.size()),
+      spread(all.ratios2).c_str());
+  std::printf(
+      "noise: in %zu cases the model chose the best grid cell's configuration; its time over "
+      "the cell's: first pass %s; timed again %s\n",
+      all.same.size(), spread(all.same).c_str(), spread(all.same2).c_str());
   return 0;
 }
 
