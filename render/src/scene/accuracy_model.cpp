@@ -31,6 +31,9 @@
 // highlight and its sampling) and are added, and each light counts at its full strength
 // wherever the object can be reached by it.
 //
+// The plan walks each object's lower hull of cost against error (plan_for), then backs
+// off to cheaper options off the hull where the walk's last step overshot the budget.
+//
 // When no plan meets the budget, the cheapest within kUnreachableMargin of the least
 // predicted error is taken, not the least itself, which can cost hundreds of times more
 // for a difference the model does not resolve.
@@ -670,9 +673,10 @@ struct Option {
 };
 
 /// For one sample count: each object's choice, greedily trading cost for error along the
-/// lower convex hull of its options until the sum is within the budget.
+/// lower convex hull of its options until the sum is within the budget, then backed off.
 struct SamplePlan {
   std::vector<std::size_t> pick;  ///< per footprint, index into its hull
+  std::vector<Option> chosen;     ///< per footprint, its option after the back-off
   double error = 0, cost = 0;
   bool met = false;
 };
@@ -701,8 +705,14 @@ std::vector<Option> lower_hull(std::vector<Option> options) {
 }
 
 /// Walks each object down its hull, the step buying the most error per cost first, until the
-/// sum is within `target`; a step buying less than `min_step` is never taken.
-SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double target, double min_step) {
+/// sum is within `target`; a step buying less than `min_step` is never taken. Then backs off:
+/// the hull's last step can overshoot (an option above the hull, 16 slices between 8 and an
+/// exact sphere, may meet the target for less), so while some object has a cheaper option of
+/// all its own (`options`, not only the hull's) that keeps the sum within `target`, the one
+/// saving the most is taken.
+SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls,
+                    const std::vector<std::vector<Option>>& options, double target,
+                    double min_step) {
   SamplePlan p;
   p.pick.assign(hulls.size(), 0);
   for (std::size_t i = 0; i < hulls.size(); ++i) {
@@ -733,6 +743,25 @@ SamplePlan plan_for(const std::vector<std::vector<Option>>& hulls, double target
     ++p.pick[*best];
   }
   p.met = p.error <= target;
+  for (std::size_t i = 0; i < hulls.size(); ++i) p.chosen.push_back(hulls[i][p.pick[i]]);
+  while (p.met) {
+    std::optional<std::pair<std::size_t, std::size_t>> best;
+    double best_saving = 0;
+    for (std::size_t i = 0; i < options.size(); ++i)
+      for (std::size_t j = 0; j < options[i].size(); ++j) {
+        const Option& o = options[i][j];
+        const double saving = p.chosen[i].cost - o.cost;
+        if (saving > best_saving && p.error - p.chosen[i].error + o.error <= target) {
+          best = std::pair{i, j};
+          best_saving = saving;
+        }
+      }
+    if (!best) break;
+    const Option& o = options[best->first][best->second];
+    p.error += o.error - p.chosen[best->first].error;
+    p.cost -= best_saving;
+    p.chosen[best->first] = o;
+  }
   return p;
 }
 
@@ -848,9 +877,9 @@ Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& re
   }
 
   // Each sample count's options per object, on their lower hulls.
-  std::vector<std::vector<std::vector<Option>>> hulls_by_samples;
+  std::vector<std::vector<std::vector<Option>>> hulls_by_samples, options_by_samples;
   for (const int samples : sample_counts) {
-    std::vector<std::vector<Option>> hulls;
+    std::vector<std::vector<Option>> hulls, all;
     for (const Footprint& f : fps) {
       const AccuracyFreedom free =
           f.index < request.objects.size() ? request.objects[f.index] : AccuracyFreedom{};
@@ -859,14 +888,15 @@ Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& re
         const AccuracyTerms terms = object_error(f, c, samples, px);
         options.push_back({c, terms, terms.total(), object_cost(f, c, samples)});
       }
-      hulls.push_back(lower_hull(std::move(options)));
+      hulls.push_back(lower_hull(options));
+      all.push_back(std::move(options));
     }
     hulls_by_samples.push_back(std::move(hulls));
+    options_by_samples.push_back(std::move(all));
   }
 
   const auto make_plan = [&](std::size_t k, const SamplePlan& sp) {
     const int samples = sample_counts[k];
-    const auto& hulls = hulls_by_samples[k];
     AccuracyPlan plan;
     plan.budget = request.budget;
     plan.msaa = samples;
@@ -874,7 +904,7 @@ Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& re
     bool any_exact = false;
     for (std::size_t i = 0; i < fps.size(); ++i) {
       const Footprint& f = fps[i];
-      const Option& o = hulls[i][sp.pick[i]];
+      const Option& o = sp.chosen[i];
       const AccuracyFreedom free =
           f.index < request.objects.size() ? request.objects[f.index] : AccuracyFreedom{};
       AccuracyObjectChoice c;
@@ -907,7 +937,8 @@ Result<AccuracyPlan> plan_accuracy(const Scene& scene, const AccuracyRequest& re
     std::optional<AccuracyPlan> best;
     double least = std::numeric_limits<double>::infinity();
     for (std::size_t k = 0; k < sample_counts.size(); ++k) {
-      const SamplePlan sp = plan_for(hulls_by_samples[k], target, kMinStep * request.budget);
+      const SamplePlan sp =
+          plan_for(hulls_by_samples[k], options_by_samples[k], target, kMinStep * request.budget);
       least = std::min(least, sp.error);
       if (!sp.met) continue;
       AccuracyPlan plan = make_plan(k, sp);
