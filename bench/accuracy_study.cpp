@@ -70,6 +70,7 @@ Options:
   --size WxH        image size (default 128x128)
   --budgets LIST    comma-separated budgets in levels (default 2,0.5,0.1)
   --reps N          timed renders per configuration (default 5); the fastest is reported
+                    (and per visit of the head-to-head timing)
   --rounds N        interleaved rounds of the head-to-head timing (default 10; 0: none)
   --window X        grid cells within X times the first pass's cheapest join it (default 3)
   --cells FILE      write every grid cell as CSV
@@ -486,6 +487,7 @@ int run(const Options& options) {
               options.scenes, options.first, static_cast<unsigned long long>(options.seed),
               options.width, options.height, options.reps, context.value()->gl_renderer().c_str(),
               std::chrono::duration<double>(Clock::now() - started).count());
+  if (options.model_only) return 0;
   const auto spread = [](std::vector<double> r) {
     std::sort(r.begin(), r.end());
     if (r.empty()) return std::string("-");
