@@ -125,6 +125,45 @@ TEST(AccuracyModel, MeetsTheBudgetAndCostsLessWhenItLoosens) {
   }
 }
 
+// The plan is the cheapest of its neighbours: no one object's other option (another
+// tessellation, or exact for a sphere) is predicted within the budget for less. The walk
+// down each object's hull alone overshoots (without the back-off after it, the torus here
+// keeps a finer tessellation at a budget of 2.13 where 24 slices would do).
+TEST(AccuracyModel, NoOtherOptionOfOneObjectMeetsTheBudgetForLess) {
+  Scene one = default_scene();
+  one.width = one.height = 128;
+  one.shading = Shading::gouraud;
+  int compared = 0;
+  for (const Scene& s : {one, two_object_scene()})
+    for (double budget = 0.02; budget < 8.0; budget *= 1.1) {
+      AccuracyRequest request;
+      request.budget = budget;
+      const AccuracyPlan plan = plan_accuracy(s, request).value();
+      if (!plan.met) continue;
+      Scene applied = s;
+      apply_accuracy(applied, plan);
+      for (std::size_t i = 0; i < applied.objects.size(); ++i)
+        for (const int slices : {8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512})
+          for (const bool exact : {false, true}) {
+            Scene other = applied;
+            if (auto* sp = std::get_if<SphereMesh>(&other.objects[i].mesh)) {
+              *sp = SphereMesh{sp->radius, slices, slices / 2, exact};
+            } else if (auto* t = std::get_if<TorusMesh>(&other.objects[i].mesh)) {
+              if (exact) continue;
+              t->slices = slices;
+              t->stacks = slices / 2;
+            }
+            const AccuracyPlan p = predict_accuracy(other).value();
+            if (p.predicted_error > budget) continue;
+            ++compared;
+            EXPECT_GE(p.predicted_ms, plan.predicted_ms - 1e-12)
+                << "budget " << budget << ", object " << i << ": " << slices << " slices"
+                << (exact ? ", exact" : "");
+          }
+    }
+  EXPECT_GT(compared, 0);
+}
+
 TEST(AccuracyModel, FinerTessellationPredictsLessError) {
   Scene s = default_scene();
   s.width = s.height = 256;
