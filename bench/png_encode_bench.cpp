@@ -6,7 +6,9 @@
 //   shadepipe_png_bench [--reps N] [--slow] IMAGE.png...
 // (--slow adds libdeflate's level 12, about a second per S1 encode)
 // prints, per image, a Markdown table: median ms per encode, MB/s of RGBA input, bytes, and
-// bytes against zlib level 6. Every output is decoded again and compared with the input.
+// bytes against zlib level 6, from interleaved rounds over every row; then the default again,
+// its encodes back to back (its buffers in cache, as in a worker that does nothing else).
+// Every output is decoded again and compared with the input.
 #include <png.h>
 
 #include <algorithm>
@@ -112,12 +114,12 @@ int main(int argc, char** argv) {
     };
     using shadepipe::PngFilter;
     std::vector<Row> rows = {
-        {"shadepipe fast, its own filter per row",
+        {"shadepipe fast, its own filter per row (the default)",
          ours(shadepipe::kPngFast, false, PngFilter::adaptive)},
         {"shadepipe fast, Up filter", ours(shadepipe::kPngFast, false)},
         {"shadepipe level 0 (stored)", ours(0, false)},
         {"shadepipe level 1 (libdeflate-1), Up filter", ours(1, false)},
-        {"shadepipe level 1, 2 threads (the default)", ours(1, true)},
+        {"shadepipe level 1, 2 threads (the default before issue 17)", ours(1, true)},
         {"shadepipe level 1, adaptive filter", ours(1, false, PngFilter::adaptive)},
         {"shadepipe level 2 (libdeflate-2)", ours(2, false)},
         {"shadepipe level 3 (libdeflate-3)", ours(3, false)},
@@ -152,12 +154,22 @@ int main(int argc, char** argv) {
         const Bytes out = rows[r].encode();
         times[r].push_back(std::chrono::duration<double, std::milli>(Clock::now() - a).count());
       }
-    const double zlib6 = static_cast<double>(size.back());
-    for (std::size_t r = 0; r < rows.size(); ++r) {
-      const double t = median(times[r]);
-      std::printf("| %s | %.3f | %.0f | %zu | %.2fx |\n", rows[r].name.c_str(), t, mb / t * 1e3,
-                  size[r], static_cast<double>(size[r]) / zlib6);
+    // The default once more, its encodes back to back: what a worker that only encodes
+    // sees (a GPU host's), where the rounds above leave every row's buffers out of cache.
+    std::vector<double> back_to_back;
+    for (int k = 0; k < reps; ++k) {
+      const auto a = Clock::now();
+      const Bytes out = rows.front().encode();
+      back_to_back.push_back(std::chrono::duration<double, std::milli>(Clock::now() - a).count());
     }
+    const double zlib6 = static_cast<double>(size.back());
+    auto print_row = [&](const std::string& name, double t, std::size_t written) {
+      std::printf("| %s | %.3f | %.0f | %zu | %.2fx |\n", name.c_str(), t, mb / t * 1e3, written,
+                  static_cast<double>(written) / zlib6);
+    };
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      print_row(rows[r].name, median(times[r]), size[r]);
+    print_row(rows.front().name + ", back to back", median(back_to_back), size.front());
   }
   return 0;
 }
