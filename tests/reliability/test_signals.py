@@ -73,6 +73,18 @@ def new_child(supervisor, old, before, deadline_s=GAP_S):
     raise AssertionError(f"no new worker within {deadline_s} s of killing {old}")
 
 
+def children_once_reaped(supervisor, pid, deadline_s=GAP_S):
+    """The supervisor's children once only `pid` is left, or as they are at the deadline: a
+    worker killed in the last round can still be exiting (its last thread), unreaped, when
+    the last reply has come, as for new_child. Waits on the process table, not a clock."""
+    end = time.monotonic() + deadline_s
+    kids = children_of(supervisor)
+    while kids != [pid] and time.monotonic() < end:
+        os.sched_yield()
+        kids = children_of(supervisor)
+    return kids
+
+
 class Round:
     """Reads replies and keeps the longest wait since the fault or the previous reply."""
 
@@ -180,7 +192,8 @@ def test_sigkill_and_sigstop_at_random_phases(serve):
 
     assert sorted(answered) == sorted(sent) and set(answered.values()) == {1}
     (pid,) = [w["pid"] for w in s.info()["workers"]]
-    assert children_of(sup) == [pid]  # nothing stopped, nothing unreaped is left behind
+    # Nothing stopped, nothing unreaped is left behind (within the 2 s a fault may take).
+    assert children_once_reaped(sup, pid) == [pid]
     print(f"\n{ROUNDS} rounds, seed {SEED}, {len(sent)} requests answered once each, "
           f"worst gap {worst_gap:.2f} s, a render {render_s * 1000:.0f} ms")
     for key, n in sorted(outcomes.items()):
