@@ -11,8 +11,9 @@
 # uniforms and every triangle drawn). The hashes hold for one Mesa build:
 # bench/results/image-hashes.txt was made on Debian 12's Mesa 22.3.6 (llvmpipe), before the
 # reorganisation of issue 14, and every refactoring since is checked against it. It was made
-# again when the fast PNG level became the default (issue 17), once every one of these images
-# had been checked to decode to the same pixels as before (`shadepipe compare`: identical).
+# again when the fast PNG level became the default (issue 17), and when it began to write
+# large images in two segments, each time once every one of these images had been checked to
+# decode to the same pixels as before (`shadepipe compare`: identical).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build/server/shadepipe}"

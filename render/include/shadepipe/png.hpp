@@ -31,8 +31,10 @@ enum class PngFilter {
 /// at run time; the same bytes). On the canonical S1 render about 0.56 ms on one core, 4-5x less
 /// than libdeflate's level 1, its file 1.16x level 1's and 1.48x that of libpng with zlib level
 /// 6 and all filters; BENCHMARKS.md has the table. With PngFilter::none, up or paeth every row
-/// gets that filter (larger files). Never uses a second thread. Images of 4 GiB of scanlines or
-/// more are compressed at level 1 instead.
+/// gets that filter (larger files). From 256 KiB of scanlines the stream has two segments (the
+/// first ends in a sync flush), the second written on a helper thread with PngOptions::parallel;
+/// the bytes are the same either way. Images of 4 GiB of scanlines or more are compressed at
+/// level 1 instead.
 inline constexpr int kPngFast = -1;
 
 struct PngOptions {
@@ -40,12 +42,14 @@ struct PngOptions {
   int compression = kPngFast;
   PngFilter filter = PngFilter::automatic;
   bool allow_rgb = true;  ///< write colour type RGB when every alpha is 255
-  /// At libdeflate's fast levels (1 to 3), for images of 256 KiB of scanlines or more, and with a
-  /// second core: filter and compress the top 2/5 of the rows on a helper thread (zlib at
-  /// level 1, ended by a sync flush) while this thread does the rest (libdeflate),
-  /// both halves forming one valid zlib stream. About 1.6x faster on an idle second core,
-  /// files about 10% larger. The output depends only on the image and the options, never
-  /// on timing. Turn it off where every core is already busy (several render workers).
+  /// For images of 256 KiB of scanlines or more, with a second core: at kPngFast, write the
+  /// second of the stream's two segments on a helper thread (the bytes do not change); at
+  /// libdeflate's fast levels (1 to 3), filter and compress the top 2/5 of the rows on a helper
+  /// thread (zlib at level 1, ended by a sync flush) while this thread does the rest
+  /// (libdeflate), both halves forming one valid zlib stream: about 1.6x faster on an idle
+  /// second core, files about 10% larger. The output depends only on the image and the
+  /// options, never on timing. Turn it off where every core is already busy (several render
+  /// workers).
   bool parallel = true;
 };
 

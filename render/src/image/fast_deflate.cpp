@@ -6,6 +6,8 @@
 
 #include "image/fast_deflate_impl.hpp"
 
+#include <zlib.h>
+
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #include <tmmintrin.h>
@@ -114,15 +116,44 @@ const Kernels& best_kernels() {
 
 std::size_t bound(std::size_t n) {
   // Every literal costs at most kMaxLitLenBits, a match of at least 3 bytes at most
-  // 12 + 5 + 1 bits: at most 12 bits a byte either way. 4 Adler-32 bytes and 8 bytes of
-  // slack for the bit writer's whole-word stores.
-  return kHeaderBound + (n * kMaxLitLenBits + 7) / 8 + 4 + 8 + 8;
+  // 12 + 5 + 1 bits: at most 12 bits a byte either way. Two segments' block headers and a sync
+  // flush, 4 Adler-32 bytes and 8 bytes of slack for the bit writer's whole-word stores.
+  return 2 * kHeaderBound + 5 + (n * kMaxLitLenBits + 7) / 8 + 4 + 8 + 8;
+}
+
+std::size_t split_row(std::size_t height, std::size_t scanline_bytes) {
+  constexpr std::size_t kTwoSegmentsFrom = std::size_t{256} << 10;
+  return height >= 2 && scanline_bytes >= kTwoSegmentsFrom ? height / 2 : 0;
+}
+
+Segment compress_rows(const std::uint8_t* rgba, std::size_t width, std::size_t y0, std::size_t y1,
+                      std::size_t bpp, RowFilter filter, bool last, std::uint8_t* out,
+                      Workspace& work) {
+  const Kernels& kernels = work.kernels ? *work.kernels : best_kernels();
+  return kernels.compress_rows(rgba, width, y0, y1, bpp, filter, last, out, work);
+}
+
+std::uint32_t combine_adler(std::uint32_t first, std::uint32_t second, std::size_t second_bytes) {
+  return static_cast<std::uint32_t>(
+      adler32_combine(first, second, static_cast<z_off_t>(second_bytes)));
 }
 
 std::size_t compress_image(const std::uint8_t* rgba, std::size_t width, std::size_t height,
                            std::size_t bpp, RowFilter filter, std::uint8_t* out, Workspace& work) {
-  const Kernels& kernels = work.kernels ? *work.kernels : best_kernels();
-  return kernels.compress_image(rgba, width, height, bpp, filter, out, work);
+  const std::size_t stride = width * bpp + 1;
+  const std::size_t split = split_row(height, stride * height);
+  put_zlib_header(out);
+  std::uint8_t* at = out + 2;
+  std::uint32_t adler = 1;
+  std::size_t y = 0;
+  for (const std::size_t end : {split, height}) {
+    if (end == y && end != height) continue;  // no first segment (but always a last one)
+    const Segment s = compress_rows(rgba, width, y, end, bpp, filter, end == height, at, work);
+    adler = y == 0 ? s.adler : combine_adler(adler, s.adler, stride * (end - y));
+    at += s.bytes;
+    y = end;
+  }
+  return static_cast<std::size_t>(put_adler(at, adler) - out);
 }
 
 std::size_t compress(const std::uint8_t* in, std::size_t n, std::size_t pixel_bytes,

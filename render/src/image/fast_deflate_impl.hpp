@@ -662,20 +662,20 @@ void count_literals(const std::uint8_t* in, std::size_t a, std::size_t b,
   }
 }
 
-/// Compresses in[0, n) (kSlack readable bytes past n) as one zlib stream into out, with
-/// matches at the given distances.
+/// Compresses in[0, n) (kSlack readable bytes past n) as raw deflate blocks into out, with
+/// matches at the given distances, none reaching before in; returns the bytes written. The
+/// last block is final when `last`; else an empty stored block follows it (a sync flush), so
+/// that the output ends on a byte and another segment's blocks can follow.
 template <class V>
-std::size_t deflate_runs(const std::uint8_t* in, std::size_t n,
-                         const std::vector<std::size_t>& distances, std::uint8_t* out,
-                         std::vector<std::uint32_t>& runs) {
+std::size_t deflate_segment(const std::uint8_t* in, std::size_t n,
+                            const std::vector<std::size_t>& distances, bool last, std::uint8_t* out,
+                            std::vector<std::uint32_t>& runs) {
   find_matches<V>(in, n, distances, runs);
   std::array<std::size_t, 3> dist_symbol{};
   for (std::size_t k = 0; k < distances.size(); ++k)
     dist_symbol[k] = static_cast<std::size_t>(distance_code(distances[k]).symbol);
 
-  out[0] = 0x78;  // CM 8, 32 KiB window
-  out[1] = 0x01;  // FLEVEL 0 (fastest), FCHECK
-  BitWriter w(out + 2);
+  BitWriter w(out);
   // One block per kBlockBytes of input or so, each ending where a match ends.
   std::size_t at = 0, r = 0;
   do {
@@ -726,7 +726,7 @@ std::size_t deflate_runs(const std::uint8_t* in, std::size_t n,
       dist_count[k] = static_cast<std::uint8_t>(dist_lengths[s] + c.extra_bits);
     }
 
-    put_block_header(w, block_end == n, litlen, dist_lengths);
+    put_block_header(w, last && block_end == n, litlen, dist_lengths);
     lit = at;
     for (std::size_t q = r; q < r_end; q += 3) {
       put_literals(w, in, lit, runs[q], table);
@@ -746,10 +746,23 @@ std::size_t deflate_runs(const std::uint8_t* in, std::size_t n,
     at = block_end;
     r = r_end;
   } while (at < n);
+  if (!last) w.put(0, 3);  // BFINAL 0, BTYPE 00: a stored block
   std::uint8_t* end = w.finish();
-  const std::uint32_t adler = libdeflate_adler32(1, in, n);
-  for (int i = 0; i < 4; ++i) *end++ = static_cast<std::uint8_t>(adler >> (24 - 8 * i));
+  if (!last)  // its LEN 0 and NLEN
+    for (const std::uint8_t b : {0x00, 0x00, 0xff, 0xff}) *end++ = b;
   return static_cast<std::size_t>(end - out);
+}
+
+/// Writes the zlib header (RFC 1950) the fast level's streams start with.
+inline void put_zlib_header(std::uint8_t* out) {
+  out[0] = 0x78;  // CM 8, 32 KiB window
+  out[1] = 0x01;  // FLEVEL 0 (fastest), FCHECK
+}
+
+/// Writes a stream's Adler-32 (big-endian) at out; returns the end.
+inline std::uint8_t* put_adler(std::uint8_t* out, std::uint32_t adler) {
+  for (int i = 0; i < 4; ++i) *out++ = static_cast<std::uint8_t>(adler >> (24 - 8 * i));
+  return out;
 }
 
 /// The match distances for pixels of `bpp` bytes: the byte and the pixel before. (The row
@@ -761,24 +774,26 @@ inline std::vector<std::size_t> match_distances(std::size_t bpp) {
   return distances;
 }
 
-/// Kernels::compress_image for instruction set V.
+/// Kernels::compress_rows for instruction set V.
 template <class V>
-std::size_t compress_image_v(const std::uint8_t* rgba, std::size_t width, std::size_t height,
-                             std::size_t bpp, RowFilter filter, std::uint8_t* out,
-                             Workspace& work) {
-  const std::size_t row_bytes = width * bpp, stride = row_bytes + 1, n = stride * height;
+Segment compress_rows_v(const std::uint8_t* rgba, std::size_t width, std::size_t y0, std::size_t y1,
+                        std::size_t bpp, RowFilter filter, bool last, std::uint8_t* out,
+                        Workspace& work) {
+  const std::size_t row_bytes = width * bpp, stride = row_bytes + 1, n = stride * (y1 - y0);
   if (work.filtered.size() < n + kSlack) work.filtered.resize(n + kSlack);
   if (work.rows.size() < 3 * row_bytes) work.rows.resize(3 * row_bytes);
   std::uint8_t* filtered = work.filtered.data();
+  const auto source = [&](std::size_t y) {
+    const std::uint8_t* row = rgba + y * width * 4;
+    if (bpp == 4) return row;
+    std::uint8_t* rgb = work.rows.data() + (1 + y % 2) * row_bytes;
+    V::rgba_to_rgb(row, width, rgb);
+    return const_cast<const std::uint8_t*>(rgb);
+  };
   std::memset(work.rows.data(), 0, row_bytes);  // the row above the first
-  const std::uint8_t* prev = work.rows.data();
-  for (std::size_t y = 0; y < height; ++y) {
-    const std::uint8_t* cur = rgba + y * width * 4;
-    if (bpp == 3) {
-      std::uint8_t* rgb = work.rows.data() + (1 + y % 2) * row_bytes;
-      V::rgba_to_rgb(cur, width, rgb);
-      cur = rgb;
-    }
+  const std::uint8_t* prev = y0 > 0 ? source(y0 - 1) : work.rows.data();
+  for (std::size_t y = y0; y < y1; ++y) {
+    const std::uint8_t* cur = source(y);
     int type = kNone;
     switch (filter) {
       case RowFilter::none:
@@ -793,13 +808,14 @@ std::size_t compress_image_v(const std::uint8_t* rgba, std::size_t width, std::s
         type = best_filter<V>(cur, prev, row_bytes, bpp);
         break;
     }
-    std::uint8_t* row = filtered + y * stride;
+    std::uint8_t* row = filtered + (y - y0) * stride;
     row[0] = static_cast<std::uint8_t>(type);
     filter_row<V>(type, cur, prev, row_bytes, bpp, row + 1);
     prev = cur;
   }
   set_slack(filtered, n);
-  return deflate_runs<V>(filtered, n, match_distances(bpp), out, work.runs);
+  return {deflate_segment<V>(filtered, n, match_distances(bpp), last, out, work.runs),
+          libdeflate_adler32(1, filtered, n)};
 }
 
 /// Kernels::compress for instruction set V.
@@ -809,13 +825,18 @@ std::size_t compress_v(const std::uint8_t* in, std::size_t n, std::size_t pixel_
   if (work.filtered.size() < n + kSlack) work.filtered.resize(n + kSlack);
   if (n > 0) std::memcpy(work.filtered.data(), in, n);
   set_slack(work.filtered.data(), n);
-  return deflate_runs<V>(work.filtered.data(), n, match_distances(pixel_bytes), out, work.runs);
+  put_zlib_header(out);
+  const std::size_t bytes = deflate_segment<V>(
+      work.filtered.data(), n, match_distances(pixel_bytes), true, out + 2, work.runs);
+  const std::uint8_t* end =
+      put_adler(out + 2 + bytes, libdeflate_adler32(1, work.filtered.data(), n));
+  return static_cast<std::size_t>(end - out);
 }
 
 /// The kernels of instruction set V.
 template <class V>
 Kernels make_kernels(const char* name) {
-  return {name, &compress_image_v<V>, &compress_v<V>};
+  return {name, &compress_rows_v<V>, &compress_v<V>};
 }
 
 }  // namespace

@@ -426,6 +426,7 @@ struct PngEncoder::State {
   Scratch zlib;      // the compressed stream
   Scratch tail;      // parallel: the libdeflate part, before it joins the helper's
   fast_deflate::Workspace fast;                       // the fast level's rows and matches
+  fast_deflate::Workspace fast_helper;                // the same, for the helper's segment
   std::vector<std::uint8_t> rows;                     // zero row, RGB rows, adaptive candidates
   std::vector<std::uint8_t> helper_rows;              // the same, for the helper's rows
   std::unique_ptr<z_stream, ZStreamDeleter> zstream;  // the helper's compressor
@@ -475,10 +476,32 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
   std::uint8_t* zlib = nullptr;
   std::size_t zlen = 0;
   std::uint8_t* filtered = fast ? nullptr : s.filtered.get(filtered_size);
-  if (fast) {
+  const std::size_t fast_split = fast ? fast_deflate::split_row(rows, filtered_size) : 0;
+  if (fast && (fast_split == 0 || !options.parallel || std::thread::hardware_concurrency() < 2)) {
     zlib = s.zlib.get(fast_deflate::bound(filtered_size));
     zlen = fast_deflate::compress_image(image.rgba.data(), pixels_per_row, rows, bpp,
                                         fast_filter(row_filter), zlib, s.fast);
+  } else if (fast) {
+    // compress_image's two segments on two threads: the helper writes the second (the same
+    // bytes as on one thread), which follows the first's sync flush.
+    const auto rf = fast_filter(row_filter);
+    const std::size_t head_size = fast_split * stride, tail_size = filtered_size - head_size;
+    zlib = s.zlib.get(fast_deflate::bound(filtered_size));
+    std::uint8_t* tail = s.tail.get(fast_deflate::bound(tail_size));
+    if (!s.helper) s.helper = std::make_unique<Helper>();
+    fast_deflate::Segment second{};
+    s.helper->start([&] {
+      second = fast_deflate::compress_rows(image.rgba.data(), pixels_per_row, fast_split, rows, bpp,
+                                           rf, true, tail, s.fast_helper);
+    });
+    const fast_deflate::Segment first = fast_deflate::compress_rows(
+        image.rgba.data(), pixels_per_row, 0, fast_split, bpp, rf, false, zlib + 2, s.fast);
+    s.helper->wait();
+    put_zlib_header(zlib, 1);
+    std::memcpy(zlib + 2 + first.bytes, tail, second.bytes);
+    zlen = 2 + first.bytes + second.bytes;
+    const std::uint32_t adler = fast_deflate::combine_adler(first.adler, second.adler, tail_size);
+    for (int i = 0; i < 4; ++i) zlib[zlen++] = static_cast<std::uint8_t>(adler >> (24 - 8 * i));
   } else if (!parallel) {
     filter.run(0, rows, filtered, scratch_rows(s.rows));
     const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);

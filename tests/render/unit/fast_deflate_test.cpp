@@ -288,6 +288,41 @@ TEST(PngLevels, FastLevelIsSmallerThanStoredOnRenders) {
   EXPECT_LT(b->size() * 4, a->size());  // a black background and a smooth sphere
 }
 
+TEST(PngLevels, FastLevelsTwoSegmentsAreTheSameOnOneThreadOrTwo) {
+  // From 256 KiB of scanlines the fast level writes two segments, the first ending in a sync
+  // flush, which a second thread may write: the bytes do not depend on it, libpng reads them
+  // and zlib inflates them to the filtered rows (the Up filter's, computed here).
+  for (const auto& [name, image] :
+       {Named{"gradient 400x300", gradient(400, 300, true)},
+        Named{"translucent gradient 300x300", gradient(300, 300, false)},
+        Named{"noise 300x301", noise(300, 301, 9, true)}}) {
+    for (const PngFilter filter : {PngFilter::automatic, PngFilter::up}) {
+      PngOptions one, two;
+      one.filter = two.filter = filter;
+      one.parallel = false;
+      two.parallel = true;
+      const auto a = encode_png(image, one), b = encode_png(image, two);
+      ASSERT_TRUE(a.ok() && b.ok()) << name;
+      EXPECT_EQ(*a, *b) << name;
+      auto decoded = decode_png(*b);
+      ASSERT_TRUE(decoded.ok()) << name << ": " << decoded.error().message;
+      EXPECT_EQ(decoded->rgba, image.rgba) << name;
+      const bool rgb = image.opaque();
+      const std::size_t channels = rgb ? 3 : 4;
+      const auto w = static_cast<std::size_t>(image.width);
+      const auto h = static_cast<std::size_t>(image.height);
+      ASSERT_GT(fast_deflate::split_row(h, h * (w * channels + 1)), 0u) << name;
+      const Bytes z = idat_stream(*b);
+      const Bytes rows = inflate_all(z.data(), z.size(), h * (w * channels + 1));
+      if (filter == PngFilter::up) {
+        EXPECT_EQ(rows, reference_filtered(image, filter, rgb)) << name;
+      }
+      EXPECT_EQ(unfilter(rows, image.width, image.height, channels), stored_pixels(image, rgb))
+          << name;
+    }
+  }
+}
+
 /// fast_deflate::compress on its own, with pixels of 3 bytes: the stream inflates to exactly
 /// the input.
 void expect_round_trip(const Bytes& in, const std::string& what) {
@@ -379,6 +414,7 @@ TEST(FastDeflate, EveryInstructionSetWritesTheSameBytes) {
   for (int w = 1; w <= 40; ++w)
     all.push_back({"noise " + std::to_string(w) + "x3", noise(w, 3, 100 + w, true)});
   all.push_back({"render 200", render(200, false)});
+  all.push_back({"gradient 400x300 (two segments)", gradient(400, 300, true)});
   for (const auto& [name, image] : all) {
     const auto w = static_cast<std::size_t>(image.width),
                h = static_cast<std::size_t>(image.height);
