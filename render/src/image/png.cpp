@@ -31,6 +31,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <new>
 #include <string>
 #include <thread>
 
@@ -485,18 +486,30 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
     // compress_image's two segments on two threads: the helper writes the second (the same
     // bytes as on one thread), which follows the first's sync flush.
     const auto rf = fast_filter(row_filter);
-    const std::size_t head_size = fast_split * stride, tail_size = filtered_size - head_size;
+    const std::size_t tail_size = filtered_size - fast_split * stride;
     zlib = s.zlib.get(fast_deflate::bound(filtered_size));
     std::uint8_t* tail = s.tail.get(fast_deflate::bound(tail_size));
     if (!s.helper) s.helper = std::make_unique<Helper>();
     fast_deflate::Segment second{};
+    bool second_ok = false;  // false when its buffers could not be allocated
     s.helper->start([&] {
-      second = fast_deflate::compress_rows(image.rgba.data(), pixels_per_row, fast_split, rows, bpp,
-                                           rf, true, tail, s.fast_helper);
+      try {
+        second = fast_deflate::compress_rows(image.rgba.data(), pixels_per_row, fast_split, rows,
+                                             bpp, rf, true, tail, s.fast_helper);
+        second_ok = true;
+      } catch (const std::bad_alloc&) {
+      }
     });
-    const fast_deflate::Segment first = fast_deflate::compress_rows(
-        image.rgba.data(), pixels_per_row, 0, fast_split, bpp, rf, false, zlib + 2, s.fast);
+    fast_deflate::Segment first{};
+    bool first_ok = false;  // caught here too, so that the helper is waited for either way
+    try {
+      first = fast_deflate::compress_rows(image.rgba.data(), pixels_per_row, 0, fast_split, bpp, rf,
+                                          false, zlib + 2, s.fast);
+      first_ok = true;
+    } catch (const std::bad_alloc&) {
+    }
     s.helper->wait();
+    if (!first_ok || !second_ok) return encode_error("out of memory in the PNG encoder");
     put_zlib_header(zlib, 1);
     std::memcpy(zlib + 2 + first.bytes, tail, second.bytes);
     zlen = 2 + first.bytes + second.bytes;
