@@ -98,9 +98,12 @@ const Kernels& portable_kernels() {
 }
 
 const Kernels& baseline_kernels() {
-  if constexpr (Baseline::kWidth == 0) return portable_kernels();
-  static const Kernels kernels = make_kernels<Baseline>("sse2");
-  return kernels;
+  if constexpr (Baseline::kWidth == 0) {
+    return portable_kernels();
+  } else {
+    static const Kernels kernels = make_kernels<Baseline>("sse2");
+    return kernels;
+  }
 }
 
 #if !defined(SHADEPIPE_HAVE_AVX2_KERNELS)
