@@ -513,8 +513,8 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
     put_zlib_header(zlib, 1);
     std::memcpy(zlib + 2 + first.bytes, tail, second.bytes);
     zlen = 2 + first.bytes + second.bytes;
-    const std::uint32_t adler = fast_deflate::combine_adler(first.adler, second.adler, tail_size);
-    for (int i = 0; i < 4; ++i) zlib[zlen++] = static_cast<std::uint8_t>(adler >> (24 - 8 * i));
+    put_u32(zlib + zlen, fast_deflate::combine_adler(first.adler, second.adler, tail_size));
+    zlen += 4;
   } else if (!parallel) {
     filter.run(0, rows, filtered, scratch_rows(s.rows));
     const std::size_t bound = libdeflate_zlib_compress_bound(s.compressor.get(), filtered_size);
@@ -568,7 +568,8 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
     const std::uint32_t adler =
         libdeflate_adler32(head_adler, filtered + head_size, filtered_size - head_size);
     zlen = 2 + head_len + tail_len;
-    for (int i = 0; i < 4; ++i) zlib[zlen++] = static_cast<std::uint8_t>(adler >> (24 - 8 * i));
+    put_u32(zlib + zlen, adler);
+    zlen += 4;
   }
 
   // A chunk holds at most 2^31 - 1 bytes: a larger stream goes over consecutive IDATs.
