@@ -13,7 +13,10 @@
 # reorganisation of issue 14, and every refactoring since is checked against it. It was made
 # again when the fast PNG level became the default (issue 17), and when it began to write
 # large images in two segments, each time once every one of these images had been checked to
-# decode to the same pixels as before (`shadepipe compare`: identical).
+# decode to the same pixels as before (`shadepipe compare`: identical). It was made again
+# when the lighting took plain lengths and whole powers by squaring (issue 17's fifth pass),
+# once `shadepipe compare` had found 40 of the 72 images identical and the other 32 within
+# one level, in at most 55 pixels (0.005 %).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build/server/shadepipe}"

@@ -78,12 +78,40 @@ vec3 sp_ka, sp_kd, sp_ks, sp_ke;
 #define SP_KE uMaterial.emission
 #endif
 
+#if SP_CONST_LIGHTING
+// y^e for a whole e in [1, 2047] by repeated squaring, one bit of e a step. e is a constant
+// here: every test folds, and what is left is at most 21 multiplications where llvmpipe's pow
+// is exp2(e log2 y), two polynomials. (Written out: Mesa does not unroll it as a loop.) The
+// relative error stays under e * 2^-24, 6e-5 at e = 1024.
+float sp_ipow(float y, int e) {
+  float r = (e & 1) != 0 ? y : 1.0;
+#define SP_IPOW_STEP(bit) \
+  y *= y;                 \
+  if ((e & bit) != 0) r *= y;
+  SP_IPOW_STEP(2)
+  SP_IPOW_STEP(4)
+  SP_IPOW_STEP(8)
+  SP_IPOW_STEP(16)
+  SP_IPOW_STEP(32)
+  SP_IPOW_STEP(64)
+  SP_IPOW_STEP(128)
+  SP_IPOW_STEP(256)
+  SP_IPOW_STEP(512)
+  SP_IPOW_STEP(1024)
+#undef SP_IPOW_STEP
+  return r;
+}
+#endif
+
 // x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time
 // and 1 when constant-folded), so it is never evaluated. Bases are cosines: a rounding
 // excess over 1 is clamped so that a huge exponent cannot blow it up.
 float sp_powz(float x, float e) {
   if (e == 0.0) return 1.0;
   if (x <= 0.0) return 0.0;
+#if SP_CONST_LIGHTING
+  if (e == floor(e) && e <= 2047.0) return sp_ipow(min(x, 1.0), int(e));
+#endif
   return pow(min(x, 1.0), e);
 }
 
@@ -104,7 +132,7 @@ vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
     vec3 h = L + V;
     float hlen = length(h);  // L and V are unit: |h| <= 2, nothing to rescale (sp_length)
     if (hlen > 1e-6)  // L = -V leaves H undefined: the documented limit is no highlight
-      c += SP_KS * Ls * sp_powz(max(dot(N, h / hlen), 0.0), uMaterial.shininess);
+      c += SP_KS * Ls * sp_powz(max(dot(N, h) / hlen, 0.0), uMaterial.shininess);
 #else
     vec3 r = 2.0 * ndotl * N - L;
     c += SP_KS * Ls * sp_powz(max(dot(r, V), 0.0), uMaterial.shininess);
@@ -116,6 +144,23 @@ vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
 
 // Direction to a positional light and its distance; a light on the surface point itself
 // (relative to the distance from the eye, so the rule is scale-invariant) shines along N.
+#if SP_BOUNDED_RANGE
+// SP_BOUNDED_RANGE (per-fragment shading only): the renderer has found the view volume
+// between 1e-6 and 1e12 from the eye and every positional light within 1e12 of it
+// (bounded_range, render/src/scene/frame.hpp), and sp_shade clamps p to 1e13. No square
+// below can overflow, and none that decides the answer underflows (a light farther than
+// 1e-6 |p| >= 1e-12 from the point), so the plain lengths give the scaled ones' answers
+// without their divisions.
+vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
+  vec3 lv = P - p;
+  d = length(lv);
+  if (d <= 1e-6 * length(p)) {
+    d = 0.0;
+    return N;
+  }
+  return lv * (1.0 / d);
+}
+#else
 vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
   vec3 lv = P - p;
   float m = max(max(abs(lv.x), abs(lv.y)), abs(lv.z));
@@ -128,15 +173,30 @@ vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
   }
   return u / lu;
 }
+#endif
 
 // 1 / (c0 + c1 d + c2 d^2), saturating at 1e30 where the denominator vanishes.
 float sp_attenuation(vec3 c, float d) { return 1.0 / max(c.x + c.y * d + c.z * d * d, 1e-30); }
 
 vec3 sp_shade(vec3 p, vec3 n) {
+#if SP_BOUNDED_RANGE
+  // Under MSAA a pixel whose centre its triangle misses extrapolates the position, which can
+  // then lie anywhere on the pixel's ray: it is clamped to 1e13 a component, within
+  // sp_to_light's range (a position within the view volume is left as it is), and one that
+  // comes out at the eye (within 1e-19 of it) looks along -z as below.
+  p = clamp(p, vec3(-1e13), vec3(1e13));
+  vec3 V = dot(p, p) > 0.0 ? normalize(-p) : vec3(0.0, 0.0, 1.0);
+  // Unit mesh normals through a normal matrix whose least singular value is at least 1e-6:
+  // |n| <= 3, and only a cancelling interpolation makes it shorter than 1e-6, where its
+  // direction is rounding noise. Below 1e-18 it counts as degenerate.
+  float nlen = length(n);
+  vec3 N = nlen > 1e-18 ? n * (1.0 / nlen) : V;
+#else
   float pm = max(max(abs(p.x), abs(p.y)), abs(p.z));
   vec3 V = pm > 0.0 ? normalize(-p / pm) : vec3(0.0, 0.0, 1.0);
   float nlen = sp_length(n);
   vec3 N = nlen > 1e-20 ? n / nlen : V;  // a degenerate normal faces the viewer
+#endif
   vec3 I = SP_KE + SP_KA * uGlobalAmbient;
 #if SP_NUM_POINT > 0
   for (int i = 0; i < SP_NUM_POINT; ++i) {

@@ -39,8 +39,10 @@ def test_both_paths_draw_the_same_image_to_one_level(serve, shadepipe_bin, tmp_p
         path = tmp_path / f"{choice}.png"
         path.write_bytes(image_of(one_reply(serve, LARGE, "--inline-lighting", choice)))
         paths.append(str(path))
-    # One 8-bit level is 0.00392: --fail 0.004 fails any pixel off by two levels or more.
-    p = subprocess.run([shadepipe_bin, "compare", *paths, "--fail", "0.004"],
+    # One 8-bit level is 0.00392: --fail 0.004 fails any pixel off by two levels or more, and
+    # --warn 0.004 lets the one-level differences pass (api/NUMERICS.md: the folded
+    # constants and the integer powers round differently from the uniform path).
+    p = subprocess.run([shadepipe_bin, "compare", *paths, "--fail", "0.004", "--warn", "0.004"],
                        capture_output=True, timeout=60)
     assert p.returncode == 0, p.stdout.decode() + p.stderr.decode()
 

@@ -26,6 +26,7 @@ std::string FeatureKey::preamble() const {
   if (diffuse_texture) def("SP_DIFFUSE_TEXTURE", 1);
   if (exposure) def("SP_EXPOSURE", 1);
   if (unclamped) def("SP_UNCLAMPED", 1);
+  if (bounded_range) def("SP_BOUNDED_RANGE", 1);
   return p;
 }
 
@@ -37,9 +38,9 @@ std::string FeatureKey::name() const {
          std::to_string(point_lights) + "d" + std::to_string(parallel_lights) + "s" +
          std::to_string(spot_lights) + (specular ? "/spec" : "/nospec") +
          (exact_sphere ? "/exact" : "") + (blended ? "/blend" : "") +
-         (constants.empty() ? "" : "/inline") + (vertex_color ? "/color" : "") +
-         (diffuse_texture ? "/texture" : "") + (exposure ? "/exposure" : "") +
-         (unclamped ? "/unclamped" : "");
+         (constants.empty() ? "" : "/inline") + (bounded_range ? "/bounded" : "") +
+         (vertex_color ? "/color" : "") + (diffuse_texture ? "/texture" : "") +
+         (exposure ? "/exposure" : "") + (unclamped ? "/unclamped" : "");
 }
 
 }  // namespace shadepipe::detail

@@ -36,6 +36,9 @@ struct FeatureKey {
   /// The colour is written unclamped, into a float target (RenderOptions::unclamped;
   /// SP_UNCLAMPED).
   bool unclamped = false;
+  /// Per-fragment lighting of a mesh within bounded_range (scene/frame.hpp) through a normal
+  /// matrix that is far from singular: plain lengths (SP_BOUNDED_RANGE).
+  bool bounded_range = false;
   /// Non-empty: the material and lights compiled in as constants (inline_lighting.hpp), the
   /// body of SP_CONSTANTS; such a program serves only draws with exactly these values.
   std::string constants;
@@ -47,7 +50,8 @@ struct FeatureKey {
   /// when on, so a key without them has the very preamble it always had.
   std::string preamble() const;
   /// A short human-readable name, e.g. "phong/blinn/p1d0s0/spec", with "/inline" when
-  /// the lighting is compiled in, "/color", "/texture", "/exposure" for those features.
+  /// the lighting is compiled in, "/bounded" within bounded_range, "/color", "/texture",
+  /// "/exposure" for those features.
   std::string name() const;
 };
 

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <optional>
 #include <set>
@@ -99,6 +100,8 @@ struct Renderer::Impl {
   /// The light constants of the frame in progress when its draws compile their lighting
   /// in (plan_inlining), else nullopt.
   std::optional<std::string> inlined_lights;
+  /// The frame in progress lies within detail::bounded_range.
+  bool bounded_range = false;
   /// This render's RenderOptions::unclamped (float output only).
   bool unclamped = false;
   detail::ProgramBinaryCache binary_cache;
@@ -176,6 +179,10 @@ struct Renderer::Impl {
       key.exact_sphere = true;
       key.shading = Shading::phong;
     }
+    // Meshes only (an exact sphere's normal scales with its radius), through a normal matrix
+    // (largest entry 1) whose determinant bounds its least singular value below by 1e-6.
+    key.bounded_range = bounded_range && key.shading == Shading::phong && !key.exact_sphere &&
+                        std::fabs(glm::determinant(o.normal_matrix)) >= 1e-5;
     if (inlined_lights &&
         (inline_lighting == InlineLighting::always || key.shading == Shading::phong))
       if (auto material = detail::material_constants(*o.material, scene.global_ambient))
@@ -456,6 +463,7 @@ struct Renderer::Impl {
     if (auto s = check(detail::GlStage::setup, {}); !s) return s;
 
     const detail::Frame& f = frame.value();
+    bounded_range = detail::bounded_range(f);
     plan_inlining(f, scene);
     double setup_ms = 0;  // compile + upload inside the draw loop, not draw time
     for (std::size_t i = 0; i < f.objects.size(); ++i) {

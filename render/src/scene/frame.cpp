@@ -37,6 +37,20 @@ glm::dvec3 safe_normalize(const glm::dvec3& v) {
 
 }  // namespace
 
+bool bounded_range(const Frame& frame) {
+  constexpr double kNear = 1e-6, kFar = 1e12;
+  if (!(frame.camera.near >= kNear)) return false;
+  const glm::dmat4 eye_of_clip = glm::inverse(frame.projection);
+  for (int corner = 0; corner < 8; ++corner) {
+    const glm::dvec4 q = eye_of_clip * glm::dvec4(corner & 1 ? 1.0 : -1.0, corner & 2 ? 1.0 : -1.0,
+                                                  corner & 4 ? 1.0 : -1.0, 1.0);
+    if (!(std::fabs(q.w) > 0.0) || !(glm::length(glm::dvec3(q) / q.w) <= kFar)) return false;
+  }
+  return std::all_of(frame.lights.begin(), frame.lights.end(), [](const EyeLight& l) {
+    return l.kind == LightKind::parallel || glm::length(l.position) <= kFar;
+  });
+}
+
 Result<Frame> prepare_frame(const Scene& scene) {
   if (auto s = validate(scene); !s) return s.error();
   Frame frame;

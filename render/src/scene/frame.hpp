@@ -56,6 +56,12 @@ struct Frame {
 /// "object:NAME" light space naming no object.
 Result<Frame> prepare_frame(const Scene& scene);
 
+/// Whether per-fragment lighting may take plain lengths (SP_BOUNDED_RANGE, shaders/lighting.glsl):
+/// the near plane is at least 1e-6 from the eye, every corner of the view volume at most 1e12,
+/// and every point and spot light at most 1e12. The view volume is convex, so its corners bound
+/// every point inside it.
+bool bounded_range(const Frame& frame);
+
 /// Cofactor normal matrix as described at EyeObject::normal_matrix.
 glm::dmat3 normal_matrix(const glm::dmat3& m);
 
