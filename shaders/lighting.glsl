@@ -80,7 +80,7 @@ vec3 sp_ka, sp_kd, sp_ks, sp_ke;
 
 #if SP_CONST_LIGHTING
 // y^e for a whole e in [1, 2047] by repeated squaring, one bit of e a step. e is a constant
-// here: every test folds, and what is left is at most 21 multiplications where llvmpipe's pow
+// here: every test folds, and what is left is at most 20 multiplications where llvmpipe's pow
 // is exp2(e log2 y), two polynomials. (Written out: Mesa does not unroll it as a loop.) The
 // relative error stays under e * 2^-24, 6e-5 at e = 1024.
 float sp_ipow(float y, int e) {
@@ -110,7 +110,7 @@ float sp_powz(float x, float e) {
   if (e == 0.0) return 1.0;
   if (x <= 0.0) return 0.0;
 #if SP_CONST_LIGHTING
-  if (e == floor(e) && e <= 2047.0) return sp_ipow(min(x, 1.0), int(e));
+  if (e == floor(e) && e >= 1.0 && e <= 2047.0) return sp_ipow(min(x, 1.0), int(e));
 #endif
   return pow(min(x, 1.0), e);
 }
