@@ -389,22 +389,24 @@ def measure_scene(a, scene, tmp, peers):
             floor_runs.append(floor_warm(a, scene, floor_frames))
             if peers.get("moderngl + Pillow") is None:
                 peer_runs.append(peer_warm(scene, max(2, floor_frames // 2)))
-            # One request at a time from each service in turn, so that whatever the floor
-            # and peer processes leave behind (cold caches, the kernel unmapping their
-            # memory) falls on all of them alike.
-            for j in range(per_round):
-                l, s, size = warm_requests(svc, request, 1)
-                lat += l
-                stats += s
-                if j % 2:
-                    continue
-                l, s, _ = warm_requests(svc, custom, 1)
-                custom_lat += l
-                custom_stats += s
-                for mode, other in inline.items():
-                    l, s, _ = warm_requests(other, request, 1)
-                    inline_lat[mode] += l
-                    inline_stats[mode] += s
+            # The default service's requests back to back, as the floor's warm frames are:
+            # each then finds its own buffers in the caches, as each of the floor's frames
+            # does. (Until issue 17's fifth pass they were interleaved one by one with the
+            # diagnostic services' below, so that each followed another process's 4-16 MB of
+            # framebuffers while the floor's frames followed each other; BENCHMARKS.md has
+            # S2 both ways.) Then each diagnostic service's, likewise in a block, so that what
+            # the floor and peer processes leave behind falls on all of them alike.
+            l, s, size = warm_requests(svc, request, per_round)
+            lat += l
+            stats += s
+            diagnostic = (per_round + 1) // 2
+            l, s, _ = warm_requests(svc, custom, diagnostic)
+            custom_lat += l
+            custom_stats += s
+            for mode, other in inline.items():
+                l, s, _ = warm_requests(other, request, diagnostic)
+                inline_lat[mode] += l
+                inline_stats[mode] += s
         log(f"{scene}: throughput, one client pipelining, one worker")
         one = pipelined(svc.stream, request, (20 if q else 40) if s1 else (3 if q else 6))
         pids = svc.worker_pids()
