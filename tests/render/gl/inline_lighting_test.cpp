@@ -1,15 +1,14 @@
 // GL tier: lighting compiled into the built-in shaders as constants (InlineLighting). The
 // constant path must draw what the uniform path draws (to within one 8-bit level: the
 // compiler folds products of constants, which may round once differently), keep uniforms
-// for values a constant cannot hold exactly, choose in `automatic` by the work and by what
-// the renderer drew recently, and keep its program cache bounded.
+// for values a constant cannot hold exactly, choose deterministically in `automatic`, and
+// keep its program cache bounded.
 #include <gtest/gtest.h>
 
 #include <shadepipe/renderer.hpp>
 #include <shadepipe/scene.hpp>
 
 #include <string>
-#include <vector>
 
 #include "gl_fixture.hpp"
 
@@ -166,35 +165,6 @@ TEST(InlineLighting, AutomaticInlinesOnlyLargePerFragmentWork) {
     EXPECT_EQ(out->stats.inlined_draws, c.inlined)
         << c.size << "x" << c.size << " with " << c.lights << " lights";
   }
-}
-
-TEST(InlineLighting, AutomaticCompilesInValuesThatRepeat) {
-  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
-  Renderer renderer(*ctx);
-  const Scene small = all_lights_scene(64);  // far below 2^21 of work
-  Scene other = small;
-  other.materials["default"].shininess = 41.0;
-  struct Step {
-    const Scene* scene;
-    int inlined;
-  };
-  const Step steps[] = {
-      {&small, 0},  // values seen once: uniforms, no compile
-      {&small, 1},  // the same values again: compiled in
-      {&other, 0},  // another material
-      {&small, 1},  // still among the recent programs
-      {&other, 1},
-  };
-  std::vector<Image> images;
-  for (const Step& step : steps) {
-    auto out = renderer.render(*step.scene);
-    ASSERT_TRUE(out) << out.error().message;
-    EXPECT_EQ(out->stats.inlined_draws, step.inlined) << "step " << images.size();
-    images.push_back(out->image);
-  }
-  const auto d = difference(images[0], images[1], 1);  // uniforms against constants
-  EXPECT_EQ(d.over, 0u) << "largest difference " << d.max;
-  EXPECT_EQ(images[1].rgba, images[3].rgba);  // the same program
 }
 
 TEST(InlineLighting, AutomaticAsksForTheWorkOnceForEveryProgram) {
