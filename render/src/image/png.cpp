@@ -431,7 +431,9 @@ struct PngEncoder::State {
   std::vector<std::uint8_t> rows;                     // zero row, RGB rows, adaptive candidates
   std::vector<std::uint8_t> helper_rows;              // the same, for the helper's rows
   std::unique_ptr<z_stream, ZStreamDeleter> zstream;  // the helper's compressor
-  std::unique_ptr<Helper> helper;                     // last: joined before the rest goes
+  /// std::thread::hardware_concurrency() once: glibc reads a /sys file for it on every call.
+  unsigned cores = std::thread::hardware_concurrency();
+  std::unique_ptr<Helper> helper;  // last: joined before the rest goes
 };
 
 PngEncoder::PngEncoder() : state_(std::make_unique<State>()) {}
@@ -472,13 +474,12 @@ Result<std::vector<std::uint8_t>> PngEncoder::encode(const Image& image,
   }
   const bool parallel = !fast && options.parallel && level >= 1 && level <= 3 &&
                         filtered_size >= kParallelMinBytes && rows >= 2 &&
-                        filtered_size < (std::size_t{1} << 31) &&
-                        std::thread::hardware_concurrency() > 1;
+                        filtered_size < (std::size_t{1} << 31) && s.cores > 1;
   std::uint8_t* zlib = nullptr;
   std::size_t zlen = 0;
   std::uint8_t* filtered = fast ? nullptr : s.filtered.get(filtered_size);
   const std::size_t fast_split = fast ? fast_deflate::split_row(rows, filtered_size) : 0;
-  if (fast && (fast_split == 0 || !options.parallel || std::thread::hardware_concurrency() < 2)) {
+  if (fast && (fast_split == 0 || !options.parallel || s.cores < 2)) {
     zlib = s.zlib.get(fast_deflate::bound(filtered_size));
     zlen = fast_deflate::compress_image(image.rgba.data(), pixels_per_row, rows, bpp,
                                         fast_filter(row_filter), zlib, s.fast);
