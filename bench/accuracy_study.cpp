@@ -223,6 +223,7 @@ void predict(Config& c) {
     c.terms.flat += o.terms.flat;
     c.terms.planar += o.terms.planar;
     c.terms.spot += o.terms.spot;
+    c.terms.terminator += o.terms.terminator;
     c.terms.sampling += o.terms.sampling;
   }
 }
@@ -230,7 +231,7 @@ void predict(Config& c) {
 std::string terms_csv(const AccuracyTerms& t) {
   std::string out;
   for (const double v : {t.edge, t.edge_exact, t.chord, t.band, t.highlight, t.lambert, t.flat,
-                         t.planar, t.spot, t.sampling})
+                         t.planar, t.spot, t.sampling, t.terminator})
     out += (out.empty() ? "" : ",") + fmt(v);
   return out;
 }
@@ -288,7 +289,8 @@ int run(const Options& options) {
   if (!options.cells_file.empty()) {
     cells_out.open(options.cells_file);
     cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms,edge,"
-                 "edge_exact,chord,band,highlight,lambert,flat,planar,spot,sampling,retimed_ms\n";
+                 "edge_exact,chord,band,highlight,lambert,flat,planar,spot,sampling,terminator,"
+                 "retimed_ms\n";
   }
   if (!options.csv_file.empty()) {
     csv_out.open(options.csv_file);

@@ -14,12 +14,14 @@ terms of `shadepipe_accuracy_study --model-only` to refit without rendering agai
 
 The fit: one multiplier per term (the edge terms per sample count, meshes and exact spheres
 apart) such that the prediction stays above the measurement in about Q of the cells (default
-0.995): a quantile regression of the measured error on the terms, each cell weighted by
+0.99: with the fourth pass's terms that keeps the model's choices within their budgets in 99 %
+of the study's cases; 0.98 did not, BENCHMARKS.md): a quantile regression of the measured error on the terms, each cell weighted by
 1 / measured so that small errors count as much as large ones, solved as a linear program.
 Cells measured under 0.005 levels (quantisation noise) are left out. The terms named by
---keep (default highlight,lambert,flat) are not fitted but kept as they are: they make a
-fifth of the prediction in too few cells (a dozen) for the fit to see them, and lowering
-them lets the planner pick exactly the configurations they under-predict (BENCHMARKS.md).
+--keep (default highlight,flat) are not fitted but kept as they are: they make a fifth of
+the prediction in too few cells (the highlight a dozen, flat shading none) for the fit to
+see them. (The Lambert term was kept too until its fourth-pass shape, the visible surface's
+diffuse colour instead of the lights' full strengths, made it fit.)
 It prints the multipliers (new constant = old constant x multiplier) and, before and after,
 the share of cells the prediction bounds and the spread of measured / predicted.
 """
@@ -31,19 +33,24 @@ import numpy as np
 from scipy.optimize import linprog
 
 TERMS = ["edge", "edge_exact", "chord", "band", "highlight", "lambert", "flat", "planar",
-         "spot", "sampling"]
+         "spot", "sampling", "terminator"]
 
 
 def features(row):
-    """The columns the fit scales: the edge terms split by sample count."""
+    """The columns the fit scales: the edge terms split by sample count, the spot term by
+    shading (smeared over facets under Gouraud, aliased per fragment under Phong: two
+    constants in the model)."""
     t = {k: float(row[k]) for k in TERMS}
     multi = row["msaa"] != "1"
+    gouraud = row["shading"] == "gouraud"
     return {
         "edge msaa 1": 0.0 if multi else t["edge"],
         "edge msaa 4": t["edge"] if multi else 0.0,
         "edge_exact msaa 1": 0.0 if multi else t["edge_exact"],
         "edge_exact msaa 4": t["edge_exact"] if multi else 0.0,
-        **{k: t[k] for k in TERMS[2:]},
+        **{k: t[k] for k in TERMS[2:] if k != "spot"},
+        "spot gouraud": t["spot"] if gouraud else 0.0,
+        "spot phong": 0.0 if gouraud else t["spot"],
     }
 
 
@@ -88,8 +95,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("terms")
     ap.add_argument("measured", nargs="?")
-    ap.add_argument("--quantile", type=float, default=0.995)
-    ap.add_argument("--keep", default="highlight,lambert,flat")
+    ap.add_argument("--quantile", type=float, default=0.99)
+    ap.add_argument("--keep", default="highlight,flat")
     args = ap.parse_args()
     names, x, m = load(args.terms, args.measured or args.terms)
     kept = args.keep.split(",")

@@ -11,7 +11,8 @@
 // highlights and spotlight edges for the shading in use, and a linear cost model per
 // triangle, fragment and sample. Its constants are fitted to the validation study
 // (bench/fit_accuracy.py) so that the prediction stays above the measured error in about
-// 99.5 % of the study's grid cells; bench/accuracy_study.cpp measures how often it misses.
+// 99 % of the study's grid cells; bench/accuracy_study.cpp measures how often its choices
+// miss their budgets.
 #pragma once
 
 #include <cstdint>
@@ -55,11 +56,13 @@ struct AccuracyTerms {
   double flat = 0;        ///< flat shading
   double planar = 0;      ///< per-vertex lighting over a cube's or plane's faces
   double spot = 0;        ///< spotlight cone edges crossing the object
+  double terminator = 0;  ///< Gouraud at a highlight cut off where the surface turns from a light
   double sampling = 0;    ///< a highlight sampled per pixel instead of 16 times
 
   /// The object's predicted error: the sum of the terms.
   [[nodiscard]] double total() const {
-    return edge + edge_exact + chord + band + highlight + lambert + flat + planar + spot + sampling;
+    return edge + edge_exact + chord + band + highlight + lambert + flat + planar + spot +
+           terminator + sampling;
   }
 };
 

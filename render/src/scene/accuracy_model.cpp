@@ -5,8 +5,9 @@
 // reference to judge it. So each object's share of the image's mean absolute error is a
 // sum of terms, each an estimate of one way the GL image departs from the reference (4 x 4
 // supersampled, per-fragment shading, exact surfaces), scaled by a constant fitted to the
-// validation study (bench/fit_accuracy.py) to bound the measured error in about 99.5 % of
-// its grid cells:
+// validation study (bench/fit_accuracy.py) to bound the measured error in about 99 % of
+// its grid cells (what keeps the choices within their budgets in 99 % of the study's
+// cases; BENCHMARKS.md, Issue 21, "Fourth pass"):
 //   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
 //   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
@@ -16,7 +17,13 @@
 //   - Gouraud interpolation: the lighting interpolated across a facet misses the curvature
 //     of the highlight (the integral of |Laplacian| of a cos^s lobe is 8 pi / e whatever
 //     s, so the fine-facet error is ~1.16 facet-angle^2 r^2 in pixels, saturating at the
-//     highlight's whole energy plus a facet's worth of smear) and of the Lambert term;
+//     highlight's whole energy plus a facet's worth of smear) and of the Lambert term (in
+//     proportion to the diffuse colour the visible surface really shows, not the lights'
+//     full strengths: a sphere lit from behind has little of it to get wrong);
+//   - the specular cut-off at the terminator: the lighting adds a light's specular term
+//     only where N.L > 0, so a broad highlight (shininess near 0) ends in a step where the
+//     surface turns from the light, which Gouraud smears over a facet either side
+//     (terminator_steps);
 //   - spotlight cone edges crossing the object: smeared over a facet under Gouraud,
 //     aliased like a silhouette otherwise (MSAA shades meshes once per pixel, so it does
 //     not help them there; exact spheres shade per sample);
@@ -24,7 +31,9 @@
 //   - a cube under Gouraud: its faces' corner colours interpolated against the lighting
 //     per point, computed at 5 x 5 points of each face.
 // Objects hidden behind a nearer sphere or cube, and silhouettes hidden that way, add
-// nothing (occlude); objects outside the frame add only their share inside it.
+// nothing (occlude); objects outside the frame add only their share inside it: the outline
+// (a sphere's circle, a torus's outer ellipse and hole as tilted, a cube's edges next to a
+// face turned to the camera) is clipped to the frame piece by piece (outline_and_area).
 // Contrasts come from the lighting itself, evaluated at sample points of the surface
 // (lighting_intensity, the reference's own function), so lit and unlit silhouettes weigh
 // what they show. The terms overlap (the chord error and the aliasing at one edge, the
@@ -47,6 +56,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <optional>
@@ -69,24 +79,29 @@ using detail::LightKind;
 constexpr double kPi = std::numbers::pi;
 // The error constants below are fitted to the study's 4000 grid cells (bench/fit_accuracy.py,
 // BENCHMARKS.md "Issue 21"): one multiplier per term, by a quantile regression that keeps
-// the prediction above the measured error in about 99.5 % of the cells. The first pass's
-// constants, hand-set upper estimates, are what the multipliers scaled; kHighlight and
-// kLambert keep theirs.
+// the prediction above the measured error in about 99 % of the cells. The first pass's
+// constants, hand-set upper estimates, are what the multipliers scaled; kHighlight keeps
+// its own.
 /// The rim band's error per pixel, as a share of the object's colour spread.
-constexpr double kBand = 0.19;
+constexpr double kBand = 0.185;
 /// Gouraud at a highlight: the share of the interpolation error's estimate that shows
 /// (hand-set, not fitted: too few cells of the study are dominated by it, see
-/// bench/fit_accuracy.py; so is kLambert).
+/// bench/fit_accuracy.py).
 constexpr double kHighlight = 0.3;
-/// Gouraud over the Lambert term: per unit of diffuse strength, facet angle^2 and pixel.
-constexpr double kLambert = 1.0 / 8.0;
+/// Gouraud over the Lambert term: per level of the visible surface's mean diffuse colour,
+/// facet angle^2 and pixel.
+constexpr double kLambert = 0.059;
 /// A spot cone's edge smeared over a facet under Gouraud: per unit of contrast x edge
 /// length and of the facet's size in pixels.
-constexpr double kSpotSmear = 0.065;
+constexpr double kSpotSmear = 0.0113;
 /// A spot cone's edge shaded per fragment: the share of an edge's aliasing it shows.
-constexpr double kSpotEdge = 0.11;
+constexpr double kSpotEdge = 0.074;
+/// The specular step at a terminator smeared over a facet under Gouraud: per unit of step x
+/// length and of the facet's size in pixels. (Shaded per fragment, the step is only aliased:
+/// a fit gave it 0.1 of a silhouette's aliasing, too little to count.)
+constexpr double kTerminatorSmear = 0.38;
 /// A highlight sampled per pixel: the share of its peak, in pixels, lost against 16 samples.
-constexpr double kSampling = 0.8;
+constexpr double kSampling = 1.54;
 /// Planes under per-vertex lighting, and flat-shaded cubes: the error per pixel of a face,
 /// per unit of diffuse and of specular strength (the first fit's; the study has neither).
 constexpr double kPlanarDiffuse = 0.022;
@@ -94,11 +109,14 @@ constexpr double kPlanarSpecular = 0.088;
 /// A cube under Gouraud: its faces' computed interpolation error (bilinear, at 25 points) to
 /// what the study measures, about twice it (each face is two triangles, whose linear
 /// interpolation misses a highlight's peak worse than the bilinear estimate).
-constexpr double kFaces = 2.3;
+constexpr double kFaces = 2.4;
 /// The chord error's mean offset along a chord, as a share of its sagitta (2/3 for a
-/// circular arc against a straight chord; less where the pixels it crosses are partly
-/// covered anyway).
-constexpr double kChord = 0.56;
+/// circular arc against a straight chord; the fit agrees).
+constexpr double kChord = 0.68;
+/// A seam's mean offset where a tessellated sphere meets another sphere, as a share of its
+/// sagitta over the sine of the angle between the surfaces (not fitted apart: the fit's
+/// chord column carries the seams too; this is the value the study's check used).
+constexpr double kSeam = 0.74;
 
 /// Mean error of a pixel an edge crosses, as a share of the contrast across the edge, per
 /// sample count (1, 2, 4, 8, 16): about 1.3 pixels per unit of edge length times the mean
@@ -107,11 +125,11 @@ constexpr double kChord = 0.56;
 /// even where that lies outside the triangle (attributes extrapolated), so its silhouette
 /// pixels keep much of their error; an exact sphere is shaded per sample.
 double edge_factor(int samples, bool per_sample = false) {
-  if (samples >= 16) return per_sample ? 0.045 : 0.185;
-  if (samples >= 8) return per_sample ? 0.072 : 0.21;
-  if (samples >= 4) return per_sample ? 0.117 : 0.24;
-  if (samples >= 2) return per_sample ? 0.19 : 0.29;
-  return per_sample ? 0.34 : 0.355;
+  if (samples >= 16) return per_sample ? 0.041 : 0.13;
+  if (samples >= 8) return per_sample ? 0.065 : 0.15;
+  if (samples >= 4) return per_sample ? 0.103 : 0.172;
+  if (samples >= 2) return per_sample ? 0.18 : 0.23;
+  return per_sample ? 0.316 : 0.315;
 }
 
 /// Cost constants, in ms (llvmpipe on the study's machine, BENCHMARKS.md). llvmpipe
@@ -149,6 +167,11 @@ struct Config {
   bool exact = false;
 };
 
+/// A piece of an object's outline on screen: its midpoint (window coordinates) and length.
+struct OutlinePiece {
+  double x = 0, y = 0, length = 0;
+};
+
 /// What the model knows of one object on screen, independent of its configuration.
 struct Footprint {
   std::size_t index = 0;
@@ -165,13 +188,25 @@ struct Footprint {
   std::vector<double> specular;  ///< per light: peak specular contribution, levels
   double diffuse = 0;            ///< summed diffuse strength, levels
   double spot_edges = 0;         ///< sum over crossing spot cones: contrast x edge length
-  double curved = 0;             ///< cube/plane: the planar faces' area, px
-  double faces = 0;              ///< cube under Gouraud: its faces' interpolation error, level-px
-  double x = 0, y = 0;           ///< the centre on screen, window coordinates
-  double depth = 0;              ///< the centre's distance along the view direction
-  double solid = 0;              ///< radius of a disc its image surely covers, px (0: none)
-  double rim_seen = 1;           ///< the share of its silhouette no nearer object hides
-  double area_seen = 1;          ///< the share of its area no nearer object hides
+  double terminator = 0;         ///< the specular jump where N.L crosses 0, x its length, level-px
+  double lambert = 0;            ///< mean diffuse colour over the visible surface, levels
+  /// Where a sphere meets another sphere: the contrast of the two surfaces across the seam x
+  /// its visible length on screen / sin(the angle between them), summed; a tessellated
+  /// sphere moves its seams by its sagitta / that sine (level-px per px of sagitta).
+  double seams = 0;
+  const EyeObject* eye = nullptr;  ///< the object it describes (during planning only)
+  glm::dvec3 eye_centre{0.0};      ///< a sphere's centre in eye space
+  double eye_radius = 0;           ///< a sphere's radius in eye space
+  double curved = 0;               ///< cube/plane: the planar faces' area, px
+  double faces = 0;                ///< cube under Gouraud: its faces' interpolation error, level-px
+  double x = 0, y = 0;             ///< the centre on screen, window coordinates
+  double depth = 0;                ///< the centre's distance along the view direction
+  double solid = 0;                ///< radius of a disc its image surely covers, px (0: none)
+  /// The outline on screen as short pieces (their midpoints and lengths, px), clipped to the
+  /// frame: what the silhouette terms count and occlusion tests.
+  std::vector<OutlinePiece> outline;
+  double rim_seen = 1;   ///< the share of its silhouette no nearer object hides
+  double area_seen = 1;  ///< the share of its area no nearer object hides
   Config given;
 };
 
@@ -345,6 +380,208 @@ double cube_face_error(const Frame& frame, const Scene& scene, const EyeObject& 
   return e;
 }
 
+bool in_frame(const Scene& scene, double x, double y) {
+  return x >= 0 && y >= 0 && x <= scene.width && y <= scene.height;
+}
+
+/// Adds the pieces of a closed polygon (screen points) whose midpoints lie in the frame.
+void add_closed(const Scene& scene, const std::vector<glm::dvec2>& points,
+                std::vector<OutlinePiece>& out) {
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const glm::dvec2 a = points[i], b = points[(i + 1) % points.size()];
+    const glm::dvec2 mid = (a + b) / 2.0;
+    if (in_frame(scene, mid.x, mid.y)) out.push_back({mid.x, mid.y, glm::length(b - a)});
+  }
+}
+
+/// An ellipse on screen as 96 points: its centre, semi-axis a along the unit vector `major`
+/// and b across it.
+std::vector<glm::dvec2> ellipse(glm::dvec2 centre, glm::dvec2 major, double a, double b) {
+  constexpr int kOutline = 96;
+  const glm::dvec2 minor(-major.y, major.x);
+  std::vector<glm::dvec2> points;
+  for (int i = 0; i < kOutline; ++i) {
+    const double phi = 2.0 * kPi * i / kOutline;
+    points.push_back(centre + a * std::cos(phi) * major + b * std::sin(phi) * minor);
+  }
+  return points;
+}
+
+/// The share of points spread evenly over an ellipse's interior (semi-axes a along `major`
+/// and b across), less a hole of the same shape and semi-axis hole_a, that lie in the frame.
+double ellipse_in_frame(const Scene& scene, glm::dvec2 centre, glm::dvec2 major, double a, double b,
+                        double hole_a) {
+  constexpr int kRing = 48, kRadial = 4;
+  const glm::dvec2 minor(-major.y, major.x);
+  const double hole = hole_a > 0 && a > 0 ? (hole_a / a) * (hole_a / a) : 0.0;
+  int inside = 0, count = 0;
+  for (int i = 0; i < kRing; ++i) {
+    const double phi = 2.0 * kPi * (i + 0.5) / kRing;
+    for (int j = 0; j < kRadial; ++j) {
+      const double t = std::sqrt(hole + (1.0 - hole) * (j + 0.5) / kRadial);
+      const glm::dvec2 p = centre + t * a * std::cos(phi) * major + t * b * std::sin(phi) * minor;
+      inside += in_frame(scene, p.x, p.y) ? 1 : 0;
+      ++count;
+    }
+  }
+  return double(inside) / count;
+}
+
+/// The outline of a sphere, torus or cube on screen, clipped to the frame, and the area
+/// inside it: a sphere's circle; a torus's outer ellipse and the hole's where it shows (the
+/// ring tilted by its axis against the view); a cube's edges with a face turned to the camera
+/// (silhouette and creases). Sets f.outline, f.perimeter and f.area.
+void outline_and_area(const Frame& frame, const Scene& scene, const EyeObject& eye,
+                      const glm::dvec3& centre, Footprint& f) {
+  const Object& o = *eye.object;
+  const glm::dvec2 at(f.x, f.y);
+  f.outline.clear();
+  if (f.kind == Footprint::Kind::sphere) {
+    add_closed(scene, ellipse(at, {1.0, 0.0}, f.r, f.r), f.outline);
+    f.area = kPi * f.r * f.r * ellipse_in_frame(scene, at, {1.0, 0.0}, f.r, f.r, 0);
+  } else if (f.kind == Footprint::Kind::torus) {
+    const glm::dvec3 axis = glm::normalize(eye.normal_matrix * glm::dvec3(0.0, 0.0, 1.0));
+    const glm::dvec3 view = frame.camera.projection == Projection::orthographic
+                                ? glm::dvec3(0.0, 0.0, 1.0)
+                                : glm::normalize(-centre);
+    const double tilt = std::abs(glm::dot(axis, view));
+    const glm::dvec2 across(axis.x, axis.y);
+    const glm::dvec2 major = glm::length(across) > 1e-6
+                                 ? glm::dvec2(-across.y, across.x) / glm::length(across)
+                                 : glm::dvec2(1.0, 0.0);
+    const double outer_b = f.ring * tilt + f.tube;
+    add_closed(scene, ellipse(at, major, f.r, outer_b), f.outline);
+    const double hole_a = std::max(0.0, f.ring - f.tube),
+                 hole_b = std::max(0.0, f.ring * tilt - f.tube);
+    if (hole_b > 0) add_closed(scene, ellipse(at, major, hole_a, hole_b), f.outline);
+    f.area = kPi * (f.r * outer_b - hole_a * hole_b) *
+             ellipse_in_frame(scene, at, major, f.r, outer_b, hole_a);
+  } else if (f.kind == Footprint::Kind::cube) {
+    const double h = std::get<CubeMesh>(o.mesh).size / 2.0;
+    const auto corner = [&](int bits) {
+      const glm::dvec3 p((bits & 1) ? h : -h, (bits & 2) ? h : -h, (bits & 4) ? h : -h);
+      return glm::dvec3(eye.model_view * glm::dvec4(p, 1.0));
+    };
+    const auto faces_camera = [&](int axis, int sign) {
+      glm::dvec3 n(0.0), p(0.0);
+      n[axis] = sign;
+      p[axis] = sign * h;
+      const glm::dvec3 pe(eye.model_view * glm::dvec4(p, 1.0));
+      const glm::dvec3 ne = eye.normal_matrix * n;
+      return frame.camera.projection == Projection::orthographic ? ne.z > 0 : glm::dot(ne, -pe) > 0;
+    };
+    for (int axis = 0; axis < 3; ++axis)
+      for (int bits = 0; bits < 8; ++bits) {
+        if (bits & (1 << axis)) continue;
+        const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+        const int s1 = (bits & (1 << a1)) ? 1 : -1, s2 = (bits & (1 << a2)) ? 1 : -1;
+        if (!faces_camera(a1, s1) && !faces_camera(a2, s2)) continue;
+        const ScreenScale p0 = screen_scale(frame, scene, corner(bits));
+        const ScreenScale p1 = screen_scale(frame, scene, corner(bits | (1 << axis)));
+        constexpr int kPieces = 16;
+        for (int k = 0; k < kPieces; ++k) {
+          const double t = (k + 0.5) / kPieces;
+          const double x = p0.x + t * (p1.x - p0.x), y = p0.y + t * (p1.y - p0.y);
+          if (in_frame(scene, x, y))
+            f.outline.push_back({x, y, std::hypot(p1.x - p0.x, p1.y - p0.y) / kPieces});
+        }
+      }
+  } else {
+    return;
+  }
+  f.perimeter = 0;
+  for (const OutlinePiece& piece : f.outline) f.perimeter += piece.length;
+}
+
+/// The specular cut-off at the terminator, level-pixels: the lighting model adds a light's
+/// specular term only where N.L > 0, so where a highlight's tail reaches the line where the
+/// surface turns away from the light (shininess near 0 above all), the image steps there by
+/// that term. Summed over the visible crossings of N.L = 0 between neighbouring points of a
+/// 64 x 32 grid of the surface (sphere or torus), each the step at the crossing times pi / 4
+/// of the grid's spacing on screen there (Crofton: a curve crosses a grid of lines h apart
+/// about 4 / pi times per h of its length).
+double terminator_steps(const Frame& frame, const Scene& scene, const EyeObject& eye,
+                        const MeshSource& mesh) {
+  constexpr int kU = 64, kV = 32;
+  const auto* sphere = std::get_if<SphereMesh>(&mesh);
+  const auto* torus = std::get_if<TorusMesh>(&mesh);
+  if (!sphere && !torus) return 0;
+  const Material& m = eye.material ? *eye.material : Material{};
+  struct Point {
+    glm::dvec3 p, n;
+    double x = 0, y = 0;
+    bool seen = false;
+  };
+  std::vector<Point> grid(std::size_t(kU) * (kV + 1));
+  for (int j = 0; j <= kV; ++j)
+    for (int i = 0; i < kU; ++i) {
+      const double u = 2.0 * kPi * i / kU;
+      glm::dvec3 p_obj, n_obj;
+      if (sphere) {
+        const double v = kPi * j / kV;
+        n_obj = glm::dvec3(std::sin(v) * std::cos(u), std::cos(v), std::sin(v) * std::sin(u));
+        p_obj = sphere->radius * n_obj;
+      } else {
+        const double w = 2.0 * kPi * j / kV;
+        n_obj = glm::dvec3(std::cos(w) * std::cos(u), std::cos(w) * std::sin(u), std::sin(w));
+        const double ring = torus->major_radius + torus->minor_radius * std::cos(w);
+        p_obj =
+            glm::dvec3(ring * std::cos(u), ring * std::sin(u), torus->minor_radius * std::sin(w));
+      }
+      Point& pt = grid[std::size_t(j) * kU + i];
+      pt.p = glm::dvec3(eye.model_view * glm::dvec4(p_obj, 1.0));
+      pt.n = glm::normalize(eye.normal_matrix * n_obj);
+      const glm::dvec3 view = frame.camera.projection == Projection::orthographic
+                                  ? glm::dvec3(0.0, 0.0, 1.0)
+                                  : -glm::normalize(pt.p);
+      pt.seen = glm::dot(pt.n, view) > 0;
+      const ScreenScale ss = screen_scale(frame, scene, pt.p);
+      pt.x = ss.x;
+      pt.y = ss.y;
+    }
+  const auto shown = [&](const glm::dvec3& c) {
+    return glm::min(clamp01(c) * scene.exposure, glm::dvec3(1.0));
+  };
+  double sum = 0;
+  for (const EyeLight& light : frame.lights) {
+    const std::span<const EyeLight> one(&light, 1);
+    const auto n_dot_l = [&](const Point& pt) {
+      const glm::dvec3 l = light.kind == LightKind::parallel
+                               ? light.direction
+                               : glm::normalize(light.position - pt.p);
+      return glm::dot(pt.n, l);
+    };
+    std::vector<double> g(grid.size());
+    for (std::size_t k = 0; k < grid.size(); ++k) g[k] = n_dot_l(grid[k]);
+    const auto crossing = [&](std::size_t a, std::size_t b) {
+      const Point &pa = grid[a], &pb = grid[b];
+      if (!pa.seen || !pb.seen || (g[a] > 0) == (g[b] > 0)) return;
+      const double mx = (pa.x + pb.x) / 2.0, my = (pa.y + pb.y) / 2.0;
+      if (!in_frame(scene, mx, my)) return;
+      // The step: the light's colour just on the lit side against just off it.
+      const Point& lit = g[a] > 0 ? pa : pb;
+      const double t = std::abs(g[a]) / (std::abs(g[a]) + std::abs(g[b]));
+      const glm::dvec3 p = pa.p + t * (pb.p - pa.p);
+      const glm::dvec3 mid = glm::normalize(pa.n + t * (pb.n - pa.n));
+      const glm::dvec3 toward = 1e-3 * (lit.n - (pa.n + pb.n) / 2.0);
+      const glm::dvec3 on = detail::lighting_intensity(p, glm::normalize(mid + toward), m, one,
+                                                       glm::dvec3(0.0), scene.reflection);
+      const glm::dvec3 off = detail::lighting_intensity(p, glm::normalize(mid - toward), m, one,
+                                                        glm::dvec3(0.0), scene.reflection);
+      const double step = 255.0 * mean3(glm::abs(shown(on) - shown(off)));
+      sum += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
+    };
+    // Row kV is a sphere's pole or a torus's row 0 again: only its links to row kV - 1 count.
+    for (int j = 0; j < kV; ++j)
+      for (int i = 0; i < kU; ++i) {
+        const std::size_t k = std::size_t(j) * kU + i;
+        crossing(k, std::size_t(j) * kU + (i + 1) % kU);
+        crossing(k, std::size_t(j + 1) * kU + i);
+      }
+  }
+  return sum;
+}
+
 /// Everything configuration-independent about one object.
 Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye) {
   Footprint f;
@@ -395,6 +632,9 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   f.x = ss.x;
   f.y = ss.y;
   f.depth = -centre.z;
+  f.eye = &eye;
+  f.eye_centre = centre;
+  f.eye_radius = bound;
   switch (f.kind) {
     case Footprint::Kind::sphere:
       f.solid = r;
@@ -428,6 +668,7 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     case Footprint::Kind::unmodelled:
       break;
   }
+  if (!all_behind) outline_and_area(frame, scene, eye, centre, f);
   f.area = std::min(f.area, frame_px);
 
   // Lighting strengths, per light: where the object can be lit at all, at full strength.
@@ -449,6 +690,7 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     if (rc.cone_edge) f.spot_edges += (spec + diff) * 2.0 * r * std::min(share * 2.0, 1.0);
   }
   f.diffuse = std::min(f.diffuse, levels);
+  if (f.shading == Shading::gouraud) f.terminator = terminator_steps(frame, scene, eye, o.mesh);
 
   // The silhouette's contrast: the lit colour of grazing surface points against the
   // background (cubes and planes: every visible point, their edges are all silhouettes or
@@ -458,16 +700,23 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   int visible_count = 0;
   glm::dvec3 lo(1.0), hi(0.0);
   int rim_count = 0;
+  double lambert_sum = 0, lambert_weight = 0;
+  Material diffuse_only = m;
+  diffuse_only.specular = glm::dvec3(0.0);
+  diffuse_only.ambient = glm::dvec3(0.0);
+  diffuse_only.emission = glm::dvec3(0.0);
+  const auto lit = [&](const glm::dvec3& p, const glm::dvec3& n, const Material& mat) {
+    return glm::min(clamp01(detail::lighting_intensity(p, n, mat, frame.lights,
+                                                       scene.global_ambient, scene.reflection)) *
+                        scene.exposure,
+                    glm::dvec3(1.0));
+  };
   for (const SurfacePoint& sp : surface_points(o.mesh)) {
     const glm::dvec3 p(eye.model_view * glm::dvec4(sp.p, 1.0));
     const glm::dvec3 n = glm::normalize(eye.normal_matrix * sp.n);
     const double facing = glm::dot(n, -glm::normalize(p));
     if (facing < -0.05) continue;
-    const glm::dvec3 colour =
-        glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
-                                                    scene.reflection)) *
-                     scene.exposure,
-                 glm::dvec3(1.0));
+    const glm::dvec3 colour = lit(p, n, m);
     const double diff = 255.0 * mean3(glm::abs(colour - background));
     lo = glm::min(lo, colour);
     hi = glm::max(hi, colour);
@@ -478,7 +727,12 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
       rim_sum += diff;
       ++rim_count;
     }
+    if (facing > 0) {
+      lambert_sum += facing * 255.0 * mean3(lit(p, n, diffuse_only));
+      lambert_weight += facing;
+    }
   }
+  f.lambert = lambert_weight > 0 ? lambert_sum / lambert_weight : 0.0;
   const bool planar = f.kind == Footprint::Kind::cube || f.kind == Footprint::Kind::plane;
   if (planar)
     f.contrast = visible_count > 0 ? visible_sum / visible_count : 0.0;
@@ -509,7 +763,7 @@ void add_gouraud_error(const Footprint& f, double da, double db, double ra, doub
     const double fine = count * 1.16 * da * db * ra * rb * s / (s + 2.0);
     t.highlight += kHighlight * spec * std::min(fine, lobe + count * facet / 3.0);
   }
-  t.lambert += kLambert * f.diffuse * std::max(da, db) * std::max(da, db) * f.area;
+  t.lambert += kLambert * f.lambert * std::max(da, db) * std::max(da, db) * f.area;
   // A spot cone's edge smeared over one facet on either side.
   t.spot += kSpotSmear * f.spot_edges * std::sqrt(facet);
 }
@@ -528,6 +782,7 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
   // A highlight sampled at pixel centres instead of 16 samples (about 8 pi / e / 24 px of
   // its peak), never more than the lobe itself.
   const double sampling = kSampling * spec_total * (c.exact ? 4.0 / std::max(samples, 4) : 1.0);
+  double seams = 0;
   switch (f.kind) {
     case Footprint::Kind::sphere: {
       const bool per_fragment = c.exact || f.shading == Shading::phong;
@@ -536,10 +791,15 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
         const double db = kPi / std::max(c.stacks, 2);
         const double sag = std::max(sagitta(f.r, da), sagitta(f.r, db));
         t.chord += kChord * f.contrast * f.perimeter * sag;
+        // Its seams with other spheres move by sag / sin(angle), already clipped to what shows.
+        seams = kSeam * f.seams * sag;
         // The outer ring of facets, seen obliquely: its pixels take the normals of other
         // points of the sphere than the ones they show.
         t.band += kBand * f.shade_range * f.perimeter * 2.0 * sag;
-        if (f.shading == Shading::gouraud) add_gouraud_error(f, da, db, f.r, f.r, 1.0, t);
+        if (f.shading == Shading::gouraud) {
+          add_gouraud_error(f, da, db, f.r, f.r, 1.0, t);
+          t.terminator += kTerminatorSmear * f.terminator * std::sqrt(da * db) * f.r;
+        }
         if (f.shading == Shading::flat)
           t.flat += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
       }
@@ -556,8 +816,11 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
       const double sag = sagitta(f.r, da) + sagitta(f.tube, db);
       t.chord += kChord * f.contrast * f.perimeter * sag;
       t.band += kBand * f.shade_range * f.perimeter * 2.0 * sag;
-      if (f.shading == Shading::gouraud)
+      if (f.shading == Shading::gouraud) {
         add_gouraud_error(f, da, db, f.ring + f.tube, f.tube, 2.0, t);
+        t.terminator +=
+            kTerminatorSmear * f.terminator * std::sqrt(da * (f.ring + f.tube) * db * f.tube);
+      }
       if (f.shading == Shading::flat)
         t.flat += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
       if (f.shading == Shading::phong) t.spot += kSpotEdge * edge_factor(1) * f.spot_edges;
@@ -586,8 +849,9 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
   // What nearer objects hide shows none of its error.
   for (double* v : {&t.edge, &t.edge_exact, &t.chord, &t.band, &t.spot})
     *v *= f.rim_seen / frame_px;
-  for (double* v : {&t.highlight, &t.lambert, &t.flat, &t.planar, &t.sampling})
+  for (double* v : {&t.highlight, &t.lambert, &t.flat, &t.planar, &t.terminator, &t.sampling})
     *v *= f.area_seen / frame_px;
+  t.chord += seams / frame_px;
   return t;
 }
 
@@ -771,6 +1035,58 @@ std::string fixed2(double v) {
   return buf;
 }
 
+/// The seams where two spheres intersect (Footprint::seams): the circle where both surfaces
+/// meet, at 48 points, each seen where it faces the camera on both spheres and lies in the
+/// frame, with the two surfaces' lit colours there.
+void intersect(const Frame& frame, const Scene& scene, std::vector<Footprint>& fps) {
+  constexpr int kPoints = 48;
+  const auto lit = [&](const EyeObject& eye, const glm::dvec3& p, const glm::dvec3& n) {
+    const Material& m = eye.material ? *eye.material : Material{};
+    return glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
+                                                       scene.reflection)) *
+                        scene.exposure,
+                    glm::dvec3(1.0));
+  };
+  for (std::size_t i = 0; i < fps.size(); ++i)
+    for (std::size_t j = i + 1; j < fps.size(); ++j) {
+      Footprint &a = fps[i], &b = fps[j];
+      if (a.kind != Footprint::Kind::sphere || b.kind != Footprint::Kind::sphere) continue;
+      const glm::dvec3 axis = b.eye_centre - a.eye_centre;
+      const double d = glm::length(axis);
+      const double ra = a.eye_radius, rb = b.eye_radius;
+      if (d <= std::abs(ra - rb) || d >= ra + rb || d <= 0) continue;
+      const double along = (d * d + ra * ra - rb * rb) / (2.0 * d);
+      const double rho = std::sqrt(std::max(0.0, ra * ra - along * along));
+      const glm::dvec3 u = axis / d;
+      const glm::dvec3 w1 =
+          glm::normalize(std::abs(u.x) < 0.9 ? glm::cross(u, glm::dvec3(1, 0, 0))
+                                             : glm::cross(u, glm::dvec3(0, 1, 0)));
+      const glm::dvec3 w2 = glm::cross(u, w1);
+      const glm::dvec3 hub = a.eye_centre + along * u;
+      double sum = 0;
+      for (int k = 0; k < kPoints; ++k) {
+        const double phi0 = 2.0 * kPi * k / kPoints, phi1 = 2.0 * kPi * (k + 1) / kPoints;
+        const glm::dvec3 p0 = hub + rho * (std::cos(phi0) * w1 + std::sin(phi0) * w2);
+        const glm::dvec3 p1 = hub + rho * (std::cos(phi1) * w1 + std::sin(phi1) * w2);
+        const glm::dvec3 p = (p0 + p1) / 2.0;
+        const glm::dvec3 na = glm::normalize(p - a.eye_centre),
+                         nb = glm::normalize(p - b.eye_centre);
+        const glm::dvec3 view = frame.camera.projection == Projection::orthographic
+                                    ? glm::dvec3(0.0, 0.0, 1.0)
+                                    : -glm::normalize(p);
+        if (glm::dot(na, view) <= 0 || glm::dot(nb, view) <= 0) continue;
+        const ScreenScale s0 = screen_scale(frame, scene, p0), s1 = screen_scale(frame, scene, p1);
+        const double mx = (s0.x + s1.x) / 2.0, my = (s0.y + s1.y) / 2.0;
+        if (!in_frame(scene, mx, my)) continue;
+        const double sine = std::sqrt(std::max(0.0, 1.0 - glm::dot(na, nb) * glm::dot(na, nb)));
+        const double contrast = 255.0 * mean3(glm::abs(lit(*a.eye, p, na) - lit(*b.eye, p, nb)));
+        sum += contrast * std::hypot(s1.x - s0.x, s1.y - s0.y) / std::max(sine, 0.1);
+      }
+      a.seams += sum;
+      b.seams += sum;
+    }
+}
+
 /// The shares of each object's silhouette and area that nearer objects hide: points on its
 /// outline and inside its disc, tested against the discs that nearer spheres and cubes
 /// surely cover (tori, planes and unmodelled meshes hide nothing, to stay on the safe side).
@@ -786,6 +1102,11 @@ void occlude(std::vector<Footprint>& fps) {
       });
     };
     int rim = 0, inside = 0, inside_count = 0;
+    double hidden_length = 0, length = 0;
+    for (const OutlinePiece& piece : f.outline) {
+      length += piece.length;
+      if (hidden(piece.x, piece.y)) hidden_length += piece.length;
+    }
     for (int i = 0; i < kRing; ++i) {
       const double a = 2.0 * kPi * (i + 0.5) / kRing;
       if (hidden(f.x + f.r * std::cos(a), f.y + f.r * std::sin(a))) ++rim;
@@ -795,7 +1116,7 @@ void occlude(std::vector<Footprint>& fps) {
         ++inside_count;
       }
     }
-    f.rim_seen = 1.0 - double(rim) / kRing;
+    f.rim_seen = length > 0 ? 1.0 - hidden_length / length : 1.0 - double(rim) / kRing;
     f.area_seen = 1.0 - double(inside) / inside_count;
   }
 }
@@ -807,6 +1128,7 @@ Result<std::vector<Footprint>> footprints(const Scene& scene, const Frame& frame
     out[f.index] = std::move(f);
   }
   occlude(out);
+  intersect(frame, scene, out);
   return out;
 }
 

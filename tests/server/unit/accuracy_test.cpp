@@ -201,9 +201,11 @@ TEST(AccuracyModel, AnObjectHiddenBehindASphereAddsNoError) {
   Scene s = default_scene();
   s.width = s.height = 128;
   const double alone = predict_accuracy(s).value().predicted_error;
+  // Nearer and larger on screen, but not so near that its outline leaves the frame: the
+  // model counts only the silhouette inside it.
   Object front = s.objects[0];
   front.name = "front";
-  front.model = compose_transform({0.0, 0.0, 1.0}, {0, 1, 0}, 0.0, {0.9, 0.9, 0.9});
+  front.model = compose_transform({0.0, 0.0, 0.5}, {0, 1, 0}, 0.0, {0.9, 0.9, 0.9});
   s.objects.push_back(front);
   const AccuracyPlan both = predict_accuracy(s).value();
   EXPECT_EQ(both.objects[0].predicted_error, 0.0);
