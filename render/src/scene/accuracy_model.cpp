@@ -5,9 +5,9 @@
 // reference to judge it. So each object's share of the image's mean absolute error is a
 // sum of terms, each an estimate of one way the GL image departs from the reference (4 x 4
 // supersampled, per-fragment shading, exact surfaces), scaled by a constant fitted to the
-// validation study (bench/fit_accuracy.py) to bound the measured error in about 99 % of
-// its grid cells (what keeps the choices within their budgets in 99 % of the study's
-// cases; BENCHMARKS.md, Issue 21, "Fourth pass"):
+// validation study (bench/fit_accuracy.py) at the 0.99 quantile of its grid cells weighted
+// by 1 / measured (it bounds about 97.6 % of them; what keeps the choices within their
+// budgets in 99 % of the study's cases, BENCHMARKS.md, Issue 21, "Fourth pass"):
 //   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
 //   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
@@ -79,7 +79,7 @@ using detail::LightKind;
 constexpr double kPi = std::numbers::pi;
 // The error constants below are fitted to the study's 4000 grid cells (bench/fit_accuracy.py,
 // BENCHMARKS.md "Issue 21"): one multiplier per term, by a quantile regression that keeps
-// the prediction above the measured error in about 99 % of the cells. The first pass's
+// the prediction above the measured error at the 0.99 quantile. The first pass's
 // constants, hand-set upper estimates, are what the multipliers scaled; kHighlight keeps
 // its own.
 /// The rim band's error per pixel, as a share of the object's colour spread.
