@@ -385,20 +385,28 @@ def measure_scene(a, scene, tmp, peers):
         warm_requests(svc, custom, 2)
         for other in inline.values():
             warm_requests(other, request, 2)
-        for _ in range(rounds):
+        for r in range(rounds):
             floor_runs.append(floor_warm(a, scene, floor_frames))
             if peers.get("moderngl + Pillow") is None:
                 peer_runs.append(peer_warm(scene, max(2, floor_frames // 2)))
-            # The default service's requests back to back, as the floor's warm frames are:
-            # each then finds its own buffers in the caches, as each of the floor's frames
-            # does. (Until issue 17's fifth pass they were interleaved one by one with the
-            # diagnostic services' below, so that each followed another process's 4-16 MB of
-            # framebuffers while the floor's frames followed each other; BENCHMARKS.md has
-            # S2 both ways.) Then each diagnostic service's, likewise in a block, so that what
-            # the floor and peer processes leave behind falls on all of them alike.
-            l, s, size = warm_requests(svc, request, per_round)
-            lat += l
-            stats += s
+            # A fresh default service each round, warmed as the first was, as the floor is a
+            # fresh process each round: one process can draw S1 1.5x slower than another
+            # of the same build all its life (seen in issue 17's fifth pass, probably where
+            # its buffers fall in the caches), so one service alone is one draw of that luck
+            # where the floor's median is over `rounds` of them.
+            if r > 0:
+                svc.close()
+                svc = Service(a.bin)
+                warm_requests(svc, request, 3)
+                warm_requests(svc, custom, 2)
+            # A block of requests to each diagnostic service, then the default service's
+            # requests back to back, as the floor's warm frames are: each then finds its own
+            # buffers in the caches, as each of the floor's frames does, and none of its
+            # requests comes straight after the floor and peer processes (their exit, the
+            # kernel unmapping their memory, loads the other core). Until issue 17's fifth
+            # pass the default service's requests were interleaved one by one with the
+            # diagnostic services', so that each followed another process's 4-16 MB of
+            # framebuffers while the floor's frames followed each other (BENCHMARKS.md).
             diagnostic = (per_round + 1) // 2
             l, s, _ = warm_requests(svc, custom, diagnostic)
             custom_lat += l
@@ -407,6 +415,9 @@ def measure_scene(a, scene, tmp, peers):
                 l, s, _ = warm_requests(other, request, diagnostic)
                 inline_lat[mode] += l
                 inline_stats[mode] += s
+            l, s, size = warm_requests(svc, request, per_round)
+            lat += l
+            stats += s
         log(f"{scene}: throughput, one client pipelining, one worker")
         one = pipelined(svc.stream, request, (20 if q else 40) if s1 else (3 if q else 6))
         pids = svc.worker_pids()
