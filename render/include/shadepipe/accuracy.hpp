@@ -10,9 +10,10 @@
 // and edge aliasing from each object's projected size, interpolation error at the
 // highlights and spotlight edges for the shading in use, and a linear cost model per
 // triangle, fragment and sample. Its constants are fitted to the validation study
-// (bench/fit_accuracy.py) so that the prediction stays above the measured error in about
-// 99 % of the study's grid cells; bench/accuracy_study.cpp measures how often its choices
-// miss their budgets.
+// (bench/fit_accuracy.py) at the 0.99 quantile of the study's grid cells weighted by
+// 1 / measured error, so that the prediction stays above the measured error in about 98 % of
+// the cells; bench/accuracy_study.cpp measures how often its choices miss their budgets
+// (about 1 % of the cases).
 #pragma once
 
 #include <cstdint>

@@ -636,25 +636,21 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   f.eye_centre = centre;
   f.eye_radius = bound;
   switch (f.kind) {
+    // A sphere's and a torus's area and perimeter, and a cube's perimeter, come from their
+    // outline (outline_and_area, below); an object wholly behind the eye keeps 0.
     case Footprint::Kind::sphere:
       f.solid = r;
-      f.area = kPi * r * r * share;
-      f.perimeter = 2.0 * kPi * r * share;
       break;
     case Footprint::Kind::torus: {
       const auto& t = std::get<TorusMesh>(o.mesh);
       f.tube = t.minor_radius * scale * unit;
       f.ring = t.major_radius * scale * unit;
-      const double inner = std::max(0.0, f.ring - f.tube);
-      f.area = kPi * (r * r - inner * inner) * share;
-      f.perimeter = 2.0 * kPi * (r + inner) * share;
       break;
     }
     case Footprint::Kind::cube: {
       const double edge = std::get<CubeMesh>(o.mesh).size * scale * unit;
       f.solid = edge / 2.0;
       f.area = std::min(kPi * r * r, 1.75 * edge * edge) * share;
-      f.perimeter = 5.0 * edge * share;
       f.curved = f.area;
       break;
     }
