@@ -427,6 +427,12 @@ double ellipse_in_frame(const Scene& scene, glm::dvec2 centre, glm::dvec2 major,
   return double(inside) / count;
 }
 
+/// The unit vector from eye-space point p towards the camera.
+glm::dvec3 towards_camera(const Frame& frame, const glm::dvec3& p) {
+  return frame.camera.projection == Projection::orthographic ? glm::dvec3(0.0, 0.0, 1.0)
+                                                             : -glm::normalize(p);
+}
+
 /// The outline of a sphere, torus or cube on screen, clipped to the frame, and the area
 /// inside it: a sphere's circle; a torus's outer ellipse and the hole's where it shows (the
 /// ring tilted by its axis against the view); a cube's edges with a face turned to the camera
@@ -441,9 +447,7 @@ void outline_and_area(const Frame& frame, const Scene& scene, const EyeObject& e
     f.area = kPi * f.r * f.r * ellipse_in_frame(scene, at, {1.0, 0.0}, f.r, f.r, 0);
   } else if (f.kind == Footprint::Kind::torus) {
     const glm::dvec3 axis = glm::normalize(eye.normal_matrix * glm::dvec3(0.0, 0.0, 1.0));
-    const glm::dvec3 view = frame.camera.projection == Projection::orthographic
-                                ? glm::dvec3(0.0, 0.0, 1.0)
-                                : glm::normalize(-centre);
+    const glm::dvec3 view = towards_camera(frame, centre);
     const double tilt = std::abs(glm::dot(axis, view));
     const glm::dvec2 across(axis.x, axis.y);
     const glm::dvec2 major = glm::length(across) > 1e-6
@@ -531,10 +535,7 @@ double terminator_steps(const Frame& frame, const Scene& scene, const EyeObject&
       Point& pt = grid[std::size_t(j) * kU + i];
       pt.p = glm::dvec3(eye.model_view * glm::dvec4(p_obj, 1.0));
       pt.n = glm::normalize(eye.normal_matrix * n_obj);
-      const glm::dvec3 view = frame.camera.projection == Projection::orthographic
-                                  ? glm::dvec3(0.0, 0.0, 1.0)
-                                  : -glm::normalize(pt.p);
-      pt.seen = glm::dot(pt.n, view) > 0;
+      pt.seen = glm::dot(pt.n, towards_camera(frame, pt.p)) > 0;
       const ScreenScale ss = screen_scale(frame, scene, pt.p);
       pt.x = ss.x;
       pt.y = ss.y;
@@ -1067,9 +1068,7 @@ void intersect(const Frame& frame, const Scene& scene, std::vector<Footprint>& f
         const glm::dvec3 p = (p0 + p1) / 2.0;
         const glm::dvec3 na = glm::normalize(p - a.eye_centre),
                          nb = glm::normalize(p - b.eye_centre);
-        const glm::dvec3 view = frame.camera.projection == Projection::orthographic
-                                    ? glm::dvec3(0.0, 0.0, 1.0)
-                                    : -glm::normalize(p);
+        const glm::dvec3 view = towards_camera(frame, p);
         if (glm::dot(na, view) <= 0 || glm::dot(nb, view) <= 0) continue;
         const ScreenScale s0 = screen_scale(frame, scene, p0), s1 = screen_scale(frame, scene, p1);
         const double mx = (s0.x + s1.x) / 2.0, my = (s0.y + s1.y) / 2.0;
