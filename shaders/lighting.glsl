@@ -103,25 +103,16 @@ float sp_ipow(float y, int e) {
 }
 #endif
 
-// Branches on per-fragment values cost llvmpipe more than the work they skip: it runs both
-// sides of an `if` under a lane mask anyway, and every variable written inside one becomes a
-// masked store. So the functions below compute each case and select the answer (?: on
-// values already computed); a discarded case may be inf or NaN, and never reaches the
-// result. A light's `if` stays where a whole block of fragments often skips a large body
-// (outside a spot's cone). S1's draw: 3.7 -> 2.9 ms with uniforms, 2.4 -> 2.1 compiled in.
-
 // x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time
-// and 1 when constant-folded), so its value is never selected. Bases are cosines: a rounding
+// and 1 when constant-folded), so it is never evaluated. Bases are cosines: a rounding
 // excess over 1 is clamped so that a huge exponent cannot blow it up.
 float sp_powz(float x, float e) {
-  float y = min(x, 1.0);
+  if (e == 0.0) return 1.0;
+  if (x <= 0.0) return 0.0;
 #if SP_CONST_LIGHTING
-  float r = (e == floor(e) && e >= 1.0 && e <= 2047.0) ? sp_ipow(y, int(e)) : pow(y, e);
-#else
-  float r = pow(y, e);
+  if (e == floor(e) && e >= 1.0 && e <= 2047.0) return sp_ipow(min(x, 1.0), int(e));
 #endif
-  r = x <= 0.0 ? 0.0 : r;
-  return e == 0.0 ? 1.0 : r;
+  return pow(min(x, 1.0), e);
 }
 
 // length(v) without squaring past float's range: scaled by the largest component first.
@@ -133,19 +124,22 @@ float sp_length(vec3 v) {
 // Diffuse + specular of one light, before spot and attenuation.
 vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
   float ndotl = dot(N, L);
+  if (!(ndotl > 0.0)) return vec3(0.0);  // nothing on the unlit side (and no 0 * inf)
   vec3 c = SP_KD * (Ld * ndotl);
 #if SP_SPECULAR
+  if (ndotl > 0.0) {
 #if SP_REFLECTION_BLINN
-  vec3 h = L + V;
-  float hlen = length(h);  // L and V are unit: |h| <= 2, nothing to rescale (sp_length)
-  vec3 s = SP_KS * Ls * sp_powz(max(dot(N, h) / hlen, 0.0), uMaterial.shininess);
-  c += hlen > 1e-6 ? s : vec3(0.0);  // L = -V leaves H undefined: the limit is no highlight
+    vec3 h = L + V;
+    float hlen = length(h);  // L and V are unit: |h| <= 2, nothing to rescale (sp_length)
+    if (hlen > 1e-6)  // L = -V leaves H undefined: the documented limit is no highlight
+      c += SP_KS * Ls * sp_powz(max(dot(N, h) / hlen, 0.0), uMaterial.shininess);
 #else
-  vec3 r = 2.0 * ndotl * N - L;
-  c += SP_KS * Ls * sp_powz(max(dot(r, V), 0.0), uMaterial.shininess);
+    vec3 r = 2.0 * ndotl * N - L;
+    c += SP_KS * Ls * sp_powz(max(dot(r, V), 0.0), uMaterial.shininess);
 #endif
+  }
 #endif
-  return ndotl > 0.0 ? c : vec3(0.0);  // nothing on the unlit side (nor its 0 * inf)
+  return c;
 }
 
 // Direction to a positional light and its distance; a light on the surface point itself
@@ -159,11 +153,12 @@ vec3 sp_direct(vec3 N, vec3 V, vec3 L, vec3 Ld, vec3 Ls) {
 // without their divisions.
 vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
   vec3 lv = P - p;
-  float l = length(lv);
-  bool on = l <= 1e-6 * length(p);
-  vec3 u = lv * (1.0 / l);
-  d = on ? 0.0 : l;
-  return on ? N : u;
+  d = length(lv);
+  if (d <= 1e-6 * length(p)) {
+    d = 0.0;
+    return N;
+  }
+  return lv * (1.0 / d);
 }
 #else
 vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
@@ -171,11 +166,12 @@ vec3 sp_to_light(vec3 P, vec3 p, vec3 N, out float d) {
   float m = max(max(abs(lv.x), abs(lv.y)), abs(lv.z));
   vec3 u = m > 0.0 ? lv / m : lv;
   float lu = length(u);
-  float l = m * lu;
-  bool on = l <= 1e-6 * sp_length(p);
-  vec3 w = u / lu;
-  d = on ? 0.0 : l;
-  return on ? N : w;
+  d = m * lu;
+  if (d <= 1e-6 * sp_length(p)) {
+    d = 0.0;
+    return N;
+  }
+  return u / lu;
 }
 #endif
 
