@@ -16,7 +16,9 @@
 # decode to the same pixels as before (`shadepipe compare`: identical). It was made again
 # when the lighting took plain lengths and whole powers by squaring (issue 17's fifth pass),
 # once `shadepipe compare` had found 40 of the 72 images identical and the other 32 within
-# one level, in at most 55 pixels (0.005 %).
+# one level, in at most 55 pixels (0.005 %). And again when the uniform path took the same
+# operations as the compiled-in one (whole powers by squaring, the lights' sum `precise`):
+# 58 of the 72 identical, 14 within one level in at most 54 channel values (0.0013 %).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin="${1:-build/server/shadepipe}"

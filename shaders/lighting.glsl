@@ -1,6 +1,19 @@
 // The modified Phong reflection model of docs/MODEL.md, in eye space. Shared by the
 // vertex stage (gouraud, flat) and the fragment stage (phong). Every extreme has the answer
 // api/NUMERICS.md gives, identical to the float64 reference (render/src/reference/lighting.hpp).
+//
+// The uniform path and the compiled-in one (SP_CONST_LIGHTING) give the same bits: the same
+// operations in the same order, and the sum of the lights is `precise`, so that the compiler
+// neither reassociates nor fuses what it can fold with constants differently from what it
+// cannot. (A renderer may draw the same request either way, InlineLighting::automatic.)
+#if __VERSION__ >= 400
+#define SP_PRECISE precise
+#elif defined(GL_ARB_gpu_shader5)
+#extension GL_ARB_gpu_shader5 : enable
+#define SP_PRECISE precise
+#else
+#define SP_PRECISE
+#endif
 
 struct SpMaterial {
   vec3 ambient;
@@ -78,11 +91,11 @@ vec3 sp_ka, sp_kd, sp_ks, sp_ke;
 #define SP_KE uMaterial.emission
 #endif
 
-#if SP_CONST_LIGHTING
-// y^e for a whole e in [1, 2047] by repeated squaring, one bit of e a step. e is a constant
-// here: every test folds, and what is left is at most 20 multiplications where llvmpipe's pow
-// is exp2(e log2 y), two polynomials. (Written out: Mesa does not unroll it as a loop.) The
-// relative error stays under e * 2^-24, 6e-5 at e = 1024.
+// y^e for a whole e in [1, 2047] by repeated squaring, one bit of e a step. Compiled in, e is
+// a constant: every test folds, and what is left is at most 20 multiplications where
+// llvmpipe's pow is exp2(e log2 y), two polynomials. (Written out: Mesa does not unroll it as
+// a loop.) With uniforms the tests run, for the same bits. The relative error stays under
+// e * 2^-24, 6e-5 at e = 1024.
 float sp_ipow(float y, int e) {
   float r = (e & 1) != 0 ? y : 1.0;
 #define SP_IPOW_STEP(bit) \
@@ -101,7 +114,6 @@ float sp_ipow(float y, int e) {
 #undef SP_IPOW_STEP
   return r;
 }
-#endif
 
 // x^e with 0^0 = 1 exactly: pow(0, 0) is undefined in GLSL (llvmpipe gives 0 at run time
 // and 1 when constant-folded), so it is never evaluated. Bases are cosines: a rounding
@@ -109,9 +121,7 @@ float sp_ipow(float y, int e) {
 float sp_powz(float x, float e) {
   if (e == 0.0) return 1.0;
   if (x <= 0.0) return 0.0;
-#if SP_CONST_LIGHTING
   if (e == floor(e) && e >= 1.0 && e <= 2047.0) return sp_ipow(min(x, 1.0), int(e));
-#endif
   return pow(min(x, 1.0), e);
 }
 
@@ -197,7 +207,7 @@ vec3 sp_shade(vec3 p, vec3 n) {
   float nlen = sp_length(n);
   vec3 N = nlen > 1e-20 ? n / nlen : V;  // a degenerate normal faces the viewer
 #endif
-  vec3 I = SP_KE + SP_KA * uGlobalAmbient;
+  SP_PRECISE vec3 I = SP_KE + SP_KA * uGlobalAmbient;
 #if SP_NUM_POINT > 0
   for (int i = 0; i < SP_NUM_POINT; ++i) {
     float d;

@@ -157,10 +157,11 @@ constexpr CommonOption kCommonOptions[] = {
      }},
     {"--inline-lighting", "WHEN", kContext, InfoSection::renderer, "inline_lighting",
      "compile the material and lights of built-in shaders in as\n"
-     "constants: auto (default: per-fragment draws when width x height x\n"
-     "lights >= 2^21 per distinct material, up to 8 materials), always,\n"
-     "or never. Compiled in, a many-light phong draw costs about half;\n"
-     "each new set of values costs a compile",
+     "constants: auto (default: per-fragment draws, up to 8 materials,\n"
+     "when width x height x lights >= 2^21 per distinct material or when\n"
+     "the worker drew the same values recently), always, or never.\n"
+     "Compiled in, a phong draw costs a half to two thirds; each new set\n"
+     "of values costs a compile. Both paths draw the same image",
      false,
      [](ArgumentCursor& args, CommonOptions& o) {
        parse_choice(args, kInlineLightingChoices, o.renderer.inline_lighting);

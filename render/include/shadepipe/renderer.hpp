@@ -48,10 +48,14 @@ struct RenderStats {
 /// distinct set of values, e.g. for each camera position when lights are in world space.
 enum class InlineLighting {
   /// Compiled in where the shading work outweighs the compiles: the per-fragment (phong or
-  /// exact sphere) draws of a frame whose width x height x lights is at least 2^21
-  /// (1024x1024 with two lights, 512x512 with eight) times the number of programs that
-  /// needs (one per distinct material among those objects), and that needs at most 8.
-  /// Deterministic: the same request always takes the same path.
+  /// exact sphere) draws of a frame that needs at most 8 programs with constants (one per
+  /// distinct material among those objects), when its width x height x lights is at least
+  /// 2^21 (1024x1024 with two lights, 512x512 with eight) times that number, or when every
+  /// one of those programs was needed by one of this renderer's recent frames (the last 64
+  /// programs): values that repeat pay their compile once. So a renderer draws a small
+  /// scene's first request with uniforms and its repeats with constants. The two paths give
+  /// the same bits (shaders/lighting.glsl; tested on llvmpipe), so the image does not depend
+  /// on what the renderer drew before.
   automatic,
   always,  ///< every built-in draw (per fragment or per vertex)
   never,   ///< uniforms only: one program per feature key, whatever the values

@@ -13,6 +13,8 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
+#include <functional>
 #include <optional>
 #include <set>
 #include <utility>
@@ -45,6 +47,10 @@ constexpr std::uint64_t kInlineWork = std::uint64_t{1} << 21;
 /// ... and the most such programs in one frame (each costs a compile; a frame of many
 /// materials keeps uniforms however large it is).
 constexpr std::size_t kMaxAutoInlinedPrograms = 8;
+/// ... or every program the frame needs with constants was needed by one of the renderer's
+/// last frames: the values repeat, so their compile is paid once for many draws. The
+/// renderer remembers this many programs.
+constexpr std::size_t kRememberedPrograms = 64;
 
 /// The context's newest GLSL as a number, e.g. 450 for "4.50" or "4.50 (Compatibility
 /// Profile) Mesa ..."; 0 when it does not start with major.minor.
@@ -100,6 +106,9 @@ struct Renderer::Impl {
   /// The light constants of the frame in progress when its draws compile their lighting
   /// in (plan_inlining), else nullopt.
   std::optional<std::string> inlined_lights;
+  /// Hashes of the programs with constants that recent frames needed (kRememberedPrograms,
+  /// least recent first): their preamble and constants.
+  std::deque<std::size_t> recent_programs;
   /// The frame in progress lies within detail::bounded_range.
   bool bounded_range = false;
   /// This render's RenderOptions::unclamped (float output only).
@@ -192,28 +201,49 @@ struct Renderer::Impl {
 
   /// Whether this frame's built-in draws get their lighting compiled in: sets
   /// inlined_lights to the frame's light constants, or to nullopt for uniforms. `automatic`
-  /// asks for 2^21 of width x height x lights per program the frame needs with constants
-  /// (one per distinct material and variant among its per-fragment objects), and for at
-  /// most 8 of them, so that a scene of many materials is not worth as many compiles as it
-  /// has materials.
+  /// asks for at most 8 programs with constants (one per distinct material and variant
+  /// among the frame's per-fragment objects), so that a scene of many materials is not worth
+  /// as many compiles as it has materials, and for either 2^21 of width x height x lights per
+  /// program, or programs that one of the last frames needed too (remember_programs).
   void plan_inlining(const detail::Frame& frame, const Scene& scene) {
     inlined_lights.reset();
     if (inline_lighting == InlineLighting::never) return;
     if (inline_lighting == InlineLighting::automatic) {
       const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
                                  std::max<std::uint64_t>(frame.lights.size(), 1);
-      if (work < kInlineWork) return;  // not even one program's worth: most requests
       std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
       for (const detail::EyeObject& o : frame.objects) {
         if (custom_shaders(o, scene) != nullptr) continue;
         detail::FeatureKey key = key_for(o, frame, scene);
         if (key.shading == Shading::phong) programs_needed.emplace(std::move(key), o.material);
       }
-      if (programs_needed.empty() || programs_needed.size() > kMaxAutoInlinedPrograms ||
-          work < kInlineWork * programs_needed.size())
-        return;
+      if (programs_needed.empty() || programs_needed.size() > kMaxAutoInlinedPrograms) return;
+      const bool repeated = remember_programs(programs_needed, frame, scene);
+      if (!repeated && work < kInlineWork * programs_needed.size()) return;
     }
     inlined_lights = detail::light_constants(frame.lights);
+  }
+
+  /// Records the programs with constants a frame needs among the recent ones, and says
+  /// whether every one of them was there already. False when some value cannot be compiled
+  /// in (the frame keeps uniforms then anyway).
+  bool remember_programs(const std::set<std::pair<detail::FeatureKey, const Material*>>& programs,
+                         const detail::Frame& frame, const Scene& scene) {
+    const std::optional<std::string> lights = detail::light_constants(frame.lights);
+    if (!lights) return false;
+    bool all_recent = true;
+    for (const auto& [key, material] : programs) {
+      const std::optional<std::string> values =
+          detail::material_constants(*material, scene.global_ambient);
+      if (!values) return false;
+      const std::size_t hash = std::hash<std::string>{}(key.preamble() + *values + *lights);
+      const auto at = std::find(recent_programs.begin(), recent_programs.end(), hash);
+      all_recent = all_recent && at != recent_programs.end();
+      if (at != recent_programs.end()) recent_programs.erase(at);
+      recent_programs.push_back(hash);
+      if (recent_programs.size() > kRememberedPrograms) recent_programs.pop_front();
+    }
+    return all_recent;
   }
 
   /// Binds `program` unless it is bound already. A cache that deleted programs may have

@@ -1,14 +1,15 @@
 // GL tier: lighting compiled into the built-in shaders as constants (InlineLighting). The
-// constant path must draw what the uniform path draws (to within one 8-bit level: the
-// compiler folds products of constants, which may round once differently), keep uniforms
-// for values a constant cannot hold exactly, choose deterministically in `automatic`, and
-// keep its program cache bounded.
+// constant path must draw exactly what the uniform path draws (shaders/lighting.glsl: the
+// same operations in the same order, the lights' sum `precise`), keep uniforms
+// for values a constant cannot hold exactly, choose in `automatic` by the work and by what
+// the renderer drew recently, and keep its program cache bounded.
 #include <gtest/gtest.h>
 
 #include <shadepipe/renderer.hpp>
 #include <shadepipe/scene.hpp>
 
 #include <string>
+#include <vector>
 
 #include "gl_fixture.hpp"
 
@@ -93,11 +94,9 @@ TEST(InlineLighting, ConstantsDrawWhatUniformsDraw) {
                                  (exact ? "/exact" : "");
         EXPECT_EQ(p.uniforms.stats.inlined_draws, 0) << what;
         EXPECT_EQ(p.constants.stats.inlined_draws, 1) << what;
-        // One level: a folded product of two constants rounds once where the uniform path
-        // rounds the same product at run time, possibly in another order.
-        const auto d = difference(p.uniforms.image, p.constants.image, 1);
+        // Not a level apart anywhere: the two paths give the same bits.
+        const auto d = difference(p.uniforms.image, p.constants.image, 0);
         EXPECT_EQ(d.over, 0u) << what << ": largest difference " << d.max;
-        EXPECT_LE(d.max, 1) << what;
       }
     }
   }
@@ -165,6 +164,37 @@ TEST(InlineLighting, AutomaticInlinesOnlyLargePerFragmentWork) {
     EXPECT_EQ(out->stats.inlined_draws, c.inlined)
         << c.size << "x" << c.size << " with " << c.lights << " lights";
   }
+}
+
+TEST(InlineLighting, AutomaticCompilesInValuesThatRepeat) {
+  SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
+  Renderer renderer(*ctx);
+  const Scene small = all_lights_scene(64);  // far below 2^21 of work
+  Scene other = small;
+  other.materials["default"].shininess = 41.0;
+  struct Step {
+    const Scene* scene;
+    int inlined;
+  };
+  const Step steps[] = {
+      {&small, 0},  // values seen once: uniforms, no compile
+      {&small, 1},  // the same values again: compiled in
+      {&other, 0},  // another material
+      {&small, 1},  // still among the recent programs
+      {&other, 1},
+  };
+  std::vector<Image> images;
+  for (const Step& step : steps) {
+    auto out = renderer.render(*step.scene);
+    ASSERT_TRUE(out) << out.error().message;
+    EXPECT_EQ(out->stats.inlined_draws, step.inlined) << "step " << images.size();
+    images.push_back(out->image);
+  }
+  // Uniforms against constants, and the same program twice: the image never depends on
+  // what the renderer drew before.
+  EXPECT_EQ(images[0].rgba, images[1].rgba);
+  EXPECT_EQ(images[1].rgba, images[3].rgba);
+  EXPECT_EQ(images[2].rgba, images[4].rgba);
 }
 
 TEST(InlineLighting, AutomaticAsksForTheWorkOnceForEveryProgram) {
