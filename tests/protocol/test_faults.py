@@ -71,7 +71,7 @@ def test_sigkill_worker_at_random_points(serve, seed):
     assert s.wait() == 0, s.stderr()
 
 
-def test_sigkill_costs_only_the_request_being_rendered(serve):
+def test_sigkill_costs_only_the_requests_the_worker_held(serve):
     s = serve("--workers", "2")
     pids = worker_pids(s)
     assert len(pids) == 2
@@ -82,10 +82,14 @@ def test_sigkill_costs_only_the_request_being_rendered(serve):
     kill_quietly(pids[0])
     replies = [first] + s.replies(len(ids) - 1)
     assert [r.id for r in replies] == ids
+    # At most the two the killed worker held: one being drawn and the one before it being
+    # encoded (api/PROTOCOL.md, "Crashes"); whether it held two depends on when the kill
+    # lands, so one or two may be lost, never a request it had not read.
     crashed = [r for r in replies if not r.ok]
-    assert len(crashed) <= 1, [r.header for r in crashed]
+    assert len(crashed) <= 2, [r.header for r in crashed]
     assert all(r.code == "worker_crashed" for r in crashed)
-    assert sum(r.ok for r in replies) >= len(ids) - 1
+    assert all(str(pids[0]) in r.header["error"]["message"] for r in crashed)
+    assert sum(r.ok for r in replies) >= len(ids) - 2
     assert pids[0] not in worker_pids(s)
     s.close_stdin()
     assert s.wait() == 0
