@@ -40,6 +40,10 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+# Requests a default service gets before it counts as warm: `--inline-lighting auto` compiles
+# S1's lighting in at its 8th request (2^21 of work with the same values, README), and warm
+# means every compile it will make is behind it, as the floor's is before its frames.
+WARM = 8
 
 
 def median(xs):
@@ -381,7 +385,7 @@ def measure_scene(a, scene, tmp, peers):
     inline_lat = {mode: [] for mode in inline}
     inline_stats = {mode: [] for mode in inline}
     try:
-        warm_requests(svc, request, 3)
+        warm_requests(svc, request, WARM)
         warm_requests(svc, custom, 2)
         for other in inline.values():
             warm_requests(other, request, 2)
@@ -397,7 +401,7 @@ def measure_scene(a, scene, tmp, peers):
             if r > 0:
                 svc.close()
                 svc = Service(a.bin)
-                warm_requests(svc, request, 3)
+                warm_requests(svc, request, WARM)
                 warm_requests(svc, custom, 2)
             # A block of requests to each diagnostic service, then the default service's
             # requests back to back, as the floor's warm frames are: each then finds its own
@@ -510,7 +514,7 @@ def pipeline_against(a):
     rounds = 2 if a.quick else a.rounds
     try:
         for svc in services.values():
-            warm_requests(svc, request, 5)
+            warm_requests(svc, request, WARM)
         for r in range(rounds):
             order = list(builds) if r % 2 == 0 else list(reversed(builds))
             for name in order:
@@ -556,7 +560,7 @@ def split_s1(a):
     rounds = 2 if a.quick else a.rounds
     try:
         for svc in services.values():
-            warm_requests(svc, request, 5)
+            warm_requests(svc, request, WARM)
         for _ in range(rounds):
             floor_runs.append(floor_warm(a, scene, 20))
             for _ in range(20):
@@ -633,13 +637,13 @@ def scaling(a):
                 # One size after the other: a new size means a new framebuffer, whose first
                 # render pays for fresh memory; that is not what a warm render costs.
                 for k, req in enumerate(reqs):
-                    warm_requests(svc, req, 1)
+                    warm_requests(svc, req, WARM)
                     lat[k], stats[k], sizes[k] = warm_requests(svc, req, reps)
             else:
                 # Interleaved rounds, so that a burst of load from elsewhere is spread over
                 # every value rather than skewing one.
                 for req in reqs:
-                    warm_requests(svc, req, 1)
+                    warm_requests(svc, req, WARM)
                 for _ in range(reps):
                     for k, req in enumerate(reqs):
                         l, st, sizes[k] = warm_requests(svc, req, 1)

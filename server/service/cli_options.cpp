@@ -158,8 +158,8 @@ constexpr CommonOption kCommonOptions[] = {
     {"--inline-lighting", "WHEN", kContext, InfoSection::renderer, "inline_lighting",
      "compile the material and lights of built-in shaders in as\n"
      "constants: auto (default: per-fragment draws, up to 8 materials,\n"
-     "when width x height x lights >= 2^21 per distinct material or when\n"
-     "the worker drew the same values recently), always, or never.\n"
+     "once width x height x lights drawn with the same values reaches\n"
+     "2^21 per material, summed over requests), always, or never.\n"
      "Compiled in, a phong draw costs a half to two thirds; each new set\n"
      "of values costs a compile. Both paths draw the same image",
      false,

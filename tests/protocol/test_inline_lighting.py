@@ -1,10 +1,11 @@
 """`--inline-lighting` through the real executable: the reply's `stats.inlined_draws` says
 which path drew (constants for `always`, uniforms for `never`, and `auto` by the size of the
-work), `info` reports the choice, the two paths give images within one level of each other,
-and a bad value is a command-line error naming the flag."""
+work or because the worker drew the same values before), `info` reports the choice, the two
+paths give the same image, and a bad value is a command-line error naming the flag."""
 
 import subprocess
 
+import wire
 from fixtures import one_reply
 from wire import SMALL, image_of
 
@@ -33,18 +34,25 @@ def test_info_reports_the_choice(serve):
         assert s.wait() == 0, s.stderr()
 
 
-def test_both_paths_draw_the_same_image_to_one_level(serve, shadepipe_bin, tmp_path):
-    paths = []
-    for choice in ("never", "always"):
-        path = tmp_path / f"{choice}.png"
-        path.write_bytes(image_of(one_reply(serve, LARGE, "--inline-lighting", choice)))
-        paths.append(str(path))
-    # One 8-bit level is 0.00392: --fail 0.004 fails any pixel off by two levels or more, and
-    # --warn 0.004 lets the one-level differences pass (api/NUMERICS.md: the folded
-    # constants and the integer powers round differently from the uniform path).
-    p = subprocess.run([shadepipe_bin, "compare", *paths, "--fail", "0.004", "--warn", "0.004"],
-                       capture_output=True, timeout=60)
-    assert p.returncode == 0, p.stdout.decode() + p.stderr.decode()
+def test_auto_compiles_in_values_once_their_repeats_pay_and_draws_the_same_bytes(serve):
+    # 512 x 512 x 2 lights = 2^19 a request: the 2^21 that pays for a compile at the 4th.
+    scene = dict(LARGE, width=512, height=512)
+    s = serve()
+    for i in range(5):
+        s.send(wire.request(f"r{i}", scene))
+    s.close_stdin()
+    replies = s.replies(5)
+    assert s.wait() == 0, s.stderr()
+    assert [r.header["stats"]["inlined_draws"] for r in replies] == [0, 0, 0, 1, 1]
+    assert len({image_of(r) for r in replies}) == 1
+
+
+def test_both_paths_draw_the_same_image(serve):
+    # The same bits (shaders/lighting.glsl): the same pixels, so the same PNG bytes.
+    never, always = (image_of(one_reply(serve, LARGE, "--inline-lighting", choice))
+                     for choice in ("never", "always"))
+    assert never[:8] == b"\x89PNG\r\n\x1a\n"
+    assert never == always
 
 
 def test_a_bad_value_is_a_command_line_error(shadepipe_bin):

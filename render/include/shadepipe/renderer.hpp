@@ -49,11 +49,12 @@ struct RenderStats {
 enum class InlineLighting {
   /// Compiled in where the shading work outweighs the compiles: the per-fragment (phong or
   /// exact sphere) draws of a frame that needs at most 8 programs with constants (one per
-  /// distinct material among those objects), when its width x height x lights is at least
-  /// 2^21 (1024x1024 with two lights, 512x512 with eight) times that number, or when every
-  /// one of those programs was needed by one of this renderer's recent frames (the last 64
-  /// programs): values that repeat pay their compile once. So a renderer draws a small
-  /// scene's first request with uniforms and its repeats with constants. The two paths give
+  /// distinct material among those objects), once the width x height x lights drawn with
+  /// each program's values reaches 2^21 (1024x1024 with two lights, 512x512 with eight),
+  /// this frame's share (its work over the number of programs) added to what this
+  /// renderer's earlier frames drew with them (the last 64 programs are remembered). So a
+  /// large frame compiles at once, a small one once its values have repeated enough to pay
+  /// for the compile, and values seen once never pay one. The two paths give
   /// the same bits (shaders/lighting.glsl; tested on llvmpipe), so the image does not depend
   /// on what the renderer drew before.
   automatic,

@@ -41,15 +41,15 @@ namespace shadepipe {
 
 namespace {
 
-/// InlineLighting::automatic: the least width x height x lights of a per-fragment draw
-/// whose lighting is compiled in, per program the frame needs that way ...
+/// InlineLighting::automatic: the width x height x lights of per-fragment drawing with the
+/// same values (one program's worth) that pays for compiling them in, summed over the
+/// frames that drew them: one frame of 1024 x 1024 with two lights, or S1's 512 x 512 with
+/// one light at its 8th request ...
 constexpr std::uint64_t kInlineWork = std::uint64_t{1} << 21;
-/// ... and the most such programs in one frame (each costs a compile; a frame of many
-/// materials keeps uniforms however large it is).
+/// ... the most such programs in one frame (each costs a compile; a frame of many materials
+/// keeps uniforms however large it is) ...
 constexpr std::size_t kMaxAutoInlinedPrograms = 8;
-/// ... or every program the frame needs with constants was needed by one of the renderer's
-/// last frames: the values repeat, so their compile is paid once for many draws. The
-/// renderer remembers this many programs.
+/// ... and how many programs' sums the renderer keeps (the least recently drawn goes).
 constexpr std::size_t kRememberedPrograms = 64;
 
 /// The context's newest GLSL as a number, e.g. 450 for "4.50" or "4.50 (Compatibility
@@ -106,9 +106,14 @@ struct Renderer::Impl {
   /// The light constants of the frame in progress when its draws compile their lighting
   /// in (plan_inlining), else nullopt.
   std::optional<std::string> inlined_lights;
-  /// Hashes of the programs with constants that recent frames needed (kRememberedPrograms,
-  /// least recent first): their preamble and constants.
-  std::deque<std::size_t> recent_programs;
+  /// The programs with constants that recent frames could have used (kRememberedPrograms,
+  /// least recent first): a hash of their preamble and constants, and the work drawn with
+  /// them so far (plan_inlining).
+  struct RecentProgram {
+    std::size_t hash = 0;
+    std::uint64_t work = 0;
+  };
+  std::deque<RecentProgram> recent_programs;
   /// The frame in progress lies within detail::bounded_range.
   bool bounded_range = false;
   /// This render's RenderOptions::unclamped (float output only).
@@ -203,47 +208,55 @@ struct Renderer::Impl {
   /// inlined_lights to the frame's light constants, or to nullopt for uniforms. `automatic`
   /// asks for at most 8 programs with constants (one per distinct material and variant
   /// among the frame's per-fragment objects), so that a scene of many materials is not worth
-  /// as many compiles as it has materials, and for either 2^21 of width x height x lights per
-  /// program, or programs that one of the last frames needed too (remember_programs).
+  /// as many compiles as it has materials, and for 2^21 of width x height x lights per
+  /// program, this frame's share added to what earlier frames drew with the same values
+  /// (add_work): a large frame compiles at once, a small one once its values have repeated
+  /// enough to pay for the compile, and values seen once never do. The two paths give the
+  /// same bits (shaders/lighting.glsl), so the choice is invisible in the image.
   void plan_inlining(const detail::Frame& frame, const Scene& scene) {
     inlined_lights.reset();
     if (inline_lighting == InlineLighting::never) return;
     if (inline_lighting == InlineLighting::automatic) {
-      const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
-                                 std::max<std::uint64_t>(frame.lights.size(), 1);
       std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
       for (const detail::EyeObject& o : frame.objects) {
         if (custom_shaders(o, scene) != nullptr) continue;
         detail::FeatureKey key = key_for(o, frame, scene);
         if (key.shading == Shading::phong) programs_needed.emplace(std::move(key), o.material);
+        if (programs_needed.size() > kMaxAutoInlinedPrograms) return;  // uniforms, whatever
       }
-      if (programs_needed.empty() || programs_needed.size() > kMaxAutoInlinedPrograms) return;
-      const bool repeated = remember_programs(programs_needed, frame, scene);
-      if (!repeated && work < kInlineWork * programs_needed.size()) return;
+      if (programs_needed.empty()) return;
+      const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
+                                 std::max<std::uint64_t>(frame.lights.size(), 1);
+      if (!add_work(programs_needed, work / programs_needed.size(), frame, scene)) return;
     }
     inlined_lights = detail::light_constants(frame.lights);
   }
 
-  /// Records the programs with constants a frame needs among the recent ones, and says
-  /// whether every one of them was there already. False when some value cannot be compiled
-  /// in (the frame keeps uniforms then anyway).
-  bool remember_programs(const std::set<std::pair<detail::FeatureKey, const Material*>>& programs,
-                         const detail::Frame& frame, const Scene& scene) {
+  /// Adds `share` to the work drawn with each program of `programs` (a new one starts at 0,
+  /// and becomes the most recent) and says whether every one has reached kInlineWork. False
+  /// when some value cannot be compiled in (the frame keeps uniforms then anyway).
+  bool add_work(const std::set<std::pair<detail::FeatureKey, const Material*>>& programs,
+                std::uint64_t share, const detail::Frame& frame, const Scene& scene) {
     const std::optional<std::string> lights = detail::light_constants(frame.lights);
     if (!lights) return false;
-    bool all_recent = true;
+    bool all_paid = true;
     for (const auto& [key, material] : programs) {
       const std::optional<std::string> values =
           detail::material_constants(*material, scene.global_ambient);
       if (!values) return false;
-      const std::size_t hash = std::hash<std::string>{}(key.preamble() + *values + *lights);
-      const auto at = std::find(recent_programs.begin(), recent_programs.end(), hash);
-      all_recent = all_recent && at != recent_programs.end();
-      if (at != recent_programs.end()) recent_programs.erase(at);
-      recent_programs.push_back(hash);
+      RecentProgram p{std::hash<std::string>{}(key.preamble() + *values + *lights), 0};
+      const auto at = std::find_if(recent_programs.begin(), recent_programs.end(),
+                                   [&](const RecentProgram& r) { return r.hash == p.hash; });
+      if (at != recent_programs.end()) {
+        p.work = at->work;
+        recent_programs.erase(at);
+      }
+      p.work = std::min(p.work + share, kInlineWork);
+      all_paid = all_paid && p.work >= kInlineWork;
+      recent_programs.push_back(p);
       if (recent_programs.size() > kRememberedPrograms) recent_programs.pop_front();
     }
-    return all_recent;
+    return all_paid;
   }
 
   /// Binds `program` unless it is bound already. A cache that deleted programs may have

@@ -166,10 +166,11 @@ TEST(InlineLighting, AutomaticInlinesOnlyLargePerFragmentWork) {
   }
 }
 
-TEST(InlineLighting, AutomaticCompilesInValuesThatRepeat) {
+TEST(InlineLighting, AutomaticCompilesInValuesOnceTheirRepeatsPayForIt) {
   SHADEPIPE_CONTEXT_OR_SKIP(ctx, Backend::automatic);
   Renderer renderer(*ctx);
-  const Scene small = all_lights_scene(64);  // far below 2^21 of work
+  // 256 x 256 x 8 lights = 2^19 a frame: the 2^21 that pays for a compile at the 4th.
+  const Scene small = all_lights_scene(256);
   Scene other = small;
   other.materials["default"].shininess = 41.0;
   struct Step {
@@ -177,24 +178,26 @@ TEST(InlineLighting, AutomaticCompilesInValuesThatRepeat) {
     int inlined;
   };
   const Step steps[] = {
-      {&small, 0},  // values seen once: uniforms, no compile
-      {&small, 1},  // the same values again: compiled in
-      {&other, 0},  // another material
-      {&small, 1},  // still among the recent programs
-      {&other, 1},
+      {&small, 0}, {&small, 0}, {&small, 0}, {&small, 1},  // 4 x 2^19: compiled in
+      {&other, 0},                                         // other values start from nothing
+      {&small, 1},                                         // still paid for
+      {&other, 0}, {&other, 0}, {&other, 1},
   };
   std::vector<Image> images;
   for (const Step& step : steps) {
     auto out = renderer.render(*step.scene);
     ASSERT_TRUE(out) << out.error().message;
     EXPECT_EQ(out->stats.inlined_draws, step.inlined) << "step " << images.size();
+    // Compiles: the uniform program at the first step (every value set shares it), and each
+    // value set's constants once they are paid for.
+    const std::size_t n = images.size();
+    EXPECT_EQ(out->stats.shader_misses, n == 0 || n == 3 || n == 8 ? 1 : 0) << "step " << n;
     images.push_back(out->image);
   }
-  // Uniforms against constants, and the same program twice: the image never depends on
-  // what the renderer drew before.
-  EXPECT_EQ(images[0].rgba, images[1].rgba);
-  EXPECT_EQ(images[1].rgba, images[3].rgba);
-  EXPECT_EQ(images[2].rgba, images[4].rgba);
+  // Uniforms against constants: the image never depends on what the renderer drew before.
+  EXPECT_EQ(images[0].rgba, images[3].rgba);
+  EXPECT_EQ(images[3].rgba, images[5].rgba);
+  EXPECT_EQ(images[4].rgba, images[8].rgba);
 }
 
 TEST(InlineLighting, AutomaticAsksForTheWorkOnceForEveryProgram) {
@@ -280,8 +283,7 @@ TEST(InlineLighting, EveryNewSetOfValuesIsDrawnWithItsOwnValues) {
     auto b = never.render(scene);
     ASSERT_TRUE(a && b);
     EXPECT_EQ(a->stats.inlined_draws, 1);
-    const auto d = difference(a->image, b->image, 1);
-    EXPECT_EQ(d.over, 0u) << "value set " << i << ": largest difference " << d.max;
+    EXPECT_EQ(a->image.rgba, b->image.rgba) << "value set " << i;
     EXPECT_LE(always.cached_programs(), 64u + 1u) << "value set " << i;
   }
   // Back to the first values after the bound dropped their program: compiled again.
