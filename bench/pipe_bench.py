@@ -388,7 +388,7 @@ def measure_scene(a, scene, tmp, peers):
         warm_requests(svc, request, WARM)
         warm_requests(svc, custom, 2)
         for other in inline.values():
-            warm_requests(other, request, 2)
+            warm_requests(other, request, WARM)
         for r in range(rounds):
             floor_runs.append(floor_warm(a, scene, floor_frames))
             if peers.get("moderngl + Pillow") is None:
