@@ -219,7 +219,10 @@ Request parse(const json& j, const RequestLimits& limits, Blobs blobs,
     const auto* m = std::get_if<InlineMesh>(&o.mesh);
     if (m != nullptr && m->topology != Topology::triangles) only_triangles = false;
   }
-  if (primitives > limits.max_triangles) {
+  // info and ping draw nothing: the default scene they carry is not held to the limit (with
+  // --max-triangles below its 3968 triangles, info would otherwise fail).
+  const bool draws = r.op == Op::render || r.op == Op::compare;
+  if (draws && primitives > limits.max_triangles) {
     fail(ErrorCode::limit_exceeded,
          "the scene has " + std::to_string(primitives) +
              (only_triangles ? " triangles" : " primitives (triangles, lines and points)") +

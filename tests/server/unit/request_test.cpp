@@ -641,6 +641,11 @@ TEST(Request, TriangleLimit) {
       parse_fail(R"({"objects": [{"mesh": {"slices": 1048576, "stacks": 1048576}}]})");
   EXPECT_EQ(huge.code, ErrorCode::limit_exceeded);
   EXPECT_EQ(huge.path, "/objects");
+  // info and ping draw nothing, so the default scene's triangles do not count for them.
+  limits.max_triangles = 5;
+  EXPECT_TRUE(parse(R"({"op": "info"})", limits).ok());
+  EXPECT_TRUE(parse(R"({"op": "ping"})", limits).ok());
+  EXPECT_EQ(parse_fail(R"({"op": "render"})", limits).code, ErrorCode::limit_exceeded);
 }
 
 TEST(Request, LightAndObjectLimits) {
