@@ -617,7 +617,12 @@ int run(const Options& options) {
     print_error("no GL context", context.error());
     return 1;
   }
-  Renderer renderer(*context.value());
+  // Uniforms throughout: the path a one-off request of these sizes takes. `auto` compiles
+  // repeated values in once they have drawn 2^21 of width x height x lights, which the
+  // repeats of one configuration would reach part way through its timings.
+  RendererOptions renderer_options;
+  renderer_options.inline_lighting = InlineLighting::never;
+  Renderer renderer(*context.value(), renderer_options);
   const int max_samples = context.value()->max_samples();
 
   std::vector<int> msaa_list;
