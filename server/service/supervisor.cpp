@@ -251,6 +251,8 @@ struct Supervisor::State final : ClientStreams::Events, WorkerPool::Events {
     limits["timeout_ms"] = options.timeout_ms;
     limits["max_requests"] = options.max_requests;
     limits["worker_memory_mb"] = options.worker_memory_mb;
+    limits["max_connections"] = options.max_connections;
+    limits["idle_timeout_s"] = options.idle_timeout_s;
     fields["limits"] = std::move(limits);
     fields["renderer"] = renderer_json(options.common);
     fields["renderer"]["render_threads"] = effective_render_threads(pool.config());

@@ -38,7 +38,8 @@ def test_render_reply_carries_png_and_stats(serve):
 
 
 def test_info_reports_version_gl_limits_and_workers(serve):
-    s = serve("--workers", "2", "--max-width", "300", "--max-queue", "7", "--timeout-ms", "1234")
+    s = serve("--workers", "2", "--max-width", "300", "--max-queue", "7", "--timeout-ms", "1234",
+              "--max-connections", "9", "--idle-timeout-s", "0")
     info = s.info()
     assert info["pid"] == s.proc.pid
     assert info["version"]
@@ -46,6 +47,8 @@ def test_info_reports_version_gl_limits_and_workers(serve):
     assert info["limits"]["max_width"] == 300
     assert info["limits"]["max_queue"] == 7
     assert info["limits"]["timeout_ms"] == 1234
+    assert info["limits"]["max_connections"] == 9
+    assert info["limits"]["idle_timeout_s"] == 0
     pids = [w["pid"] for w in info["workers"]]
     assert len(pids) == 2 and s.proc.pid not in pids
     s.close_stdin()
