@@ -51,7 +51,7 @@ struct AccuracyTerms {
   double edge = 0;        ///< silhouette aliasing of a mesh, cube or plane
   double edge_exact = 0;  ///< silhouette aliasing of an exact sphere
   double chord = 0;       ///< a tessellated silhouette inside the true one
-  double band = 0;        ///< the outer ring of facets, seen obliquely
+  double band = 0;        ///< the facets' interpolated normals across the disc
   double highlight = 0;   ///< Gouraud at the highlights
   double lambert = 0;     ///< Gouraud over the Lambert term
   double flat = 0;        ///< flat shading

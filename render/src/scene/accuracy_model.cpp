@@ -12,8 +12,10 @@
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
 //   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
 //     r (1 - cos(pi / n)) pixels (2/3 of it on average along a chord; kChord);
-//   - the outer ring of facets, seen obliquely, shows other normals than the surface it
-//     stands for (kBand, of the object's colour spread);
+//   - the facets' normals across the disc: a facet lies inside the surface, so a pixel shows
+//     it behind the point the reference shows there, and its interpolated normal is another
+//     point's, more so towards the rim (kBand, from the lighting at the tilted normals,
+//     facet_normals);
 //   - Gouraud interpolation: the lighting interpolated across a facet misses the curvature
 //     of the highlight (the integral of |Laplacian| of a cos^s lobe is 8 pi / e whatever
 //     s, so the fine-facet error is ~1.16 facet-angle^2 r^2 in pixels, saturating at the
@@ -82,26 +84,27 @@ constexpr double kPi = std::numbers::pi;
 // the prediction above the measured error at the 0.99 quantile. The first pass's
 // constants, hand-set upper estimates, are what the multipliers scaled; kHighlight keeps
 // its own.
-/// The rim band's error per pixel, as a share of the object's colour spread.
-constexpr double kBand = 0.185;
+/// The facets' normals across the disc: the share of the colour error computed at the tilted
+/// normals (facet_normals) that the study measures.
+constexpr double kBand = 1.22;
 /// Gouraud at a highlight: the share of the interpolation error's estimate that shows
 /// (hand-set, not fitted: too few cells of the study are dominated by it, see
 /// bench/fit_accuracy.py).
 constexpr double kHighlight = 0.3;
 /// Gouraud over the Lambert term: per level of the visible surface's mean diffuse colour,
 /// facet angle^2 and pixel.
-constexpr double kLambert = 0.059;
+constexpr double kLambert = 0.067;
 /// A spot cone's edge smeared over a facet under Gouraud: per unit of contrast x edge
 /// length and of the facet's size in pixels.
-constexpr double kSpotSmear = 0.0113;
+constexpr double kSpotSmear = 0.0123;
 /// A spot cone's edge shaded per fragment: the share of an edge's aliasing it shows.
-constexpr double kSpotEdge = 0.074;
+constexpr double kSpotEdge = 0.048;
 /// The specular step at a terminator smeared over a facet under Gouraud: per unit of step x
 /// length and of the facet's size in pixels. (Shaded per fragment, the step is only aliased:
 /// a fit gave it 0.1 of a silhouette's aliasing, too little to count.)
-constexpr double kTerminatorSmear = 0.38;
+constexpr double kTerminatorSmear = 0.41;
 /// A highlight sampled per pixel: the share of its peak, in pixels, lost against 16 samples.
-constexpr double kSampling = 1.54;
+constexpr double kSampling = 1.6;
 /// Planes under per-vertex lighting, and flat-shaded cubes: the error per pixel of a face,
 /// per unit of diffuse and of specular strength (the first fit's; the study has neither).
 constexpr double kPlanarDiffuse = 0.022;
@@ -109,10 +112,10 @@ constexpr double kPlanarSpecular = 0.088;
 /// A cube under Gouraud: its faces' computed interpolation error (bilinear, at 25 points) to
 /// what the study measures, about twice it (each face is two triangles, whose linear
 /// interpolation misses a highlight's peak worse than the bilinear estimate).
-constexpr double kFaces = 2.4;
+constexpr double kFaces = 2.37;
 /// The chord error's mean offset along a chord, as a share of its sagitta (2/3 for a
 /// circular arc against a straight chord; the fit agrees).
-constexpr double kChord = 0.68;
+constexpr double kChord = 0.66;
 /// A seam's mean offset where a tessellated sphere meets another sphere, as a share of its
 /// sagitta over the sine of the angle between the surfaces (not fitted apart: the fit's
 /// chord column carries the seams too; this is the value the study's check used).
@@ -127,9 +130,9 @@ constexpr double kSeam = 0.74;
 double edge_factor(int samples, bool per_sample = false) {
   if (samples >= 16) return per_sample ? 0.041 : 0.13;
   if (samples >= 8) return per_sample ? 0.065 : 0.15;
-  if (samples >= 4) return per_sample ? 0.103 : 0.172;
+  if (samples >= 4) return per_sample ? 0.1035 : 0.173;
   if (samples >= 2) return per_sample ? 0.18 : 0.23;
-  return per_sample ? 0.316 : 0.315;
+  return per_sample ? 0.315 : 0.322;
 }
 
 /// Cost constants, in ms (llvmpipe on the study's machine, BENCHMARKS.md). llvmpipe
@@ -172,6 +175,16 @@ struct OutlinePiece {
   double x = 0, y = 0, length = 0;
 };
 
+/// A point of a tessellated surface for the facets' normal term (facet_normals): the facets'
+/// mean depth below the surface there per unit of each facet angle squared (object units),
+/// its area on screen (relative), and the colour error (levels) at the depths of the 8-,
+/// 16- and 32-slice meshes.
+struct FacetSample {
+  double h_a = 0, h_b = 0;  ///< depth per unit da^2 and db^2 (da, db: the facet angles)
+  double weight = 0;
+  std::array<double, 3> depth{}, error{};
+};
+
 /// What the model knows of one object on screen, independent of its configuration.
 struct Footprint {
   std::size_t index = 0;
@@ -183,7 +196,6 @@ struct Footprint {
   double area = 0;               ///< pixels covered (upper estimate, clipped to the frame)
   double perimeter = 0;          ///< silhouette length in the frame, px (cube: visible edges too)
   double contrast = 0;           ///< mean |colour - background| along the silhouette, levels
-  double shade_range = 0;        ///< the spread of the object's lit colours (max - min), levels
   double shininess = 0;          ///< effective exponent (x4 under Phong reflection)
   std::vector<double> specular;  ///< per light: peak specular contribution, levels
   double diffuse = 0;            ///< summed diffuse strength, levels
@@ -194,6 +206,10 @@ struct Footprint {
   /// its visible length on screen / sin(the angle between them), summed; a tessellated
   /// sphere moves its seams by its sagitta / that sine (level-px per px of sagitta).
   double seams = 0;
+  /// Sphere and torus: points of the surface facing the camera in the frame, for the facets'
+  /// normals across the disc (facet_normals, facet_error).
+  std::vector<FacetSample> facet_samples;
+  double facet_weight = 0;         ///< the facet_samples' summed weight (standing for f.area)
   const EyeObject* eye = nullptr;  ///< the object it describes (during planning only)
   glm::dvec3 eye_centre{0.0};      ///< a sphere's centre in eye space
   double eye_radius = 0;           ///< a sphere's radius in eye space
@@ -583,6 +599,100 @@ double terminator_steps(const Frame& frame, const Scene& scene, const EyeObject&
   return sum;
 }
 
+/// The facets' normals across the disc, for a tessellated sphere or torus (Footprint::
+/// facet_samples). A flat facet whose corners lie on the surface lies inside it by h, on
+/// average (kappa_a a^2 + kappa_b b^2) / 12 (a, b its sides, kappa the surface's curvatures
+/// along them), so a pixel shows the facet t = h / cos(theta) behind the surface along its
+/// view ray, and the facet's interpolated normal (exact at its corners) is the normal of a
+/// point t sin(theta) across the surface from the one the reference shows there: it tilts by
+/// the curvature times that offset, away from the camera, most towards the rim (cos(theta)
+/// taken at least 0.15: the outer ring of facets). At 32 x 16 points of the surface facing
+/// the camera and in the frame, each weighted by its area on screen, the colour lit at the
+/// facet's point with the tilted normal is compared with the true one, at the depths of the
+/// 8-, 16- and 32-slice meshes (facet_error interpolates between them). A point light near
+/// the surface or a narrow highlight turns the colour fastest: the disc's middle counts too,
+/// not only its rim.
+void facet_normals(const Frame& frame, const Scene& scene, const EyeObject& eye,
+                   const MeshSource& mesh, Footprint& f) {
+  constexpr int kU = 32, kV = 16;
+  constexpr std::array kReference{8, 16, 32};
+  const auto* sphere = std::get_if<SphereMesh>(&mesh);
+  const auto* torus = std::get_if<TorusMesh>(&mesh);
+  if (!sphere && !torus) return;
+  const Material& m = eye.material ? *eye.material : Material{};
+  const auto shown = [&](const glm::dvec3& p, const glm::dvec3& n) {
+    return glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
+                                                       scene.reflection)) *
+                        scene.exposure,
+                    glm::dvec3(1.0));
+  };
+  const glm::dmat3 linear(eye.model_view);
+  const double scale = max_column(eye.model_view);
+  for (int j = 0; j < kV; ++j)
+    for (int i = 0; i < kU; ++i) {
+      const double u = 2.0 * kPi * (i + 0.5) / kU;
+      glm::dvec3 p_obj, n_obj, ea, eb;
+      double kappa_a = 0, kappa_b = 0, h_a = 0, h_b = 0, area = 0;
+      if (sphere) {
+        // a: along a parallel (a slice's width r sin v da), b: along a meridian (r db).
+        const double v = kPi * (j + 0.5) / kV, r = sphere->radius;
+        n_obj = glm::dvec3(std::sin(v) * std::cos(u), std::cos(v), std::sin(v) * std::sin(u));
+        p_obj = r * n_obj;
+        ea = glm::dvec3(-std::sin(u), 0.0, std::cos(u));
+        eb = glm::dvec3(std::cos(v) * std::cos(u), -std::sin(v), std::cos(v) * std::sin(u));
+        kappa_a = kappa_b = 1.0 / r;
+        h_a = r * std::sin(v) * std::sin(v) / 12.0;
+        h_b = r / 12.0;
+        area = std::sin(v);
+      } else {
+        // a: around the axis (the ring's width (R + r cos w) da), b: around the tube (r db).
+        const double w = 2.0 * kPi * (j + 0.5) / kV, r = torus->minor_radius;
+        const double ring = torus->major_radius + r * std::cos(w);
+        n_obj = glm::dvec3(std::cos(w) * std::cos(u), std::cos(w) * std::sin(u), std::sin(w));
+        p_obj = glm::dvec3(ring * std::cos(u), ring * std::sin(u), r * std::sin(w));
+        ea = glm::dvec3(-std::sin(u), std::cos(u), 0.0);
+        eb = glm::dvec3(-std::sin(w) * std::cos(u), -std::sin(w) * std::sin(u), std::cos(w));
+        kappa_a = std::cos(w) / ring;
+        kappa_b = 1.0 / r;
+        h_a = ring * std::cos(w) / 12.0;
+        h_b = r / 12.0;
+        area = ring;
+      }
+      const glm::dvec3 p(eye.model_view * glm::dvec4(p_obj, 1.0));
+      const glm::dvec3 n = glm::normalize(eye.normal_matrix * n_obj);
+      const glm::dvec3 view = towards_camera(frame, p);
+      const double facing = glm::dot(n, view);
+      if (facing <= 0) continue;
+      const ScreenScale ss = screen_scale(frame, scene, p);
+      if (!in_frame(scene, ss.x, ss.y)) continue;
+      // Curvature and h in object units, the directions in eye space: their product does not
+      // depend on the model's scale.
+      const glm::dvec3 a_eye = glm::normalize(linear * ea), b_eye = glm::normalize(linear * eb);
+      const glm::dvec3 across = (view - facing * n) / std::max(facing, 0.15);
+      // Per unit of the facet's depth h: the normal's tilt, and the point's move along the ray.
+      const glm::dvec3 tilt =
+          -(kappa_a * glm::dot(across, a_eye) * a_eye + kappa_b * glm::dot(across, b_eye) * b_eye);
+      const glm::dvec3 move = -view * (scale / std::max(facing, 0.15));
+      FacetSample s;
+      s.h_a = h_a;
+      s.h_b = h_b;
+      s.weight = area * facing;
+      const glm::dvec3 truth = shown(p, n);
+      for (std::size_t k = 0; k < kReference.size(); ++k) {
+        const int slices = kReference[k];
+        const double da = 2.0 * kPi / slices;
+        const double db =
+            sphere ? kPi / std::max(slices / 2, 2) : 2.0 * kPi / std::max(slices / 2, 3);
+        const double h = h_a * da * da + h_b * db * db;
+        s.depth[k] = std::abs(h);
+        s.error[k] =
+            255.0 * mean3(glm::abs(shown(p + h * move, glm::normalize(n + h * tilt)) - truth));
+      }
+      f.facet_weight += s.weight;
+      f.facet_samples.push_back(s);
+    }
+}
+
 /// Everything configuration-independent about one object.
 Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye) {
   Footprint f;
@@ -687,7 +797,13 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     if (rc.cone_edge) f.spot_edges += (spec + diff) * 2.0 * r * std::min(share * 2.0, 1.0);
   }
   f.diffuse = std::min(f.diffuse, levels);
-  if (f.shading == Shading::gouraud) f.terminator = terminator_steps(frame, scene, eye, o.mesh);
+  // The step is the specular term's: none where no light has any on this material.
+  const bool specular =
+      std::any_of(f.specular.begin(), f.specular.end(), [](double v) { return v > 0; });
+  if (f.shading == Shading::gouraud && specular)
+    f.terminator = terminator_steps(frame, scene, eye, o.mesh);
+  if (f.kind == Footprint::Kind::sphere || f.kind == Footprint::Kind::torus)
+    facet_normals(frame, scene, eye, o.mesh, f);
 
   // The silhouette's contrast: the lit colour of grazing surface points against the
   // background (cubes and planes: every visible point, their edges are all silhouettes or
@@ -695,7 +811,6 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   const glm::dvec3 background = clamp01(glm::dvec3(scene.background));
   double rim_sum = 0, visible_max = 0, visible_sum = 0;
   int visible_count = 0;
-  glm::dvec3 lo(1.0), hi(0.0);
   int rim_count = 0;
   double lambert_sum = 0, lambert_weight = 0;
   Material diffuse_only = m;
@@ -715,8 +830,6 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     if (facing < -0.05) continue;
     const glm::dvec3 colour = lit(p, n, m);
     const double diff = 255.0 * mean3(glm::abs(colour - background));
-    lo = glm::min(lo, colour);
-    hi = glm::max(hi, colour);
     visible_max = std::max(visible_max, diff);
     visible_sum += diff;
     ++visible_count;
@@ -735,7 +848,6 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     f.contrast = visible_count > 0 ? visible_sum / visible_count : 0.0;
   else
     f.contrast = rim_count > 0 ? rim_sum / rim_count : visible_max;
-  f.shade_range = 255.0 * mean3(glm::max(hi - lo, glm::dvec3(0.0)));
   if (f.kind == Footprint::Kind::cube && f.shading == Shading::gouraud)
     f.faces =
         cube_face_error(frame, scene, eye, std::get<CubeMesh>(o.mesh).size, scale * unit) * share;
@@ -745,6 +857,29 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
 /// The sagitta of a chord spanning `angle` on a circle of radius r, px.
 double sagitta(double r, double angle) {
   return r * (1.0 - std::cos(std::min(angle, kPi) / 2.0));
+}
+
+/// The facets' normals' error (level-pixels) for facet angles da x db: at each of the
+/// footprint's facet samples, the colour error at its tilt, interpolated between the
+/// 8-, 16- and 32-slice meshes' (linear in the tilt below the 32-slice one, the 8-slice one's
+/// above it), averaged by area over the visible surface, times its area.
+double facet_error(const Footprint& f, double da, double db) {
+  if (f.facet_weight <= 0) return 0;
+  double sum = 0;
+  for (const FacetSample& s : f.facet_samples) {
+    const double x = std::abs(s.h_a * da * da + s.h_b * db * db);
+    double e = s.error[0];
+    if (x <= s.depth[2]) {
+      e = s.depth[2] > 0 ? s.error[2] * x / s.depth[2] : 0.0;
+    } else if (x < s.depth[0]) {
+      const std::size_t k = x < s.depth[1] ? 1 : 0;  // between depth[k + 1] and depth[k]
+      const double span = s.depth[k] - s.depth[k + 1];
+      const double t = span > 0 ? (x - s.depth[k + 1]) / span : 1.0;
+      e = s.error[k + 1] + t * (s.error[k] - s.error[k + 1]);
+    }
+    sum += s.weight * e;
+  }
+  return sum / f.facet_weight * f.area;
 }
 
 /// Gouraud's error at the highlights, over the Lambert term and at spot cone edges, in
@@ -790,9 +925,9 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
         t.chord += kChord * f.contrast * f.perimeter * sag;
         // Its seams with other spheres move by sag / sin(angle), already clipped to what shows.
         seams = kSeam * f.seams * sag;
-        // The outer ring of facets, seen obliquely: its pixels take the normals of other
-        // points of the sphere than the ones they show.
-        t.band += kBand * f.shade_range * f.perimeter * 2.0 * sag;
+        // Across the disc, its pixels take the normals of other points of the sphere than the
+        // ones they show, most towards the rim.
+        t.band += kBand * facet_error(f, da, db);
         if (f.shading == Shading::gouraud) {
           add_gouraud_error(f, da, db, f.r, f.r, 1.0, t);
           t.terminator += kTerminatorSmear * f.terminator * std::sqrt(da * db) * f.r;
@@ -812,7 +947,7 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
       const double db = 2.0 * kPi / std::max(c.stacks, 3);
       const double sag = sagitta(f.r, da) + sagitta(f.tube, db);
       t.chord += kChord * f.contrast * f.perimeter * sag;
-      t.band += kBand * f.shade_range * f.perimeter * 2.0 * sag;
+      t.band += kBand * facet_error(f, da, db);
       if (f.shading == Shading::gouraud) {
         add_gouraud_error(f, da, db, f.ring + f.tube, f.tube, 2.0, t);
         t.terminator +=
@@ -844,9 +979,9 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
       break;
   }
   // What nearer objects hide shows none of its error.
-  for (double* v : {&t.edge, &t.edge_exact, &t.chord, &t.band, &t.spot})
-    *v *= f.rim_seen / frame_px;
-  for (double* v : {&t.highlight, &t.lambert, &t.flat, &t.planar, &t.terminator, &t.sampling})
+  for (double* v : {&t.edge, &t.edge_exact, &t.chord, &t.spot}) *v *= f.rim_seen / frame_px;
+  for (double* v :
+       {&t.band, &t.highlight, &t.lambert, &t.flat, &t.planar, &t.terminator, &t.sampling})
     *v *= f.area_seen / frame_px;
   t.chord += seams / frame_px;
   return t;

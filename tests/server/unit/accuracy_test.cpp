@@ -176,6 +176,25 @@ TEST(AccuracyModel, FinerTessellationPredictsLessError) {
   }
 }
 
+TEST(AccuracyModel, FacetNormalsCountWhereTheColourTurnsWithTheNormal) {
+  Scene s = default_scene();
+  s.width = s.height = 256;
+  const auto band = [&](int slices) {
+    std::get<SphereMesh>(s.objects[0].mesh) = SphereMesh{1.0, slices, slices / 2, false};
+    return predict_accuracy(s).value().objects[0].terms.band;
+  };
+  // The facets' depth below the sphere, and with it each normal's tilt, goes with the facet
+  // angle squared: a quarter of it for twice the slices, once the tilts are small.
+  const double b64 = band(64), b128 = band(128);
+  ASSERT_GT(b128, 0.0);
+  EXPECT_GT(b64 / b128, 3.5);
+  EXPECT_LT(b64 / b128, 4.5);
+  EXPECT_GT(band(8), b64);
+  // Unlit, the colour does not turn with the normal: nothing to get wrong across the disc.
+  s.lights.clear();
+  EXPECT_EQ(band(8), 0.0);
+}
+
 TEST(AccuracyModel, AnUnreachableBudgetTakesTheCheapestPlanNearTheLeastError) {
   Scene s = default_scene();
   s.width = s.height = 128;
