@@ -14,7 +14,7 @@ terms of `shadepipe_accuracy_study --model-only` to refit without rendering agai
 
 The fit: one multiplier per term (the edge terms per sample count, meshes and exact spheres
 apart) such that the prediction stays above the measurement in about Q of the cells (default
-0.99: with the fourth pass's terms that keeps the model's choices within their budgets in 99 %
+0.99: with the fourth and fifth passes' terms that keeps the choices within their budgets in 99 %
 of the study's cases; 0.98 did not, BENCHMARKS.md): a quantile regression of the measured error on the terms, each cell weighted by
 1 / measured so that small errors count as much as large ones, solved as a linear program.
 Cells measured under 0.005 levels (quantisation noise) are left out. The terms named by

@@ -6,8 +6,8 @@
 // sum of terms, each an estimate of one way the GL image departs from the reference (4 x 4
 // supersampled, per-fragment shading, exact surfaces), scaled by a constant fitted to the
 // validation study (bench/fit_accuracy.py) at the 0.99 quantile of its grid cells weighted
-// by 1 / measured (it bounds about 97.6 % of them; what keeps the choices within their
-// budgets in 99 % of the study's cases, BENCHMARKS.md, Issue 21, "Fourth pass"):
+// by 1 / measured (it bounds about 97.8 % of them; what keeps the choices within their
+// budgets in 99 % of the study's cases, BENCHMARKS.md, Issue 21, "Fifth pass"):
 //   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
 //   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
