@@ -280,7 +280,12 @@ int run(const Options& options) {
     std::fprintf(stderr, "no GL context: %s\n", context.error().message.c_str());
     return 1;
   }
-  Renderer renderer(*context.value());
+  // Uniforms in every render, the path a one-off request of these sizes takes and the one
+  // the cost constants were measured on: `auto` compiles repeated values in once they have
+  // drawn 2^21 of width x height x lights, which a cell's timed repeats would reach part way.
+  RendererOptions renderer_options;
+  renderer_options.inline_lighting = InlineLighting::never;
+  Renderer renderer(*context.value(), renderer_options);
   const int max_samples = std::min(4, context.value()->max_samples());
   std::vector<int> msaa_list{1};
   if (max_samples >= 4) msaa_list.push_back(4);
