@@ -160,8 +160,8 @@ constexpr CommonOption kCommonOptions[] = {
      "constants: auto (default: per-fragment draws, up to 8 materials,\n"
      "once width x height x lights drawn with the same values reaches\n"
      "2^21 per material, summed over requests), always, or never.\n"
-     "Compiled in, a phong draw costs a half to two thirds; each new set\n"
-     "of values costs a compile. Both paths draw the same image",
+     "Compiled in, a phong draw costs a third to two thirds; each new\n"
+     "set of values costs a compile. Both paths draw the same image",
      false,
      [](ArgumentCursor& args, CommonOptions& o) {
        parse_choice(args, kInlineLightingChoices, o.renderer.inline_lighting);

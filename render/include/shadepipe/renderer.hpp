@@ -54,9 +54,9 @@ enum class InlineLighting {
   /// this frame's share (its work over the number of programs) added to what this
   /// renderer's earlier frames drew with them (the last 64 programs are remembered). So a
   /// large frame compiles at once, a small one once its values have repeated enough to pay
-  /// for the compile, and values seen once never pay one. The two paths give
-  /// the same bits (shaders/lighting.glsl; tested on llvmpipe), so the image does not depend
-  /// on what the renderer drew before.
+  /// for the compile, and values seen once never pay one. The two paths give the same bits
+  /// (shaders/lighting.glsl; tested on llvmpipe), so the image does not depend on what the
+  /// renderer drew before.
   automatic,
   always,  ///< every built-in draw (per fragment or per vertex)
   never,   ///< uniforms only: one program per feature key, whatever the values
