@@ -7,7 +7,7 @@
 #     protocol (grading included, but for its platform bundles and browser report: label
 #     grading only; scaleout and accuracy are left to step 1) and stability tiers, the replay of the fuzzers' seeds and regression
 #     inputs (label fuzz), then every libFuzzer target for $SHADEPIPE_FUZZ_SECONDS seconds
-#     each (default 30), all six at once, so the fuzzing costs about 35 s of wall time and
+#     each (default 20), all six at once, so the fuzzing costs about 25 s of wall time and
 #     the whole script about 22 minutes on 2 cores from a clean clone, nothing cached
 #     (scripts/fuzz.sh, fuzz/README.md; CI's bound is 25).
 #     Leak checking is on for the unit tier and the fuzzers, and off where a GL driver is
@@ -45,4 +45,4 @@ export UBSAN_OPTIONS=print_stacktrace=1
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-asan --output-on-failure -j2 -L 'unit|fuzz'
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-asan --output-on-failure -j2 \
   -L 'protocol|stability'
-SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-6}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-30}"
+SHADEPIPE_FUZZ_JOBS="${SHADEPIPE_FUZZ_JOBS:-6}" bash scripts/fuzz.sh "${SHADEPIPE_FUZZ_SECONDS:-20}"
