@@ -234,6 +234,16 @@ glm::dvec3 clamp01(const glm::dvec3& v) {
   return glm::clamp(v, glm::dvec3(0.0), glm::dvec3(1.0));
 }
 
+/// The colour the image shows where material m is lit at eye-space point p with normal n:
+/// the model's intensity clamped, times the scene's exposure, clamped again.
+glm::dvec3 displayed(const Frame& frame, const Scene& scene, const Material& m, const glm::dvec3& p,
+                     const glm::dvec3& n) {
+  return glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
+                                                     scene.reflection)) *
+                      scene.exposure,
+                  glm::dvec3(1.0));
+}
+
 /// Surface samples of a primitive in object space: position and normal.
 struct SurfacePoint {
   glm::dvec3 p, n;
@@ -621,10 +631,7 @@ void facet_normals(const Frame& frame, const Scene& scene, const EyeObject& eye,
   if (!sphere && !torus) return;
   const Material& m = eye.material ? *eye.material : Material{};
   const auto shown = [&](const glm::dvec3& p, const glm::dvec3& n) {
-    return glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
-                                                       scene.reflection)) *
-                        scene.exposure,
-                    glm::dvec3(1.0));
+    return displayed(frame, scene, m, p, n);
   };
   const glm::dmat3 linear(eye.model_view);
   const double scale = max_column(eye.model_view);
@@ -818,10 +825,7 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   diffuse_only.ambient = glm::dvec3(0.0);
   diffuse_only.emission = glm::dvec3(0.0);
   const auto lit = [&](const glm::dvec3& p, const glm::dvec3& n, const Material& mat) {
-    return glm::min(clamp01(detail::lighting_intensity(p, n, mat, frame.lights,
-                                                       scene.global_ambient, scene.reflection)) *
-                        scene.exposure,
-                    glm::dvec3(1.0));
+    return displayed(frame, scene, mat, p, n);
   };
   for (const SurfacePoint& sp : surface_points(o.mesh)) {
     const glm::dvec3 p(eye.model_view * glm::dvec4(sp.p, 1.0));
@@ -1173,11 +1177,7 @@ std::string fixed2(double v) {
 void intersect(const Frame& frame, const Scene& scene, std::vector<Footprint>& fps) {
   constexpr int kPoints = 48;
   const auto lit = [&](const EyeObject& eye, const glm::dvec3& p, const glm::dvec3& n) {
-    const Material& m = eye.material ? *eye.material : Material{};
-    return glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
-                                                       scene.reflection)) *
-                        scene.exposure,
-                    glm::dvec3(1.0));
+    return displayed(frame, scene, eye.material ? *eye.material : Material{}, p, n);
   };
   for (std::size_t i = 0; i < fps.size(); ++i)
     for (std::size_t j = i + 1; j < fps.size(); ++j) {
