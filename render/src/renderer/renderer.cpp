@@ -216,6 +216,8 @@ struct Renderer::Impl {
   void plan_inlining(const detail::Frame& frame, const Scene& scene) {
     inlined_lights.reset();
     if (inline_lighting == InlineLighting::never) return;
+    std::optional<std::string> lights = detail::light_constants(frame.lights);
+    if (!lights) return;  // a value a constant cannot hold: uniforms
     if (inline_lighting == InlineLighting::automatic) {
       std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
       for (const detail::EyeObject& o : frame.objects) {
@@ -227,24 +229,23 @@ struct Renderer::Impl {
       if (programs_needed.empty()) return;
       const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
                                  std::max<std::uint64_t>(frame.lights.size(), 1);
-      if (!add_work(programs_needed, work / programs_needed.size(), frame, scene)) return;
+      if (!add_work(programs_needed, work / programs_needed.size(), *lights, scene)) return;
     }
-    inlined_lights = detail::light_constants(frame.lights);
+    inlined_lights = std::move(lights);
   }
 
   /// Adds `share` to the work drawn with each program of `programs` (a new one starts at 0,
-  /// and becomes the most recent) and says whether every one has reached kInlineWork. False
-  /// when some value cannot be compiled in (the frame keeps uniforms then anyway).
+  /// and becomes the most recent) and says whether every one has reached kInlineWork, for
+  /// the frame's light constants `lights`. False when some material value cannot be compiled
+  /// in (the frame keeps uniforms then anyway).
   bool add_work(const std::set<std::pair<detail::FeatureKey, const Material*>>& programs,
-                std::uint64_t share, const detail::Frame& frame, const Scene& scene) {
-    const std::optional<std::string> lights = detail::light_constants(frame.lights);
-    if (!lights) return false;
+                std::uint64_t share, const std::string& lights, const Scene& scene) {
     bool all_paid = true;
     for (const auto& [key, material] : programs) {
       const std::optional<std::string> values =
           detail::material_constants(*material, scene.global_ambient);
       if (!values) return false;
-      RecentProgram p{std::hash<std::string>{}(key.preamble() + *values + *lights), 0};
+      RecentProgram p{std::hash<std::string>{}(key.preamble() + *values + lights), 0};
       const auto at = std::find_if(recent_programs.begin(), recent_programs.end(),
                                    [&](const RecentProgram& r) { return r.hash == p.hash; });
       if (at != recent_programs.end()) {
