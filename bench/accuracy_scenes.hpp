@@ -83,7 +83,12 @@ inline Scene accuracy_scene(std::uint64_t seed, int index, int width, int height
   for (int i = 0; i < lights; ++i) {
     Light l;
     const double type = r.next();
-    const glm::dvec3 where(r.uniform(-5.0, 5.0), r.uniform(-2.0, 6.0), r.uniform(-2.0, 8.0));
+    // Several draws for one vector are made last component first, each in a statement of its
+    // own: C++ leaves the order of a constructor's arguments unspecified, and GCC, which drew
+    // the study's scenes, evaluates them last to first (clang first to last, which drew
+    // other scenes for the same seed).
+    const double wz = r.uniform(-2.0, 8.0), wy = r.uniform(-2.0, 6.0), wx = r.uniform(-5.0, 5.0);
+    const glm::dvec3 where(wx, wy, wz);
     l.ambient = random_colour(r, 0.0, 0.2);
     l.diffuse = random_colour(r, 0.3, 1.0);
     l.specular = r.chance(0.7) ? glm::dvec3(r.uniform(0.5, 1.0)) : random_colour(r, 0.2, 1.0);
@@ -94,7 +99,8 @@ inline Scene accuracy_scene(std::uint64_t seed, int index, int width, int height
       l.position = glm::dvec4(where, 0.0);
     } else {
       l.position = glm::dvec4(where, 1.0);
-      const glm::dvec3 aim(r.uniform(-0.5, 0.5), r.uniform(-0.5, 0.5), r.uniform(-0.5, 0.5));
+      const double az = r.uniform(-0.5, 0.5), ay = r.uniform(-0.5, 0.5), ax = r.uniform(-0.5, 0.5);
+      const glm::dvec3 aim(ax, ay, az);
       l.spot = Spot{aim - where, r.uniform(8.0, 40.0), r.uniform(0.0, 20.0)};
     }
     s.lights.push_back(l);
@@ -117,13 +123,15 @@ inline Scene accuracy_scene(std::uint64_t seed, int index, int width, int height
     const double size = half * r.log_uniform(0.03, 1.0);
     // Never so near the eye that the camera looks from inside or grazes the object.
     const double depth = std::min(r.uniform(-0.4, 0.25) * half, distance - 1.5 * size - 0.2);
-    const glm::dvec3 centre(r.uniform(-0.8, 0.8) * half, r.uniform(-0.8, 0.8) * half, depth);
+    const double cy = r.uniform(-0.8, 0.8) * half, cx = r.uniform(-0.8, 0.8) * half;
+    const glm::dvec3 centre(cx, cy, depth);
     // The offsets are in the camera's frame: along the view direction and across it.
     const glm::dvec3 forward = -glm::normalize(s.camera.eye);
     const glm::dvec3 right = glm::normalize(glm::cross(forward, s.camera.up));
     const glm::dvec3 up = glm::cross(right, forward);
     const glm::dvec3 at = centre.x * right + centre.y * up - centre.z * forward;
-    const glm::dvec3 axis(r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0), r.uniform(-1.0, 1.0));
+    const double kz = r.uniform(-1.0, 1.0), ky = r.uniform(-1.0, 1.0), kx = r.uniform(-1.0, 1.0);
+    const glm::dvec3 axis(kx, ky, kz);
     const double angle = r.uniform(0.0, 180.0);
     const double kind = r.next();
     if (kind < 0.55) {
