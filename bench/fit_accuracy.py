@@ -14,14 +14,16 @@ terms of `shadepipe_accuracy_study --model-only` to refit without rendering agai
 
 The fit: one multiplier per term (the edge terms per sample count, meshes and exact spheres
 apart) such that the prediction stays above the measurement in about Q of the cells (default
-0.99: with the fourth and fifth passes' terms that keeps the choices within their budgets in 99 %
-of the study's cases; 0.98 did not, BENCHMARKS.md): a quantile regression of the measured error on the terms, each cell weighted by
+0.99: with the fourth to sixth passes' terms that keeps the choices within their budgets in
+99 % of the study's cases; 0.98 did not, BENCHMARKS.md): a quantile regression of the measured error on the terms, each cell weighted by
 1 / measured so that small errors count as much as large ones, solved as a linear program.
 Cells measured under 0.005 levels (quantisation noise) are left out. The terms named by
---keep (default highlight,flat) are not fitted but kept as they are: they make a fifth of
-the prediction in too few cells (the highlight a dozen, flat shading none) for the fit to
-see them. (The Lambert term was kept too until its fourth-pass shape, the visible surface's
-diffuse colour instead of the lights' full strengths, made it fit.)
+--keep (default "highlight,flat,edge_bend msaa 1") are not fitted but kept as they are: the
+highlight and flat shading make a fifth of the prediction in too few cells (a dozen, none)
+for the fit to see them, and the curved silhouette at one sample goes, like the edge term,
+with contrast x length, so the fit cannot tell the two apart (left free, it trades one for
+the other). (The Lambert term was kept too until its fourth-pass shape, the visible
+surface's diffuse colour instead of the lights' full strengths, made it fit.)
 It prints the multipliers (new constant = old constant x multiplier) and, before and after,
 the share of cells the prediction bounds and the spread of measured / predicted.
 """
@@ -32,25 +34,23 @@ import sys
 import numpy as np
 from scipy.optimize import linprog
 
-TERMS = ["edge", "edge_exact", "chord", "band", "highlight", "lambert", "flat", "planar",
-         "spot", "sampling", "terminator"]
+TERMS = ["edge", "edge_exact", "edge_bend", "chord", "facets", "highlight", "lambert", "flat", "planar",
+         "spot", "spot_smear", "sampling", "terminator", "terminator_smear"]
 
 
 def features(row):
-    """The columns the fit scales: the edge terms split by sample count, the spot term by
-    shading (smeared over facets under Gouraud, aliased per fragment under Phong: two
-    constants in the model)."""
+    """The columns the fit scales: the edge terms split by sample count (meshes and exact
+    spheres apart), every other term as it is."""
     t = {k: float(row[k]) for k in TERMS}
     multi = row["msaa"] != "1"
-    gouraud = row["shading"] == "gouraud"
     return {
         "edge msaa 1": 0.0 if multi else t["edge"],
         "edge msaa 4": t["edge"] if multi else 0.0,
         "edge_exact msaa 1": 0.0 if multi else t["edge_exact"],
         "edge_exact msaa 4": t["edge_exact"] if multi else 0.0,
-        **{k: t[k] for k in TERMS[2:] if k != "spot"},
-        "spot gouraud": t["spot"] if gouraud else 0.0,
-        "spot phong": 0.0 if gouraud else t["spot"],
+        "edge_bend msaa 1": 0.0 if multi else t["edge_bend"],
+        "edge_bend msaa 4": t["edge_bend"] if multi else 0.0,
+        **{k: t[k] for k in TERMS[3:]},
     }
 
 
@@ -96,7 +96,7 @@ def main():
     ap.add_argument("terms")
     ap.add_argument("measured", nargs="?")
     ap.add_argument("--quantile", type=float, default=0.99)
-    ap.add_argument("--keep", default="highlight,flat")
+    ap.add_argument("--keep", default="highlight,flat,edge_bend msaa 1")
     args = ap.parse_args()
     names, x, m = load(args.terms, args.measured or args.terms)
     kept = args.keep.split(",")

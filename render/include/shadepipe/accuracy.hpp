@@ -50,20 +50,26 @@ struct AccuracyRequest {
 struct AccuracyTerms {
   double edge = 0;        ///< silhouette aliasing of a mesh, cube or plane
   double edge_exact = 0;  ///< silhouette aliasing of an exact sphere
+  /// A curved silhouette's pixels shaded once, at their centres (a mesh's at any sample
+  /// count, an exact sphere's at one): the colour turns across them with the outline.
+  double edge_bend = 0;
   double chord = 0;       ///< a tessellated silhouette inside the true one
-  double band = 0;        ///< the facets' interpolated normals across the disc
+  double facets = 0;      ///< the facets' interpolated normals across the disc
   double highlight = 0;   ///< Gouraud at the highlights
   double lambert = 0;     ///< Gouraud over the Lambert term
   double flat = 0;        ///< flat shading
   double planar = 0;      ///< per-vertex lighting over a cube's or plane's faces
-  double spot = 0;        ///< spotlight cone edges crossing the object
-  double terminator = 0;  ///< Gouraud at a highlight cut off where the surface turns from a light
-  double sampling = 0;    ///< a highlight sampled per pixel instead of 16 times
+  double spot = 0;        ///< spotlight cone edges crossing the object, aliased
+  double spot_smear = 0;  ///< the same edges smeared over a facet under Gouraud
+  /// The specular term's cut-off where the surface turns from a light, aliased.
+  double terminator = 0;
+  double terminator_smear = 0;  ///< the same cut-off smeared over a facet under Gouraud
+  double sampling = 0;          ///< a highlight sampled per pixel instead of 16 times
 
   /// The object's predicted error: the sum of the terms.
   [[nodiscard]] double total() const {
-    return edge + edge_exact + chord + band + highlight + lambert + flat + planar + spot +
-           terminator + sampling;
+    return edge + edge_exact + edge_bend + chord + facets + highlight + lambert + flat + planar +
+           spot + spot_smear + terminator + terminator_smear + sampling;
   }
 };
 

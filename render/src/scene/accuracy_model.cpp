@@ -6,15 +6,18 @@
 // sum of terms, each an estimate of one way the GL image departs from the reference (4 x 4
 // supersampled, per-fragment shading, exact surfaces), scaled by a constant fitted to the
 // validation study (bench/fit_accuracy.py) at the 0.99 quantile of its grid cells weighted
-// by 1 / measured (it bounds about 97.8 % of them; what keeps the choices within their
-// budgets in 99 % of the study's cases, BENCHMARKS.md, Issue 21, "Fifth pass"):
+// by 1 / measured (it bounds about 98 % of them; what keeps the choices within their
+// budgets in 99 % of the study's cases, BENCHMARKS.md, Issue 21, "Sixth pass"):
 //   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
+//   - a curved silhouette's pixels, shaded once at their centres, miss the colour's turn
+//     across them (under MSAA a mesh's centre colour is extrapolated past the outline):
+//     in proportion to the contrast x length over the outline's radius of curvature;
 //   - chord error: a tessellated silhouette lies inside the true one by up to the sagitta
 //     r (1 - cos(pi / n)) pixels (2/3 of it on average along a chord; kChord);
 //   - the facets' normals across the disc: a facet lies inside the surface, so a pixel shows
 //     it behind the point the reference shows there, and its interpolated normal is another
-//     point's, more so towards the rim (kBand, from the lighting at the tilted normals,
+//     point's, more so towards the rim (kFacets, from the lighting at the tilted normals,
 //     facet_normals);
 //   - Gouraud interpolation: the lighting interpolated across a facet misses the curvature
 //     of the highlight (the integral of |Laplacian| of a cos^s lobe is 8 pi / e whatever
@@ -22,25 +25,25 @@
 //     highlight's whole energy plus a facet's worth of smear) and of the Lambert term (in
 //     proportion to the diffuse colour the visible surface really shows, not the lights'
 //     full strengths: a sphere lit from behind has little of it to get wrong);
-//   - the specular cut-off at the terminator: the lighting adds a light's specular term
-//     only where N.L > 0, so a broad highlight (shininess near 0) ends in a step where the
-//     surface turns from the light, which Gouraud smears over a facet either side
-//     (terminator_steps);
-//   - spotlight cone edges crossing the object: smeared over a facet under Gouraud,
-//     aliased like a silhouette otherwise (MSAA shades meshes once per pixel, so it does
-//     not help them there; exact spheres shade per sample);
+//   - steps inside the outline (surface_steps, found on a grid of the surface): the specular
+//     cut-off at the terminator (the lighting adds a light's specular term only where
+//     N.L > 0, so a broad highlight, shininess near 0, ends in a step where the surface
+//     turns from the light) and a spot cone's edge: aliased like a silhouette (MSAA shades
+//     meshes once per pixel, so it does not help them there; exact spheres shade per
+//     sample), and under Gouraud also smeared over a facet either side;
 //   - per-pixel sampling of a highlight against the reference's 16 samples;
 //   - a cube under Gouraud: its faces' corner colours interpolated against the lighting
 //     per point, computed at 5 x 5 points of each face.
 // Objects hidden behind a nearer sphere or cube, and silhouettes hidden that way, add
-// nothing (occlude); objects outside the frame add only their share inside it: the outline
-// (a sphere's circle, a torus's outer ellipse and hole as tilted, a cube's edges next to a
+// nothing, and a silhouette in front of a farther sphere or cube counts its contrast against
+// that object's colour (occlude); objects outside the frame add only their share inside it: the
+// outline (a sphere's circle, a torus's outer ellipse and hole as tilted, a cube's edges next to a
 // face turned to the camera) is clipped to the frame piece by piece (outline_and_area).
-// Contrasts come from the lighting itself, evaluated at sample points of the surface
-// (lighting_intensity, the reference's own function), so lit and unlit silhouettes weigh
-// what they show. The terms overlap (the chord error and the aliasing at one edge, the
-// highlight and its sampling) and are added, and each light counts at its full strength
-// wherever the object can be reached by it.
+// Contrasts come from the lighting itself, evaluated at points of the surface (a sphere's
+// along its outline, a cube's along each edge: lighting_intensity, the reference's own
+// function), so lit and unlit silhouettes weigh what they show. The terms overlap (the chord error
+// and the aliasing at one edge, the highlight and its sampling) and are added, and each light
+// counts at its full strength wherever the object can be reached by it.
 //
 // The plan walks each object's lower hull of cost against error (plan_for), then backs
 // off to cheaper options off the hull where the walk's last step overshot the budget.
@@ -86,25 +89,34 @@ constexpr double kPi = std::numbers::pi;
 // its own.
 /// The facets' normals across the disc: the share of the colour error computed at the tilted
 /// normals (facet_normals) that the study measures.
-constexpr double kBand = 1.22;
+constexpr double kFacets = 1.06;
 /// Gouraud at a highlight: the share of the interpolation error's estimate that shows
 /// (hand-set, not fitted: too few cells of the study are dominated by it, see
 /// bench/fit_accuracy.py).
 constexpr double kHighlight = 0.3;
 /// Gouraud over the Lambert term: per level of the visible surface's mean diffuse colour,
 /// facet angle^2 and pixel.
-constexpr double kLambert = 0.067;
-/// A spot cone's edge smeared over a facet under Gouraud: per unit of contrast x edge
-/// length and of the facet's size in pixels.
-constexpr double kSpotSmear = 0.0123;
-/// A spot cone's edge shaded per fragment: the share of an edge's aliasing it shows.
-constexpr double kSpotEdge = 0.048;
+constexpr double kLambert = 0.074;
+/// A spot cone's edge smeared over a facet under Gouraud: per unit of step x edge length
+/// and of the facet's size in pixels.
+constexpr double kSpotSmear = 0.142;
+/// A spot cone's edge on a sphere or torus, aliased (shaded per fragment, or per vertex on
+/// facets smaller than it): the share of a silhouette's aliasing it shows, per unit of step x
+/// edge length (surface_steps).
+constexpr double kSpotEdge = 0.68;
+/// A spot cone's edge on a plane, from the cruder estimate of its length (the bounding
+/// sphere's diameter, footprint), which overstates it: the fifth pass's fitted share (for
+/// cubes then, which the study has; it has no planes).
+constexpr double kSpotCrude = 0.048;
 /// The specular step at a terminator smeared over a facet under Gouraud: per unit of step x
-/// length and of the facet's size in pixels. (Shaded per fragment, the step is only aliased:
-/// a fit gave it 0.1 of a silhouette's aliasing, too little to count.)
-constexpr double kTerminatorSmear = 0.41;
+/// length and of the facet's size in pixels.
+constexpr double kTerminatorSmear = 0.52;
+/// The same step aliased (shaded per fragment, or per vertex on facets smaller than it): the
+/// share of a silhouette's aliasing it shows.
+constexpr double kTerminatorEdge = 1.26;
 /// A highlight sampled per pixel: the share of its peak, in pixels, lost against 16 samples.
-constexpr double kSampling = 1.6;
+/// (1.6 before the steps above had terms of their own: most of what it covered was theirs.)
+constexpr double kSampling = 0.135;
 /// Planes under per-vertex lighting, and flat-shaded cubes: the error per pixel of a face,
 /// per unit of diffuse and of specular strength (the first fit's; the study has neither).
 constexpr double kPlanarDiffuse = 0.022;
@@ -112,14 +124,25 @@ constexpr double kPlanarSpecular = 0.088;
 /// A cube under Gouraud: its faces' computed interpolation error (bilinear, at 25 points) to
 /// what the study measures, about twice it (each face is two triangles, whose linear
 /// interpolation misses a highlight's peak worse than the bilinear estimate).
-constexpr double kFaces = 2.37;
+constexpr double kFaces = 2.30;
 /// The chord error's mean offset along a chord, as a share of its sagitta (2/3 for a
 /// circular arc against a straight chord; the fit agrees).
-constexpr double kChord = 0.66;
+constexpr double kChord = 0.65;
 /// A seam's mean offset where a tessellated sphere meets another sphere, as a share of its
 /// sagitta over the sine of the angle between the surfaces (not fitted apart: the fit's
 /// chord column carries the seams too; this is the value the study's check used).
 constexpr double kSeam = 0.74;
+/// A curved silhouette's pixels shaded once, at their centres: per unit of contrast x length
+/// over the outline's radius of curvature in px. Under MSAA (a mesh's; an exact sphere is
+/// shaded per sample) the centre's colour is extrapolated past the outline where the centre
+/// lies outside. At one sample it is hand-set, not fitted (it and the coverage error both go
+/// with contrast x length, which the fit cannot tell apart): single spheres at 512 slices
+/// measure 0.22-0.25 per unit of contrast x length above 18 px of radius and 0.28-0.32 at 2-5.
+constexpr double kBendSingle = 0.2;
+constexpr double kBendMulti = 0.355;
+/// How far inside a sphere's projected circle its silhouette's colour is taken, px: the
+/// outer pixels' centres, on average.
+constexpr double kRimInset = 0.5;
 
 /// Mean error of a pixel an edge crosses, as a share of the contrast across the edge, per
 /// sample count (1, 2, 4, 8, 16): about 1.3 pixels per unit of edge length times the mean
@@ -128,11 +151,11 @@ constexpr double kSeam = 0.74;
 /// even where that lies outside the triangle (attributes extrapolated), so its silhouette
 /// pixels keep much of their error; an exact sphere is shaded per sample.
 double edge_factor(int samples, bool per_sample = false) {
-  if (samples >= 16) return per_sample ? 0.041 : 0.13;
-  if (samples >= 8) return per_sample ? 0.065 : 0.15;
-  if (samples >= 4) return per_sample ? 0.1035 : 0.173;
-  if (samples >= 2) return per_sample ? 0.18 : 0.23;
-  return per_sample ? 0.315 : 0.322;
+  if (samples >= 16) return per_sample ? 0.038 : 0.108;
+  if (samples >= 8) return per_sample ? 0.060 : 0.125;
+  if (samples >= 4) return per_sample ? 0.0963 : 0.1456;
+  if (samples >= 2) return per_sample ? 0.17 : 0.20;
+  return per_sample ? 0.293 : 0.285;
 }
 
 /// Cost constants, in ms (llvmpipe on the study's machine, BENCHMARKS.md). llvmpipe
@@ -173,6 +196,10 @@ struct Config {
 /// A piece of an object's outline on screen: its midpoint (window coordinates) and length.
 struct OutlinePiece {
   double x = 0, y = 0, length = 0;
+  double contrast = -1;  ///< levels across it, where known here (a cube's edges); < 0: not
+  /// The object's colour just inside it, where it is a silhouette (what it shows against
+  /// whatever lies behind); a crease has none.
+  std::optional<glm::dvec3> colour;
 };
 
 /// A point of a tessellated surface for the facets' normal term (facet_normals): the facets'
@@ -221,8 +248,13 @@ struct Footprint {
   /// The outline on screen as short pieces (their midpoints and lengths, px), clipped to the
   /// frame: what the silhouette terms count and occlusion tests.
   std::vector<OutlinePiece> outline;
-  double rim_seen = 1;   ///< the share of its silhouette no nearer object hides
-  double area_seen = 1;  ///< the share of its area no nearer object hides
+  double rim_seen = 1;  ///< the share of its silhouette no nearer object hides
+  /// The silhouette's shown contrast over f.contrast x its length: what nearer objects hide
+  /// counts 0, and where a farther object lies behind it the contrast is against that.
+  double rim_shown = 1;
+  glm::dvec3 rim_colour{0.0};   ///< mean colour of its silhouette points
+  glm::dvec3 mean_colour{0.0};  ///< mean colour of its visible points
+  double area_seen = 1;         ///< the share of its area no nearer object hides
   Config given;
 };
 
@@ -416,7 +448,8 @@ void add_closed(const Scene& scene, const std::vector<glm::dvec2>& points,
   for (std::size_t i = 0; i < points.size(); ++i) {
     const glm::dvec2 a = points[i], b = points[(i + 1) % points.size()];
     const glm::dvec2 mid = (a + b) / 2.0;
-    if (in_frame(scene, mid.x, mid.y)) out.push_back({mid.x, mid.y, glm::length(b - a)});
+    if (in_frame(scene, mid.x, mid.y))
+      out.push_back({mid.x, mid.y, glm::length(b - a), -1, std::nullopt});
   }
 }
 
@@ -492,28 +525,46 @@ void outline_and_area(const Frame& frame, const Scene& scene, const EyeObject& e
       const glm::dvec3 p((bits & 1) ? h : -h, (bits & 2) ? h : -h, (bits & 4) ? h : -h);
       return glm::dvec3(eye.model_view * glm::dvec4(p, 1.0));
     };
-    const auto faces_camera = [&](int axis, int sign) {
-      glm::dvec3 n(0.0), p(0.0);
+    const auto face_normal = [&](int axis, int sign) {
+      glm::dvec3 n(0.0);
       n[axis] = sign;
+      return glm::normalize(eye.normal_matrix * n);
+    };
+    const auto faces_camera = [&](int axis, int sign) {
+      glm::dvec3 p(0.0);
       p[axis] = sign * h;
       const glm::dvec3 pe(eye.model_view * glm::dvec4(p, 1.0));
-      const glm::dvec3 ne = eye.normal_matrix * n;
+      const glm::dvec3 ne = face_normal(axis, sign);
       return frame.camera.projection == Projection::orthographic ? ne.z > 0 : glm::dot(ne, -pe) > 0;
+    };
+    // An edge's contrast: a crease's between its two faces' colours, a silhouette's between
+    // its face's and the background.
+    const Material& m = eye.material ? *eye.material : Material{};
+    const glm::dvec3 background = clamp01(glm::dvec3(scene.background));
+    const auto colour = [&](const glm::dvec3& p, int axis, int sign) {
+      return displayed(frame, scene, m, p, face_normal(axis, sign));
     };
     for (int axis = 0; axis < 3; ++axis)
       for (int bits = 0; bits < 8; ++bits) {
         if (bits & (1 << axis)) continue;
         const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
         const int s1 = (bits & (1 << a1)) ? 1 : -1, s2 = (bits & (1 << a2)) ? 1 : -1;
-        if (!faces_camera(a1, s1) && !faces_camera(a2, s2)) continue;
-        const ScreenScale p0 = screen_scale(frame, scene, corner(bits));
-        const ScreenScale p1 = screen_scale(frame, scene, corner(bits | (1 << axis)));
+        const bool f1 = faces_camera(a1, s1), f2 = faces_camera(a2, s2);
+        if (!f1 && !f2) continue;
+        const glm::dvec3 e0 = corner(bits), e1 = corner(bits | (1 << axis));
+        const ScreenScale p0 = screen_scale(frame, scene, e0);
+        const ScreenScale p1 = screen_scale(frame, scene, e1);
         constexpr int kPieces = 16;
         for (int k = 0; k < kPieces; ++k) {
           const double t = (k + 0.5) / kPieces;
           const double x = p0.x + t * (p1.x - p0.x), y = p0.y + t * (p1.y - p0.y);
-          if (in_frame(scene, x, y))
-            f.outline.push_back({x, y, std::hypot(p1.x - p0.x, p1.y - p0.y) / kPieces});
+          if (!in_frame(scene, x, y)) continue;
+          const glm::dvec3 pe = e0 + t * (e1 - e0);
+          const glm::dvec3 shown = colour(pe, f1 ? a1 : a2, f1 ? s1 : s2);
+          const glm::dvec3 other = f1 && f2 ? colour(pe, a2, s2) : background;
+          const double contrast = 255.0 * mean3(glm::abs(shown - other));
+          f.outline.push_back({x, y, std::hypot(p1.x - p0.x, p1.y - p0.y) / kPieces, contrast,
+                               f1 && f2 ? std::nullopt : std::optional<glm::dvec3>(shown)});
         }
       }
   } else {
@@ -523,55 +574,124 @@ void outline_and_area(const Frame& frame, const Scene& scene, const EyeObject& e
   for (const OutlinePiece& piece : f.outline) f.perimeter += piece.length;
 }
 
-/// The specular cut-off at the terminator, level-pixels: the lighting model adds a light's
-/// specular term only where N.L > 0, so where a highlight's tail reaches the line where the
-/// surface turns away from the light (shininess near 0 above all), the image steps there by
-/// that term. Summed over the visible crossings of N.L = 0 between neighbouring points of a
-/// 64 x 32 grid of the surface (sphere or torus), each the step at the crossing times pi / 4
-/// of the grid's spacing on screen there (Crofton: a curve crosses a grid of lines h apart
-/// about 4 / pi times per h of its length).
-double terminator_steps(const Frame& frame, const Scene& scene, const EyeObject& eye,
-                        const MeshSource& mesh) {
-  constexpr int kU = 64, kV = 32;
+/// Steps in a sphere's, torus's or cube's colour, level-pixels, each summed over its visible
+/// crossings between neighbouring points of a grid of the surface (64 x 32; a cube: 17 x 17
+/// on each face), the step at the crossing times pi / 4 of the grid's spacing on screen
+/// there (Crofton: a curve crosses a grid of lines h apart about 4 / pi times per h of its
+/// length).
+struct Steps {
+  /// The specular cut-off at the terminator (only when `terminator` is asked for): the
+  /// lighting adds a light's specular term only where N.L > 0, so where a highlight's tail
+  /// reaches the line where the surface turns from the light (shininess near 0 above all),
+  /// the image steps there by that term.
+  double terminator = 0;
+  /// Where the surface leaves a spot's cone: the colour with every light against the colour
+  /// without that one, at the point inside.
+  double spot = 0;
+};
+
+Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye,
+                    const MeshSource& mesh, bool terminator) {
+  constexpr int kU = 64, kV = 32, kFace = 16;
   const auto* sphere = std::get_if<SphereMesh>(&mesh);
   const auto* torus = std::get_if<TorusMesh>(&mesh);
-  if (!sphere && !torus) return 0;
+  const auto* cube = std::get_if<CubeMesh>(&mesh);
+  if (!sphere && !torus && !cube) return {};
   const Material& m = eye.material ? *eye.material : Material{};
   struct Point {
     glm::dvec3 p, n;
     double x = 0, y = 0;
     bool seen = false;
   };
-  std::vector<Point> grid(std::size_t(kU) * (kV + 1));
-  for (int j = 0; j <= kV; ++j)
-    for (int i = 0; i < kU; ++i) {
-      const double u = 2.0 * kPi * i / kU;
-      glm::dvec3 p_obj, n_obj;
-      if (sphere) {
-        const double v = kPi * j / kV;
-        n_obj = glm::dvec3(std::sin(v) * std::cos(u), std::cos(v), std::sin(v) * std::sin(u));
-        p_obj = sphere->radius * n_obj;
-      } else {
-        const double w = 2.0 * kPi * j / kV;
-        n_obj = glm::dvec3(std::cos(w) * std::cos(u), std::cos(w) * std::sin(u), std::sin(w));
-        const double ring = torus->major_radius + torus->minor_radius * std::cos(w);
-        p_obj =
-            glm::dvec3(ring * std::cos(u), ring * std::sin(u), torus->minor_radius * std::sin(w));
-      }
-      Point& pt = grid[std::size_t(j) * kU + i];
-      pt.p = glm::dvec3(eye.model_view * glm::dvec4(p_obj, 1.0));
-      pt.n = glm::normalize(eye.normal_matrix * n_obj);
-      pt.seen = glm::dot(pt.n, towards_camera(frame, pt.p)) > 0;
-      const ScreenScale ss = screen_scale(frame, scene, pt.p);
-      pt.x = ss.x;
-      pt.y = ss.y;
-    }
-  const auto shown = [&](const glm::dvec3& c) {
-    return glm::min(clamp01(c) * scene.exposure, glm::dvec3(1.0));
+  std::vector<Point> grid;
+  std::vector<std::pair<std::size_t, std::size_t>> links;  // neighbouring points
+  const auto add = [&](const glm::dvec3& p_obj, const glm::dvec3& n_obj) {
+    Point pt;
+    pt.p = glm::dvec3(eye.model_view * glm::dvec4(p_obj, 1.0));
+    pt.n = glm::normalize(eye.normal_matrix * n_obj);
+    pt.seen = glm::dot(pt.n, towards_camera(frame, pt.p)) > 0;
+    const ScreenScale ss = screen_scale(frame, scene, pt.p);
+    pt.x = ss.x;
+    pt.y = ss.y;
+    grid.push_back(pt);
   };
-  double sum = 0;
+  if (cube) {
+    // A grid of (kFace + 1)^2 points on each face, linked within the face.
+    const double h = cube->size / 2.0;
+    for (int axis = 0; axis < 3; ++axis)
+      for (const int sign : {-1, 1}) {
+        const std::size_t first = grid.size();
+        glm::dvec3 n(0.0);
+        n[axis] = sign;
+        for (int j = 0; j <= kFace; ++j)
+          for (int i = 0; i <= kFace; ++i) {
+            glm::dvec3 p(0.0);
+            p[axis] = sign * h;
+            p[(axis + 1) % 3] = h * (2.0 * i / kFace - 1.0);
+            p[(axis + 2) % 3] = h * (2.0 * j / kFace - 1.0);
+            add(p, n);
+            const std::size_t k = first + std::size_t(j) * (kFace + 1) + i;
+            if (i > 0) links.emplace_back(k - 1, k);
+            if (j > 0) links.emplace_back(k - (kFace + 1), k);
+          }
+      }
+  } else {
+    for (int j = 0; j <= kV; ++j)
+      for (int i = 0; i < kU; ++i) {
+        const double u = 2.0 * kPi * i / kU;
+        glm::dvec3 p_obj, n_obj;
+        if (sphere) {
+          const double v = kPi * j / kV;
+          n_obj = glm::dvec3(std::sin(v) * std::cos(u), std::cos(v), std::sin(v) * std::sin(u));
+          p_obj = sphere->radius * n_obj;
+        } else {
+          const double w = 2.0 * kPi * j / kV;
+          n_obj = glm::dvec3(std::cos(w) * std::cos(u), std::cos(w) * std::sin(u), std::sin(w));
+          const double ring = torus->major_radius + torus->minor_radius * std::cos(w);
+          p_obj =
+              glm::dvec3(ring * std::cos(u), ring * std::sin(u), torus->minor_radius * std::sin(w));
+        }
+        add(p_obj, n_obj);
+      }
+    // Row kV is a sphere's pole or a torus's row 0 again: only its links to row kV - 1 count.
+    for (int j = 0; j < kV; ++j)
+      for (int i = 0; i < kU; ++i) {
+        const std::size_t k = std::size_t(j) * kU + i;
+        links.emplace_back(k, std::size_t(j) * kU + (i + 1) % kU);
+        links.emplace_back(k, std::size_t(j + 1) * kU + i);
+      }
+  }
+  Steps sum;
+  std::vector<EyeLight> others;
   for (const EyeLight& light : frame.lights) {
-    const std::span<const EyeLight> one(&light, 1);
+    if (light.kind == LightKind::spot) {
+      // Where the surface leaves the cone, the light's whole share of the colour ends: the
+      // step is the colour with every light against the colour without this one, on the
+      // inside point.
+      others.clear();
+      for (const EyeLight& l : frame.lights)
+        if (&l != &light) others.push_back(l);
+      const auto inside = [&](const Point& pt) {
+        return glm::dot(glm::normalize(pt.p - light.position), light.direction) >= light.cos_cutoff;
+      };
+      const auto edge = [&](std::size_t a, std::size_t b) {
+        const Point &pa = grid[a], &pb = grid[b];
+        if (!pa.seen || !pb.seen || inside(pa) == inside(pb)) return;
+        const double mx = (pa.x + pb.x) / 2.0, my = (pa.y + pb.y) / 2.0;
+        if (!in_frame(scene, mx, my)) return;
+        const Point& in = inside(pa) ? pa : pb;
+        const glm::dvec3 with = displayed(frame, scene, m, in.p, in.n);
+        const glm::dvec3 without =
+            glm::min(clamp01(detail::lighting_intensity(in.p, in.n, m, others, scene.global_ambient,
+                                                        scene.reflection)) *
+                         scene.exposure,
+                     glm::dvec3(1.0));
+        const double step = 255.0 * mean3(glm::abs(with - without));
+        sum.spot += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
+      };
+      for (const auto& [a, b] : links) edge(a, b);
+    }
+    if (!terminator) continue;
     const auto n_dot_l = [&](const Point& pt) {
       const glm::dvec3 l = light.kind == LightKind::parallel
                                ? light.direction
@@ -591,20 +711,14 @@ double terminator_steps(const Frame& frame, const Scene& scene, const EyeObject&
       const glm::dvec3 p = pa.p + t * (pb.p - pa.p);
       const glm::dvec3 mid = glm::normalize(pa.n + t * (pb.n - pa.n));
       const glm::dvec3 toward = 1e-3 * (lit.n - (pa.n + pb.n) / 2.0);
-      const glm::dvec3 on = detail::lighting_intensity(p, glm::normalize(mid + toward), m, one,
-                                                       glm::dvec3(0.0), scene.reflection);
-      const glm::dvec3 off = detail::lighting_intensity(p, glm::normalize(mid - toward), m, one,
-                                                        glm::dvec3(0.0), scene.reflection);
-      const double step = 255.0 * mean3(glm::abs(shown(on) - shown(off)));
-      sum += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
+      // Every light and the ambient term on both sides, so that what the image clamps away
+      // does not count.
+      const glm::dvec3 on = displayed(frame, scene, m, p, glm::normalize(mid + toward));
+      const glm::dvec3 off = displayed(frame, scene, m, p, glm::normalize(mid - toward));
+      const double step = 255.0 * mean3(glm::abs(on - off));
+      sum.terminator += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
     };
-    // Row kV is a sphere's pole or a torus's row 0 again: only its links to row kV - 1 count.
-    for (int j = 0; j < kV; ++j)
-      for (int i = 0; i < kU; ++i) {
-        const std::size_t k = std::size_t(j) * kU + i;
-        crossing(k, std::size_t(j) * kU + (i + 1) % kU);
-        crossing(k, std::size_t(j + 1) * kU + i);
-      }
+    for (const auto& [a, b] : links) crossing(a, b);
   }
   return sum;
 }
@@ -698,6 +812,43 @@ void facet_normals(const Frame& frame, const Scene& scene, const EyeObject& eye,
       f.facet_weight += s.weight;
       f.facet_samples.push_back(s);
     }
+}
+
+/// A sphere's silhouette contrast (levels): along its outline in the frame, weighted by each
+/// piece's length, |colour - background| where the outer pixels' centres lie, kRimInset px
+/// inside the projected circle (the colour an aliased edge pixel shows, or leaves out).
+/// Orthographic inset: the point whose projection lies at (r - inset) / r of the radius.
+double sphere_rim_contrast(const Frame& frame, const Scene& scene, const Material& m, Footprint& f,
+                           const glm::dvec3& background) {
+  const glm::dvec3 c = f.eye_centre;
+  const double radius = f.eye_radius;
+  const glm::dvec3 d = frame.camera.projection == Projection::orthographic
+                           ? glm::dvec3(0.0, 0.0, -1.0)
+                           : glm::normalize(c);
+  const double distance = glm::length(c);
+  const double sin_b = frame.camera.projection == Projection::orthographic
+                           ? 0.0
+                           : std::min(radius / std::max(distance, 1e-300), 1.0);
+  const double cos_b = std::sqrt(1.0 - sin_b * sin_b);
+  const double q = std::max(0.0, 1.0 - kRimInset / std::max(f.r, 1e-9));
+  const double facing = std::sqrt(1.0 - q * q);
+  const double along = std::sqrt(1.0 - facing * facing);
+  double sum = 0, weight = 0;
+  for (OutlinePiece& piece : f.outline) {
+    glm::dvec3 w(piece.x - f.x, piece.y - f.y, 0.0);
+    w -= glm::dot(w, d) * d;
+    if (glm::length(w) < 1e-12) continue;
+    w = glm::normalize(w);
+    const glm::dvec3 n0 = -sin_b * d + cos_b * w;  // the silhouette's normal
+    const glm::dvec3 t = -cos_b * d - sin_b * w;   // towards the camera, across the rim
+    const glm::dvec3 n = glm::normalize(along * n0 + facing * t);
+    const glm::dvec3 colour = displayed(frame, scene, m, c + radius * n, n);
+    piece.colour = colour;
+    piece.contrast = 255.0 * mean3(glm::abs(colour - background));
+    sum += piece.length * piece.contrast;
+    weight += piece.length;
+  }
+  return weight > 0 ? sum / weight : 0.0;
 }
 
 /// Everything configuration-independent about one object.
@@ -807,8 +958,14 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   // The step is the specular term's: none where no light has any on this material.
   const bool specular =
       std::any_of(f.specular.begin(), f.specular.end(), [](double v) { return v > 0; });
-  if (f.shading == Shading::gouraud && specular)
-    f.terminator = terminator_steps(frame, scene, eye, o.mesh);
+  if (f.kind != Footprint::Kind::plane) {
+    // Spot cone edges come from the surface itself; the estimate above stays for planes.
+    // (A cube's faces are flat: no terminator crosses one.)
+    const Steps steps =
+        surface_steps(frame, scene, eye, o.mesh, specular && f.kind != Footprint::Kind::cube);
+    f.terminator = steps.terminator;
+    f.spot_edges = steps.spot;
+  }
   if (f.kind == Footprint::Kind::sphere || f.kind == Footprint::Kind::torus)
     facet_normals(frame, scene, eye, o.mesh, f);
 
@@ -836,9 +993,11 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     const double diff = 255.0 * mean3(glm::abs(colour - background));
     visible_max = std::max(visible_max, diff);
     visible_sum += diff;
+    f.mean_colour += colour;
     ++visible_count;
     if (facing < 0.35) {
       rim_sum += diff;
+      f.rim_colour += colour;
       ++rim_count;
     }
     if (facing > 0) {
@@ -847,9 +1006,20 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     }
   }
   f.lambert = lambert_weight > 0 ? lambert_sum / lambert_weight : 0.0;
+  if (visible_count > 0) f.mean_colour /= double(visible_count);
+  f.rim_colour = rim_count > 0 ? f.rim_colour / double(rim_count) : f.mean_colour;
   const bool planar = f.kind == Footprint::Kind::cube || f.kind == Footprint::Kind::plane;
-  if (planar)
+  if (f.kind == Footprint::Kind::cube && !f.outline.empty()) {
+    double sum = 0, length = 0;
+    for (const OutlinePiece& piece : f.outline) {
+      sum += piece.contrast * piece.length;
+      length += piece.length;
+    }
+    f.contrast = length > 0 ? sum / length : 0.0;
+  } else if (planar)
     f.contrast = visible_count > 0 ? visible_sum / visible_count : 0.0;
+  else if (f.kind == Footprint::Kind::sphere && !f.outline.empty())
+    f.contrast = sphere_rim_contrast(frame, scene, m, f, background);
   else
     f.contrast = rim_count > 0 ? rim_sum / rim_count : visible_max;
   if (f.kind == Footprint::Kind::cube && f.shading == Shading::gouraud)
@@ -901,7 +1071,7 @@ void add_gouraud_error(const Footprint& f, double da, double db, double ra, doub
   }
   t.lambert += kLambert * f.lambert * std::max(da, db) * std::max(da, db) * f.area;
   // A spot cone's edge smeared over one facet on either side.
-  t.spot += kSpotSmear * f.spot_edges * std::sqrt(facet);
+  t.spot_smear += kSpotSmear * f.spot_edges * std::sqrt(facet);
 }
 
 /// One object's predicted error (levels over the whole image) under a configuration, by term.
@@ -910,6 +1080,15 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
   if (f.kind == Footprint::Kind::unmodelled) return t;
   const double edge = edge_factor(samples, c.exact);
   (c.exact ? t.edge_exact : t.edge) = edge * f.contrast * f.perimeter;  // level-pixels
+  // A curved silhouette's pixels, shaded once at their centres, miss the colour's turn
+  // across them: the tighter the curve (its radius in px), the more. An exact sphere under
+  // MSAA is shaded per sample.
+  const double bend = f.kind == Footprint::Kind::sphere  ? f.r
+                      : f.kind == Footprint::Kind::torus ? f.tube
+                                                         : 0.0;
+  if (bend > 0 && (!c.exact || samples == 1))
+    t.edge_bend =
+        (samples > 1 ? kBendMulti : kBendSingle) * f.contrast * f.perimeter / std::max(bend, 0.5);
   const double spec_total = [&] {
     double sum = 0;
     for (const double s : f.specular) sum += s;
@@ -921,7 +1100,6 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
   double seams = 0;
   switch (f.kind) {
     case Footprint::Kind::sphere: {
-      const bool per_fragment = c.exact || f.shading == Shading::phong;
       if (!c.exact) {
         const double da = 2.0 * kPi / std::max(c.slices, 3);
         const double db = kPi / std::max(c.stacks, 2);
@@ -931,18 +1109,19 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
         seams = kSeam * f.seams * sag;
         // Across the disc, its pixels take the normals of other points of the sphere than the
         // ones they show, most towards the rim.
-        t.band += kBand * facet_error(f, da, db);
+        t.facets += kFacets * facet_error(f, da, db);
         if (f.shading == Shading::gouraud) {
           add_gouraud_error(f, da, db, f.r, f.r, 1.0, t);
-          t.terminator += kTerminatorSmear * f.terminator * std::sqrt(da * db) * f.r;
+          t.terminator_smear += kTerminatorSmear * f.terminator * std::sqrt(da * db) * f.r;
         }
         if (f.shading == Shading::flat)
           t.flat += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
       }
-      if (per_fragment) {
-        const double spot_edge = c.exact ? edge : edge_factor(1);
-        t.spot += kSpotEdge * spot_edge * f.spot_edges;
-      }
+      // Steps inside the disc (a spot cone's edge, the specular cut-off) are aliased like a
+      // silhouette, per sample only on an exact sphere.
+      const double step_edge = c.exact ? edge : edge_factor(1);
+      t.spot += kSpotEdge * step_edge * f.spot_edges;
+      t.terminator += kTerminatorEdge * step_edge * f.terminator;
       t.sampling += sampling;
       break;
     }
@@ -951,15 +1130,16 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
       const double db = 2.0 * kPi / std::max(c.stacks, 3);
       const double sag = sagitta(f.r, da) + sagitta(f.tube, db);
       t.chord += kChord * f.contrast * f.perimeter * sag;
-      t.band += kBand * facet_error(f, da, db);
+      t.facets += kFacets * facet_error(f, da, db);
       if (f.shading == Shading::gouraud) {
         add_gouraud_error(f, da, db, f.ring + f.tube, f.tube, 2.0, t);
-        t.terminator +=
+        t.terminator_smear +=
             kTerminatorSmear * f.terminator * std::sqrt(da * (f.ring + f.tube) * db * f.tube);
       }
       if (f.shading == Shading::flat)
         t.flat += (f.diffuse + spec_total) * std::max(da, db) / 3.0 * f.area;
-      if (f.shading == Shading::phong) t.spot += kSpotEdge * edge_factor(1) * f.spot_edges;
+      t.spot += kSpotEdge * edge_factor(1) * f.spot_edges;
+      t.terminator += kTerminatorEdge * edge_factor(1) * f.terminator;
       t.sampling += 2.0 * sampling;
       break;
     }
@@ -975,7 +1155,8 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
             (kPlanarDiffuse * f.diffuse + (f.shininess > 0 ? kPlanarSpecular : 0.0) * spec_total) *
             f.curved / (cells * cells);
       else
-        t.spot += kSpotEdge * edge_factor(1) * f.spot_edges;
+        t.spot += (f.kind == Footprint::Kind::cube ? kSpotEdge : kSpotCrude) * edge_factor(1) *
+                  f.spot_edges;
       t.sampling += sampling;
       break;
     }
@@ -983,9 +1164,9 @@ AccuracyTerms object_error(const Footprint& f, const Config& c, int samples, dou
       break;
   }
   // What nearer objects hide shows none of its error.
-  for (double* v : {&t.edge, &t.edge_exact, &t.chord, &t.spot}) *v *= f.rim_seen / frame_px;
-  for (double* v :
-       {&t.band, &t.highlight, &t.lambert, &t.flat, &t.planar, &t.terminator, &t.sampling})
+  for (double* v : {&t.edge, &t.edge_exact, &t.edge_bend, &t.chord}) *v *= f.rim_shown / frame_px;
+  for (double* v : {&t.facets, &t.highlight, &t.lambert, &t.flat, &t.planar, &t.spot, &t.spot_smear,
+                    &t.terminator, &t.terminator_smear, &t.sampling})
     *v *= f.area_seen / frame_px;
   t.chord += seams / frame_px;
   return t;
@@ -1231,11 +1412,29 @@ void occlude(std::vector<Footprint>& fps) {
         return dx * dx + dy * dy < o.solid * o.solid;
       });
     };
+    // The farther object whose disc lies behind a point, the nearest of them (or none).
+    const auto behind = [&](double px, double py) {
+      const Footprint* found = nullptr;
+      for (const Footprint& o : fps) {
+        if (&o == &f || o.solid <= 0 || o.depth <= f.depth) continue;
+        const double dx = px - o.x, dy = py - o.y;
+        if (dx * dx + dy * dy < o.solid * o.solid && (!found || o.depth < found->depth)) found = &o;
+      }
+      return found;
+    };
     int rim = 0, inside = 0, inside_count = 0;
-    double hidden_length = 0, length = 0;
+    double hidden_length = 0, length = 0, shown = 0;
     for (const OutlinePiece& piece : f.outline) {
       length += piece.length;
-      if (hidden(piece.x, piece.y)) hidden_length += piece.length;
+      if (hidden(piece.x, piece.y)) {
+        hidden_length += piece.length;
+        continue;
+      }
+      double contrast = piece.contrast >= 0 ? piece.contrast : f.contrast;
+      if (piece.colour || piece.contrast < 0)
+        if (const Footprint* o = behind(piece.x, piece.y))
+          contrast = 255.0 * mean3(glm::abs(piece.colour.value_or(f.rim_colour) - o->mean_colour));
+      shown += contrast * piece.length;
     }
     for (int i = 0; i < kRing; ++i) {
       const double a = 2.0 * kPi * (i + 0.5) / kRing;
@@ -1247,6 +1446,7 @@ void occlude(std::vector<Footprint>& fps) {
       }
     }
     f.rim_seen = length > 0 ? 1.0 - hidden_length / length : 1.0 - double(rim) / kRing;
+    f.rim_shown = length > 0 && f.contrast > 0 ? shown / (f.contrast * length) : f.rim_seen;
     f.area_seen = 1.0 - double(inside) / inside_count;
   }
 }

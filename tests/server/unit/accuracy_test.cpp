@@ -179,20 +179,20 @@ TEST(AccuracyModel, FinerTessellationPredictsLessError) {
 TEST(AccuracyModel, FacetNormalsCountWhereTheColourTurnsWithTheNormal) {
   Scene s = default_scene();
   s.width = s.height = 256;
-  const auto band = [&](int slices) {
+  const auto facets = [&](int slices) {
     std::get<SphereMesh>(s.objects[0].mesh) = SphereMesh{1.0, slices, slices / 2, false};
-    return predict_accuracy(s).value().objects[0].terms.band;
+    return predict_accuracy(s).value().objects[0].terms.facets;
   };
   // The facets' depth below the sphere, and with it each normal's tilt, goes with the facet
   // angle squared: a quarter of it for twice the slices, once the tilts are small.
-  const double b64 = band(64), b128 = band(128);
+  const double b64 = facets(64), b128 = facets(128);
   ASSERT_GT(b128, 0.0);
   EXPECT_GT(b64 / b128, 3.5);
   EXPECT_LT(b64 / b128, 4.5);
-  EXPECT_GT(band(8), b64);
+  EXPECT_GT(facets(8), b64);
   // Unlit, the colour does not turn with the normal: nothing to get wrong across the disc.
   s.lights.clear();
-  EXPECT_EQ(band(8), 0.0);
+  EXPECT_EQ(facets(8), 0.0);
 }
 
 TEST(AccuracyModel, AnUnreachableBudgetTakesTheCheapestPlanNearTheLeastError) {
@@ -229,6 +229,55 @@ TEST(AccuracyModel, AnObjectHiddenBehindASphereAddsNoError) {
   const AccuracyPlan both = predict_accuracy(s).value();
   EXPECT_EQ(both.objects[0].predicted_error, 0.0);
   EXPECT_GT(both.objects[1].predicted_error, alone);
+}
+
+TEST(AccuracyModel, ASilhouetteBeforeAnObjectOfItsColourShowsLittle) {
+  // Unlit, every point of both spheres shows the same colour: in front of the other sphere
+  // a silhouette has nothing to alias against, against the background it has.
+  Scene s = default_scene();
+  s.width = s.height = 128;
+  s.lights.clear();
+  s.global_ambient = glm::dvec3(1.0);
+  s.objects[0].model = compose_transform({0.0, 0.0, 0.5}, {0, 1, 0}, 0.0, {0.3, 0.3, 0.3});
+  const double alone = predict_accuracy(s).value().objects[0].terms.edge;
+  ASSERT_GT(alone, 0.0);
+  Object back = s.objects[0];
+  back.name = "back";
+  back.model = compose_transform({0.0, 0.0, -2.0}, {0, 1, 0}, 0.0, {2.0, 2.0, 2.0});
+  s.objects.push_back(back);
+  EXPECT_LT(predict_accuracy(s).value().objects[0].terms.edge, 0.01 * alone);
+}
+
+TEST(AccuracyModel, StepsInsideTheOutlineCountAtEveryTessellation) {
+  Scene s = default_scene();
+  s.width = s.height = 128;
+  auto& sphere = std::get<SphereMesh>(s.objects[0].mesh);
+  sphere.slices = 512;
+  sphere.stacks = 256;
+  const auto terms = [&] { return predict_accuracy(s).value().objects[0].terms; };
+  // A spot cone whose edge crosses the sphere: the step is aliased per fragment, and
+  // smeared over the facets besides under Gouraud.
+  s.lights[0].position = glm::dvec4(0.0, 0.0, 4.0, 1.0);
+  s.lights[0].spot = Spot{{0.0, 0.0, -1.0}, 10.0, 0.0};
+  const AccuracyTerms phong = terms();
+  EXPECT_GT(phong.spot, 0.0);
+  EXPECT_EQ(phong.spot_smear, 0.0);
+  s.shading = Shading::gouraud;
+  EXPECT_NEAR(terms().spot, phong.spot, 1e-12);
+  EXPECT_GT(terms().spot_smear, 0.0);
+  // A cone that holds the whole sphere has no edge on it.
+  s.lights[0].spot->cutoff_deg = 60.0;
+  EXPECT_EQ(terms().spot, 0.0);
+  // Shininess 0: the specular term is whole up to where N.L crosses 0, and stops there. The
+  // step is aliased under Phong too; without specular there is none.
+  s.shading = Shading::phong;
+  s.lights[0].spot.reset();
+  s.lights[0].position = glm::dvec4(3.0, 0.0, 0.0, 1.0);
+  s.materials["default"].shininess = 0.0;
+  EXPECT_GT(terms().terminator, 0.0);
+  EXPECT_EQ(terms().terminator_smear, 0.0);
+  s.materials["default"].specular = glm::dvec3(0.0);
+  EXPECT_EQ(terms().terminator, 0.0);
 }
 
 TEST(AccuracyModel, InlineMeshesAreLeftOutWithAWarning) {
