@@ -597,6 +597,9 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
   const auto* torus = std::get_if<TorusMesh>(&mesh);
   const auto* cube = std::get_if<CubeMesh>(&mesh);
   if (!sphere && !torus && !cube) return {};
+  const bool spots = std::any_of(frame.lights.begin(), frame.lights.end(),
+                                 [](const EyeLight& l) { return l.kind == LightKind::spot; });
+  if (!spots && !terminator) return {};
   const Material& m = eye.material ? *eye.material : Material{};
   struct Point {
     glm::dvec3 p, n;
@@ -605,14 +608,23 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
   };
   std::vector<Point> grid;
   std::vector<std::pair<std::size_t, std::size_t>> links;  // neighbouring points
+  const std::size_t points =
+      cube ? std::size_t(6) * (kFace + 1) * (kFace + 1) : std::size_t(kU) * (kV + 1);
+  grid.reserve(points);
+  links.reserve(2 * points);
   const auto add = [&](const glm::dvec3& p_obj, const glm::dvec3& n_obj) {
     Point pt;
     pt.p = glm::dvec3(eye.model_view * glm::dvec4(p_obj, 1.0));
     pt.n = glm::normalize(eye.normal_matrix * n_obj);
     pt.seen = glm::dot(pt.n, towards_camera(frame, pt.p)) > 0;
-    const ScreenScale ss = screen_scale(frame, scene, pt.p);
-    pt.x = ss.x;
-    pt.y = ss.y;
+    // Only the point on screen (screen_scale's, without its scale).
+    const glm::dvec4 clip = frame.projection * glm::dvec4(pt.p, 1.0);
+    if (clip.w > 0.0) {
+      pt.x = (clip.x / clip.w + 1.0) / 2.0 * scene.width;
+      pt.y = (clip.y / clip.w + 1.0) / 2.0 * scene.height;
+    } else {
+      pt.seen = false;  // behind the eye
+    }
     grid.push_back(pt);
   };
   if (cube) {
@@ -636,23 +648,28 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
           }
       }
   } else {
-    for (int j = 0; j <= kV; ++j)
-      for (int i = 0; i < kU; ++i) {
-        const double u = 2.0 * kPi * i / kU;
+    std::array<double, kU> cos_u{}, sin_u{};
+    for (int i = 0; i < kU; ++i) {
+      cos_u[std::size_t(i)] = std::cos(2.0 * kPi * i / kU);
+      sin_u[std::size_t(i)] = std::sin(2.0 * kPi * i / kU);
+    }
+    for (int j = 0; j <= kV; ++j) {
+      // A sphere's polar angle, a torus's angle around its tube.
+      const double angle = (sphere ? kPi : 2.0 * kPi) * j / kV;
+      const double ca = std::cos(angle), sa = std::sin(angle);
+      for (std::size_t i = 0; i < kU; ++i) {
         glm::dvec3 p_obj, n_obj;
         if (sphere) {
-          const double v = kPi * j / kV;
-          n_obj = glm::dvec3(std::sin(v) * std::cos(u), std::cos(v), std::sin(v) * std::sin(u));
+          n_obj = glm::dvec3(sa * cos_u[i], ca, sa * sin_u[i]);
           p_obj = sphere->radius * n_obj;
         } else {
-          const double w = 2.0 * kPi * j / kV;
-          n_obj = glm::dvec3(std::cos(w) * std::cos(u), std::cos(w) * std::sin(u), std::sin(w));
-          const double ring = torus->major_radius + torus->minor_radius * std::cos(w);
-          p_obj =
-              glm::dvec3(ring * std::cos(u), ring * std::sin(u), torus->minor_radius * std::sin(w));
+          n_obj = glm::dvec3(ca * cos_u[i], ca * sin_u[i], sa);
+          const double ring = torus->major_radius + torus->minor_radius * ca;
+          p_obj = glm::dvec3(ring * cos_u[i], ring * sin_u[i], torus->minor_radius * sa);
         }
         add(p_obj, n_obj);
       }
+    }
     // Row kV is a sphere's pole or a torus's row 0 again: only its links to row kV - 1 count.
     for (int j = 0; j < kV; ++j)
       for (int i = 0; i < kU; ++i) {
