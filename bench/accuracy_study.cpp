@@ -298,10 +298,8 @@ int run(const Options& options) {
   if (!options.cells_file.empty()) {
     cells_out.open(options.cells_file);
     cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms,edge,"
-                 "edge_exact,edge_bend,chord,facets,highlight,lambert,flat,planar,spot,spot_smear,"
-                 "sampling,"
-                 "terminator,terminator_smear,"
-                 "retimed_ms\n";
+                 "edge_exact,edge_bend,chord,facets,highlight,lambert,flat,planar,spot,"
+                 "spot_smear,sampling,terminator,terminator_smear,retimed_ms\n";
   }
   if (!options.csv_file.empty()) {
     csv_out.open(options.csv_file);

@@ -15,8 +15,9 @@ terms of `shadepipe_accuracy_study --model-only` to refit without rendering agai
 The fit: one multiplier per term (the edge terms per sample count, meshes and exact spheres
 apart) such that the prediction stays above the measurement in about Q of the cells (default
 0.99: with the fourth to sixth passes' terms that keeps the choices within their budgets in
-99 % of the study's cases; 0.98 did not, BENCHMARKS.md): a quantile regression of the measured error on the terms, each cell weighted by
-1 / measured so that small errors count as much as large ones, solved as a linear program.
+99 % of the study's cases; 0.98 did not, BENCHMARKS.md): a quantile regression of the
+measured error on the terms, each cell weighted by 1 / measured so that small errors count
+as much as large ones, solved as a linear program.
 Cells measured under 0.005 levels (quantisation noise) are left out. The terms named by
 --keep (default "highlight,flat,edge_bend msaa 1") are not fitted but kept as they are: the
 highlight and flat shading make a fifth of the prediction in too few cells (a dozen, none)
@@ -34,8 +35,8 @@ import sys
 import numpy as np
 from scipy.optimize import linprog
 
-TERMS = ["edge", "edge_exact", "edge_bend", "chord", "facets", "highlight", "lambert", "flat", "planar",
-         "spot", "spot_smear", "sampling", "terminator", "terminator_smear"]
+TERMS = ["edge", "edge_exact", "edge_bend", "chord", "facets", "highlight", "lambert", "flat",
+         "planar", "spot", "spot_smear", "sampling", "terminator", "terminator_smear"]
 
 
 def features(row):
