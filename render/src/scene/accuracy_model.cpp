@@ -1,13 +1,14 @@
 // The accuracy model (shadepipe/accuracy.hpp, api/REQUEST.md "Accuracy").
 //
-// Why a closed form and not trial renders: a request must be planned in microseconds, on
-// the CPU, before the GL renderer sees it, and a trial render would need the float64
-// reference to judge it. So each object's share of the image's mean absolute error is a
-// sum of terms, each an estimate of one way the GL image departs from the reference (4 x 4
-// supersampled, per-fragment shading, exact surfaces), scaled by a constant fitted to the
-// validation study (bench/fit_accuracy.py) at the 0.99 quantile of its grid cells weighted
-// by 1 / measured (it bounds about 98 % of them; what keeps the choices within their
-// budgets in 99 % of the study's cases, BENCHMARKS.md, Issue 21, "Sixth pass"):
+// Why a closed form and not trial renders: a request must be planned on the CPU, before the
+// GL renderer sees it, in about a millisecond (0.88 ms per plan over the study's scenes,
+// BENCHMARKS.md), and a trial render would need the float64 reference to judge it. So each
+// object's share of the image's mean absolute error is a sum of terms, each an estimate of
+// one way the GL image departs from the reference (4 x 4 supersampled, per-fragment
+// shading, exact surfaces), scaled by a constant fitted to the validation study
+// (bench/fit_accuracy.py) at the 0.99 quantile of its grid cells weighted by 1 / measured
+// (it bounds about 98 % of them; what keeps the choices within their budgets in 99 % of the
+// study's cases, BENCHMARKS.md, Issue 21, "Sixth pass"):
 //   - edge aliasing: a silhouette pixel is covered by 1 (or msaa) samples instead of 16;
 //     on average a pixel an edge crosses is off by edge_factor(s) of the contrast there;
 //   - a curved silhouette's pixels, shaded once at their centres, miss the colour's turn
