@@ -213,30 +213,13 @@ void predict(Config& c) {
   c.predicted = p ? p.value().predicted_error : -1.0;
   c.predicted_ms = p ? p.value().predicted_ms : -1.0;
   if (!p) return;
-  for (const AccuracyObjectChoice& o : p.value().objects) {
-    c.terms.edge += o.terms.edge;
-    c.terms.edge_exact += o.terms.edge_exact;
-    c.terms.edge_bend += o.terms.edge_bend;
-    c.terms.chord += o.terms.chord;
-    c.terms.facets += o.terms.facets;
-    c.terms.highlight += o.terms.highlight;
-    c.terms.lambert += o.terms.lambert;
-    c.terms.flat += o.terms.flat;
-    c.terms.planar += o.terms.planar;
-    c.terms.spot += o.terms.spot;
-    c.terms.spot_smear += o.terms.spot_smear;
-    c.terms.terminator += o.terms.terminator;
-    c.terms.terminator_smear += o.terms.terminator_smear;
-    c.terms.sampling += o.terms.sampling;
-  }
+  for (const AccuracyObjectChoice& o : p.value().objects) c.terms += o.terms;
 }
 
 std::string terms_csv(const AccuracyTerms& t) {
   std::string out;
-  for (const double v :
-       {t.edge, t.edge_exact, t.edge_bend, t.chord, t.facets, t.highlight, t.lambert, t.flat,
-        t.planar, t.spot, t.spot_smear, t.sampling, t.terminator, t.terminator_smear})
-    out += (out.empty() ? "" : ",") + fmt(v);
+  for (const AccuracyTermField& f : accuracy_terms())
+    out += (out.empty() ? "" : ",") + fmt(t.*f.value);
   return out;
 }
 
@@ -297,9 +280,9 @@ int run(const Options& options) {
   std::ofstream cells_out, csv_out;
   if (!options.cells_file.empty()) {
     cells_out.open(options.cells_file);
-    cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms,edge,"
-                 "edge_exact,edge_bend,chord,facets,highlight,lambert,flat,planar,spot,"
-                 "spot_smear,sampling,terminator,terminator_smear,retimed_ms\n";
+    cells_out << "scene,shading,config,msaa,measured,predicted,min_ms,predicted_ms,";
+    for (const AccuracyTermField& f : accuracy_terms()) cells_out << f.name << ',';
+    cells_out << "retimed_ms\n";
   }
   if (!options.csv_file.empty()) {
     csv_out.open(options.csv_file);

@@ -35,8 +35,9 @@ import sys
 import numpy as np
 from scipy.optimize import linprog
 
+# The study's term columns (shadepipe/accuracy.hpp, accuracy_terms()).
 TERMS = ["edge", "edge_exact", "edge_bend", "chord", "facets", "highlight", "lambert", "flat",
-         "planar", "spot", "spot_smear", "sampling", "terminator", "terminator_smear"]
+         "planar", "spot", "spot_smear", "terminator", "terminator_smear", "sampling"]
 
 
 def features(row):

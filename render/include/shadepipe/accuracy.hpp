@@ -16,6 +16,7 @@
 // (about 1 % of the cases).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -66,12 +67,46 @@ struct AccuracyTerms {
   double terminator_smear = 0;  ///< the same cut-off smeared over a facet under Gouraud
   double sampling = 0;          ///< a highlight sampled per pixel instead of 16 times
 
-  /// The object's predicted error: the sum of the terms.
-  [[nodiscard]] double total() const {
-    return edge + edge_exact + edge_bend + chord + facets + highlight + lambert + flat + planar +
-           spot + spot_smear + terminator + terminator_smear + sampling;
-  }
+  /// The object's predicted error: the sum of the terms (in accuracy_terms()'s order).
+  [[nodiscard]] double total() const;
+  AccuracyTerms& operator+=(const AccuracyTerms& other);
 };
+
+/// One term of AccuracyTerms: its name (the study's CSV column, bench/fit_accuracy.py's
+/// TERMS) and the member that holds it.
+struct AccuracyTermField {
+  const char* name;
+  double AccuracyTerms::*value;
+};
+
+/// Every term of AccuracyTerms, once: what total(), += and the study's CSV go through.
+inline constexpr std::array<AccuracyTermField, 14> accuracy_terms() {
+  return {{{"edge", &AccuracyTerms::edge},
+           {"edge_exact", &AccuracyTerms::edge_exact},
+           {"edge_bend", &AccuracyTerms::edge_bend},
+           {"chord", &AccuracyTerms::chord},
+           {"facets", &AccuracyTerms::facets},
+           {"highlight", &AccuracyTerms::highlight},
+           {"lambert", &AccuracyTerms::lambert},
+           {"flat", &AccuracyTerms::flat},
+           {"planar", &AccuracyTerms::planar},
+           {"spot", &AccuracyTerms::spot},
+           {"spot_smear", &AccuracyTerms::spot_smear},
+           {"terminator", &AccuracyTerms::terminator},
+           {"terminator_smear", &AccuracyTerms::terminator_smear},
+           {"sampling", &AccuracyTerms::sampling}}};
+}
+
+inline double AccuracyTerms::total() const {
+  double sum = 0;
+  for (const AccuracyTermField& f : accuracy_terms()) sum += this->*f.value;
+  return sum;
+}
+
+inline AccuracyTerms& AccuracyTerms::operator+=(const AccuracyTerms& other) {
+  for (const AccuracyTermField& f : accuracy_terms()) this->*f.value += other.*f.value;
+  return *this;
+}
 
 /// The model's choice for one object (its configuration after the plan is applied).
 struct AccuracyObjectChoice {
