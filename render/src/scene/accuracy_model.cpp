@@ -249,7 +249,6 @@ struct Footprint {
   /// The outline on screen as short pieces (their midpoints and lengths, px), clipped to the
   /// frame: what the silhouette terms count and occlusion tests.
   std::vector<OutlinePiece> outline;
-  double rim_seen = 1;  ///< the share of its silhouette no nearer object hides
   /// The silhouette's shown contrast over f.contrast x its length: what nearer objects hide
   /// counts 0, and where a farther object lies behind it the contrast is against that.
   double rim_shown = 1;
@@ -269,12 +268,18 @@ glm::dvec3 clamp01(const glm::dvec3& v) {
 
 /// The colour the image shows where material m is lit at eye-space point p with normal n:
 /// the model's intensity clamped, times the scene's exposure, clamped again.
+/// (Under `lights` alone, where not every light of the frame counts.)
+glm::dvec3 displayed(const Scene& scene, std::span<const EyeLight> lights, const Material& m,
+                     const glm::dvec3& p, const glm::dvec3& n) {
+  return glm::min(
+      clamp01(detail::lighting_intensity(p, n, m, lights, scene.global_ambient, scene.reflection)) *
+          scene.exposure,
+      glm::dvec3(1.0));
+}
+
 glm::dvec3 displayed(const Frame& frame, const Scene& scene, const Material& m, const glm::dvec3& p,
                      const glm::dvec3& n) {
-  return glm::min(clamp01(detail::lighting_intensity(p, n, m, frame.lights, scene.global_ambient,
-                                                     scene.reflection)) *
-                      scene.exposure,
-                  glm::dvec3(1.0));
+  return displayed(scene, frame.lights, m, p, n);
 }
 
 /// Surface samples of a primitive in object space: position and normal.
@@ -699,11 +704,7 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
         if (!in_frame(scene, mx, my)) return;
         const Point& in = inside(pa) ? pa : pb;
         const glm::dvec3 with = displayed(frame, scene, m, in.p, in.n);
-        const glm::dvec3 without =
-            glm::min(clamp01(detail::lighting_intensity(in.p, in.n, m, others, scene.global_ambient,
-                                                        scene.reflection)) *
-                         scene.exposure,
-                     glm::dvec3(1.0));
+        const glm::dvec3 without = displayed(scene, others, m, in.p, in.n);
         const double step = 255.0 * mean3(glm::abs(with - without));
         sum.spot += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
       };
@@ -832,12 +833,12 @@ void facet_normals(const Frame& frame, const Scene& scene, const EyeObject& eye,
     }
 }
 
-/// A sphere's silhouette contrast (levels): along its outline in the frame, weighted by each
-/// piece's length, |colour - background| where the outer pixels' centres lie, kRimInset px
-/// inside the projected circle (the colour an aliased edge pixel shows, or leaves out).
+/// A sphere's silhouette colour and contrast (levels) at each piece of its outline in the
+/// frame: the colour where the outer pixels' centres lie, kRimInset px inside the projected
+/// circle (what an aliased edge pixel shows, or leaves out), against the background.
 /// Orthographic inset: the point whose projection lies at (r - inset) / r of the radius.
-double sphere_rim_contrast(const Frame& frame, const Scene& scene, const Material& m, Footprint& f,
-                           const glm::dvec3& background) {
+void sphere_rim_colours(const Frame& frame, const Scene& scene, const Material& m, Footprint& f,
+                        const glm::dvec3& background) {
   const glm::dvec3 c = f.eye_centre;
   const double radius = f.eye_radius;
   const glm::dvec3 d = frame.camera.projection == Projection::orthographic
@@ -851,7 +852,6 @@ double sphere_rim_contrast(const Frame& frame, const Scene& scene, const Materia
   const double q = std::max(0.0, 1.0 - kRimInset / std::max(f.r, 1e-9));
   const double facing = std::sqrt(1.0 - q * q);
   const double along = std::sqrt(1.0 - facing * facing);
-  double sum = 0, weight = 0;
   for (OutlinePiece& piece : f.outline) {
     glm::dvec3 w(piece.x - f.x, piece.y - f.y, 0.0);
     w -= glm::dot(w, d) * d;
@@ -863,10 +863,18 @@ double sphere_rim_contrast(const Frame& frame, const Scene& scene, const Materia
     const glm::dvec3 colour = displayed(frame, scene, m, c + radius * n, n);
     piece.colour = colour;
     piece.contrast = 255.0 * mean3(glm::abs(colour - background));
-    sum += piece.length * piece.contrast;
-    weight += piece.length;
   }
-  return weight > 0 ? sum / weight : 0.0;
+}
+
+/// The mean contrast of the outline's pieces that have one, weighted by their lengths.
+double mean_contrast(const std::vector<OutlinePiece>& outline) {
+  double sum = 0, length = 0;
+  for (const OutlinePiece& piece : outline) {
+    if (piece.contrast < 0) continue;
+    sum += piece.length * piece.contrast;
+    length += piece.length;
+  }
+  return length > 0 ? sum / length : 0.0;
 }
 
 /// Everything configuration-independent about one object.
@@ -970,15 +978,17 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
     const double diff = std::min(levels, levels * mean3(clamp01(kd * light.diffuse)) * rc.att);
     f.specular.push_back(spec);
     f.diffuse += diff;
-    if (rc.cone_edge) f.spot_edges += (spec + diff) * 2.0 * r * std::min(share * 2.0, 1.0);
+    // A plane's spot cone edges, roughly (the other kinds find theirs on the surface).
+    if (rc.cone_edge && f.kind == Footprint::Kind::plane)
+      f.spot_edges += (spec + diff) * 2.0 * r * std::min(share * 2.0, 1.0);
   }
   f.diffuse = std::min(f.diffuse, levels);
   // The step is the specular term's: none where no light has any on this material.
   const bool specular =
       std::any_of(f.specular.begin(), f.specular.end(), [](double v) { return v > 0; });
   if (f.kind != Footprint::Kind::plane) {
-    // Spot cone edges come from the surface itself; the estimate above stays for planes.
-    // (A cube's faces are flat: no terminator crosses one.)
+    // Spot cone edges from the surface itself. (A cube's faces are flat: no terminator
+    // crosses one.)
     const Steps steps =
         surface_steps(frame, scene, eye, o.mesh, specular && f.kind != Footprint::Kind::cube);
     f.terminator = steps.terminator;
@@ -1027,17 +1037,12 @@ Footprint footprint(const Frame& frame, const Scene& scene, const EyeObject& eye
   if (visible_count > 0) f.mean_colour /= double(visible_count);
   f.rim_colour = rim_count > 0 ? f.rim_colour / double(rim_count) : f.mean_colour;
   const bool planar = f.kind == Footprint::Kind::cube || f.kind == Footprint::Kind::plane;
-  if (f.kind == Footprint::Kind::cube && !f.outline.empty()) {
-    double sum = 0, length = 0;
-    for (const OutlinePiece& piece : f.outline) {
-      sum += piece.contrast * piece.length;
-      length += piece.length;
-    }
-    f.contrast = length > 0 ? sum / length : 0.0;
-  } else if (planar)
+  if (f.kind == Footprint::Kind::sphere && !f.outline.empty())
+    sphere_rim_colours(frame, scene, m, f, background);
+  if ((f.kind == Footprint::Kind::cube || f.kind == Footprint::Kind::sphere) && !f.outline.empty())
+    f.contrast = mean_contrast(f.outline);  // per piece (a cube's from outline_and_area)
+  else if (planar)
     f.contrast = visible_count > 0 ? visible_sum / visible_count : 0.0;
-  else if (f.kind == Footprint::Kind::sphere && !f.outline.empty())
-    f.contrast = sphere_rim_contrast(frame, scene, m, f, background);
   else
     f.contrast = rim_count > 0 ? rim_sum / rim_count : visible_max;
   if (f.kind == Footprint::Kind::cube && f.shading == Shading::gouraud)
@@ -1463,8 +1468,11 @@ void occlude(std::vector<Footprint>& fps) {
         ++inside_count;
       }
     }
-    f.rim_seen = length > 0 ? 1.0 - hidden_length / length : 1.0 - double(rim) / kRing;
-    f.rim_shown = length > 0 && f.contrast > 0 ? shown / (f.contrast * length) : f.rim_seen;
+    // Without an outline in the frame (nothing to count), the share of a ring no nearer disc
+    // covers.
+    f.rim_shown = length > 0 && f.contrast > 0 ? shown / (f.contrast * length)
+                  : length > 0                 ? 1.0 - hidden_length / length
+                                               : 1.0 - double(rim) / kRing;
     f.area_seen = 1.0 - double(inside) / inside_count;
   }
 }
