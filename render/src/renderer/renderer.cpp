@@ -216,10 +216,9 @@ struct Renderer::Impl {
   void plan_inlining(const detail::Frame& frame, const Scene& scene) {
     inlined_lights.reset();
     if (inline_lighting == InlineLighting::never) return;
-    std::optional<std::string> lights = detail::light_constants(frame.lights);
-    if (!lights) return;  // a value a constant cannot hold: uniforms
-    if (inline_lighting == InlineLighting::automatic) {
-      std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
+    const bool automatic = inline_lighting == InlineLighting::automatic;
+    std::set<std::pair<detail::FeatureKey, const Material*>> programs_needed;
+    if (automatic) {
       for (const detail::EyeObject& o : frame.objects) {
         if (custom_shaders(o, scene) != nullptr) continue;
         detail::FeatureKey key = key_for(o, frame, scene);
@@ -227,6 +226,11 @@ struct Renderer::Impl {
         if (programs_needed.size() > kMaxAutoInlinedPrograms) return;  // uniforms, whatever
       }
       if (programs_needed.empty()) return;
+    }
+    // Made once the frame may compile in, and handed to add_work and to the frame.
+    std::optional<std::string> lights = detail::light_constants(frame.lights);
+    if (!lights) return;  // a value a constant cannot hold: uniforms
+    if (automatic) {
       const std::uint64_t work = std::uint64_t(scene.width) * std::uint64_t(scene.height) *
                                  std::max<std::uint64_t>(frame.lights.size(), 1);
       if (!add_work(programs_needed, work / programs_needed.size(), *lights, scene)) return;
