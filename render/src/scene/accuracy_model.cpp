@@ -612,12 +612,9 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
     double x = 0, y = 0;
     bool seen = false;
   };
+  constexpr std::size_t kSide = kFace + 1;  // a cube face's points per row
   std::vector<Point> grid;
-  std::vector<std::pair<std::size_t, std::size_t>> links;  // neighbouring points
-  const std::size_t points =
-      cube ? std::size_t(6) * (kFace + 1) * (kFace + 1) : std::size_t(kU) * (kV + 1);
-  grid.reserve(points);
-  links.reserve(2 * points);
+  grid.reserve(cube ? 6 * kSide * kSide : std::size_t(kU) * (kV + 1));
   const auto add = [&](const glm::dvec3& p_obj, const glm::dvec3& n_obj) {
     Point pt;
     pt.p = glm::dvec3(eye.model_view * glm::dvec4(p_obj, 1.0));
@@ -638,7 +635,6 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
     const double h = cube->size / 2.0;
     for (int axis = 0; axis < 3; ++axis)
       for (const int sign : {-1, 1}) {
-        const std::size_t first = grid.size();
         glm::dvec3 n(0.0);
         n[axis] = sign;
         for (int j = 0; j <= kFace; ++j)
@@ -648,9 +644,6 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
             p[(axis + 1) % 3] = h * (2.0 * i / kFace - 1.0);
             p[(axis + 2) % 3] = h * (2.0 * j / kFace - 1.0);
             add(p, n);
-            const std::size_t k = first + std::size_t(j) * (kFace + 1) + i;
-            if (i > 0) links.emplace_back(k - 1, k);
-            if (j > 0) links.emplace_back(k - (kFace + 1), k);
           }
       }
   } else {
@@ -676,14 +669,27 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
         add(p_obj, n_obj);
       }
     }
-    // Row kV is a sphere's pole or a torus's row 0 again: only its links to row kV - 1 count.
-    for (int j = 0; j < kV; ++j)
-      for (int i = 0; i < kU; ++i) {
-        const std::size_t k = std::size_t(j) * kU + i;
-        links.emplace_back(k, std::size_t(j) * kU + (i + 1) % kU);
-        links.emplace_back(k, std::size_t(j + 1) * kU + i);
-      }
   }
+  // Calls visit(a, b) for every two neighbouring points of the grid.
+  const auto for_each_link = [&](const auto& visit) {
+    if (cube) {
+      for (std::size_t face = 0; face < 6; ++face)
+        for (std::size_t j = 0; j < kSide; ++j)
+          for (std::size_t i = 0; i < kSide; ++i) {
+            const std::size_t k = (face * kSide + j) * kSide + i;
+            if (i > 0) visit(k - 1, k);
+            if (j > 0) visit(k - kSide, k);
+          }
+      return;
+    }
+    // Row kV is a sphere's pole or a torus's row 0 again: only its links to row kV - 1 count.
+    for (std::size_t j = 0; j < kV; ++j)
+      for (std::size_t i = 0; i < kU; ++i) {
+        const std::size_t k = j * kU + i;
+        visit(k, j * kU + (i + 1) % kU);
+        visit(k, (j + 1) * kU + i);
+      }
+  };
   Steps sum;
   std::vector<EyeLight> others;
   for (const EyeLight& light : frame.lights) {
@@ -708,7 +714,7 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
         const double step = 255.0 * mean3(glm::abs(with - without));
         sum.spot += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
       };
-      for (const auto& [a, b] : links) edge(a, b);
+      for_each_link(edge);
     }
     if (!terminator) continue;
     const auto n_dot_l = [&](const Point& pt) {
@@ -737,7 +743,7 @@ Steps surface_steps(const Frame& frame, const Scene& scene, const EyeObject& eye
       const double step = 255.0 * mean3(glm::abs(on - off));
       sum.terminator += step * kPi / 4.0 * std::hypot(pb.x - pa.x, pb.y - pa.y);
     };
-    for (const auto& [a, b] : links) crossing(a, b);
+    for_each_link(crossing);
   }
   return sum;
 }
