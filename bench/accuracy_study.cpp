@@ -28,17 +28,24 @@
 // (every scene and budget: the model's choice, predicted and measured error, its time, the
 // best grid cell and its time), a summary on stdout, progress on stderr.
 // bench/plot_accuracy.py draws predicted against measured error from both.
+//
+// --phase FILE replaces the study: every grid cell measured (not timed) at 4 sub-pixel shifts
+// of the camera, for bench/choice_bound.py's bound on what any model could choose
+// (BENCHMARKS.md, Issue 21, "Seventh pass").
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <shadepipe/accuracy.hpp>
@@ -78,6 +85,10 @@ Options:
   --threads N       reference renderer threads (default: all cores)
   --model-only      no reference, no renders: --cells gets the predictions alone (for
                     bench/fit_accuracy.py, with the measurements of an earlier run)
+  --phase FILE      instead of the study: every grid cell of each scene measured at 4
+                    sub-pixel shifts of the camera, each against the reference of its own
+                    shift, as CSV (what the error does that no model of projected sizes
+                    sees; bench/choice_bound.py reads it)
   -h, --help        this text
 )";
 
@@ -90,7 +101,7 @@ struct Options {
   int reps = 5;
   int rounds = 10;
   double window = 3.0;
-  std::string cells_file, csv_file;
+  std::string cells_file, csv_file, phase_file;
   int threads = 0;
   bool model_only = false;
 };
@@ -190,6 +201,8 @@ bool parse_args(int argc, char** argv, Options& o, int& exit_code) {
       o.cells_file = v;
     } else if (a == "--csv") {
       o.csv_file = v;
+    } else if (a == "--phase") {
+      o.phase_file = v;
     } else if (a == "--threads") {
       o.threads = std::atoi(v.c_str());
     } else {
@@ -260,6 +273,67 @@ void write_model_cells(std::ofstream& out, int index, const Scene& base,
   }
 }
 
+/// The scene with its camera moved across the view by (dx, dy) pixels at the target's depth
+/// (objects nearer or farther move a little more or less): the same scene to any model of
+/// projected sizes, a new phase of every edge against the pixel grid.
+Scene shifted(const Scene& base, double dx, double dy) {
+  Scene s = base;
+  const glm::dvec3 forward = glm::normalize(s.camera.target - s.camera.eye);
+  const glm::dvec3 right = glm::normalize(glm::cross(forward, s.camera.up));
+  const glm::dvec3 up = glm::cross(right, forward);
+  const double view_height = s.camera.projection == Projection::orthographic
+                                 ? s.camera.ortho_height
+                                 : 2.0 * glm::length(s.camera.target - s.camera.eye) *
+                                       std::tan(s.camera.fov_y_deg * std::numbers::pi / 360.0);
+  const double per_pixel = view_height / double(s.height);
+  const glm::dvec3 move = per_pixel * (dx * right + dy * up);
+  s.camera.eye += move;
+  s.camera.target += move;
+  return s;
+}
+
+/// --phase: each scene's grid cells at 4 sub-pixel shifts, measured and predicted.
+int run_phase(const Options& options, Renderer& renderer, const std::vector<int>& msaa_list) {
+  std::ofstream out(options.phase_file);
+  if (!out) {
+    std::fprintf(stderr, "shadepipe_accuracy_study: cannot write %s\n", options.phase_file.c_str());
+    return 1;
+  }
+  out << "scene,shading,config,msaa,shift,measured,predicted\n";
+  const std::pair<double, double> shifts[] = {{0.0, 0.0}, {0.5, 0.25}, {0.25, 0.5}, {0.75, 0.75}};
+  for (int index = options.first; index < options.first + options.scenes; ++index) {
+    const Scene original = accuracy_scene(options.seed, index, options.width, options.height);
+    const char* shading = original.shading == Shading::gouraud ? "gouraud" : "phong";
+    for (std::size_t k = 0; k < std::size(shifts); ++k) {
+      const Scene base = shifted(original, shifts[k].first, shifts[k].second);
+      ReferenceOptions ref_options;
+      ref_options.supersample = 4;
+      ref_options.threads = options.threads;
+      auto truth_float = render_reference(accuracy_reference(base), ref_options);
+      if (!truth_float) {
+        std::fprintf(stderr, "scene %d: reference: %s\n", index,
+                     truth_float.error().message.c_str());
+        return 1;
+      }
+      const Image truth = quantize(truth_float.value());
+      for (Config& c : grid_configs(base, msaa_list)) {
+        predict(c);
+        auto image = renderer.render(c.scene);
+        if (!image) {
+          std::fprintf(stderr, "scene %d %s: %s\n", index, c.label.c_str(),
+                       image.error().message.c_str());
+          return 1;
+        }
+        out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ',' << k << ','
+            << fmt(mean_abs_levels(image.value().image, truth)) << ',' << fmt(c.predicted) << '\n';
+      }
+    }
+    out.flush();
+    std::fprintf(stderr, "scene %d: %zu shifts\n", index, std::size(shifts));
+  }
+  return 0;
+}
+
 int run(const Options& options) {
   const auto started = Clock::now();
   auto context = Context::create({});
@@ -276,6 +350,7 @@ int run(const Options& options) {
   const int max_samples = std::min(4, context.value()->max_samples());
   std::vector<int> msaa_list{1};
   if (max_samples >= 4) msaa_list.push_back(4);
+  if (!options.phase_file.empty()) return run_phase(options, renderer, msaa_list);
 
   std::ofstream cells_out, csv_out;
   if (!options.cells_file.empty()) {
