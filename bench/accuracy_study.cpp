@@ -273,6 +273,20 @@ void write_model_cells(std::ofstream& out, int index, const Scene& base,
   }
 }
 
+/// The accuracy reference of a scene (4 x 4 supersampling), quantised as the images it is
+/// compared with; nullopt, said on stderr, where it fails.
+std::optional<Image> accuracy_truth(const Scene& scene, int index, int threads) {
+  ReferenceOptions ref_options;
+  ref_options.supersample = 4;
+  ref_options.threads = threads;
+  auto truth = render_reference(accuracy_reference(scene), ref_options);
+  if (!truth) {
+    std::fprintf(stderr, "scene %d: reference: %s\n", index, truth.error().message.c_str());
+    return std::nullopt;
+  }
+  return quantize(truth.value());
+}
+
 /// The scene with its camera moved across the view by (dx, dy) pixels at the target's depth
 /// (objects nearer or farther move a little more or less): the same scene to any model of
 /// projected sizes, a new phase of every edge against the pixel grid.
@@ -306,16 +320,8 @@ int run_phase(const Options& options, Renderer& renderer, const std::vector<int>
     const char* shading = original.shading == Shading::gouraud ? "gouraud" : "phong";
     for (std::size_t k = 0; k < std::size(shifts); ++k) {
       const Scene base = shifted(original, shifts[k].first, shifts[k].second);
-      ReferenceOptions ref_options;
-      ref_options.supersample = 4;
-      ref_options.threads = options.threads;
-      auto truth_float = render_reference(accuracy_reference(base), ref_options);
-      if (!truth_float) {
-        std::fprintf(stderr, "scene %d: reference: %s\n", index,
-                     truth_float.error().message.c_str());
-        return 1;
-      }
-      const Image truth = quantize(truth_float.value());
+      const std::optional<Image> truth = accuracy_truth(base, index, options.threads);
+      if (!truth) return 1;
       for (Config& c : grid_configs(base, msaa_list)) {
         predict(c);
         auto image = renderer.render(c.scene);
@@ -325,7 +331,7 @@ int run_phase(const Options& options, Renderer& renderer, const std::vector<int>
           return 1;
         }
         out << index << ',' << shading << ',' << c.label << ',' << c.msaa << ',' << k << ','
-            << fmt(mean_abs_levels(image.value().image, truth)) << ',' << fmt(c.predicted) << '\n';
+            << fmt(mean_abs_levels(image.value().image, *truth)) << ',' << fmt(c.predicted) << '\n';
       }
     }
     out.flush();
@@ -382,16 +388,10 @@ int run(const Options& options) {
       if (cells_out) write_model_cells(cells_out, index, base, msaa_list);
       continue;
     }
-    ReferenceOptions ref_options;
-    ref_options.supersample = 4;
-    ref_options.threads = options.threads;
     const auto ref_start = Clock::now();
-    auto truth_float = render_reference(accuracy_reference(base), ref_options);
-    if (!truth_float) {
-      std::fprintf(stderr, "scene %d: reference: %s\n", index, truth_float.error().message.c_str());
-      return 1;
-    }
-    const Image truth = quantize(truth_float.value());
+    const std::optional<Image> reference = accuracy_truth(base, index, options.threads);
+    if (!reference) return 1;
+    const Image& truth = *reference;
     const double ref_ms =
         std::chrono::duration<double, std::milli>(Clock::now() - ref_start).count();
     std::vector<Config> configs = grid_configs(base, msaa_list);

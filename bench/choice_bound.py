@@ -132,6 +132,7 @@ def main():
     with open(sys.argv[2], newline="") as f:
         for r in csv.DictReader(f):
             shifted[key(r)][r["shift"]] = float(r["measured"])
+    shifts = sorted({shift for by_shift in shifted.values() for shift in by_shift})
     spreads = []
     for by_shift in shifted.values():
         values = list(by_shift.values())
@@ -139,14 +140,14 @@ def main():
             mean = sum(values) / len(values)
             log_spread = math.sqrt(sum(math.log(v / mean) ** 2 for v in values) / (len(values) - 1))
             spreads.append((log_spread, max(values) / min(values)))
-    print(f"error over 4 shifts, {len(spreads)} cells over 0.005 levels: log-spread median "
+    print(f"error over {len(shifts)} shifts, {len(spreads)} cells over 0.005 levels: log-spread median "
           f"{quantile([s for s, _ in spreads], 0.5):.3f}, p90 {quantile([s for s, _ in spreads], 0.9):.3f}; "
           f"max / min median {quantile([r for _, r in spreads], 0.5):.2f}, "
           f"p90 {quantile([r for _, r in spreads], 0.9):.2f}")
     # Every shift a case of its own, the cell's time from CELLS_CSV.
     shift_cases = []
     for scene, scene_cells in sorted(by_scene.items(), key=lambda kv: int(kv[0])):
-        for shift in ("0", "1", "2", "3"):
+        for shift in shifts:
             here = []
             for c in scene_cells:
                 by_shift = shifted.get(c["key"], {})
@@ -158,12 +159,13 @@ def main():
                     {"measured": by_shift[shift], "mean": mean, "ms": c["ms"], "msaa": c["msaa"]})
             else:
                 shift_cases.extend((here, b) for b in BUDGETS)
-    print(line("phase-blind oracle x 1 (each of 4 shifts)", judge(shift_cases, lambda c: c["mean"])))
+    each = f"(each of {len(shifts)} shifts)"
+    print(line(f"phase-blind oracle x 1 {each}", judge(shift_cases, lambda c: c["mean"])))
     s, result = least_scale(shift_cases, lambda s: lambda c: c["mean"] * s)
     if not s:
         print("phase-blind oracle: no scale of the ladder keeps 99 % within")
         return
-    print(line(f"phase-blind oracle x {s:g} (each of 4 shifts)", result))
+    print(line(f"phase-blind oracle x {s:g} {each}", result))
     # msaa is the frame's: where every cell at the best's sample count is predicted over the
     # budget, so is (about) every plan per object at that count, the least-error one being
     # a grid cell (each object at its finest): only another sample count remains.
